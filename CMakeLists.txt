@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(refmap VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(REFMAP_WERROR "Treat warnings as errors (on in CI builds)" OFF)
+option(REFMAP_BUILD_TESTS "Build the test suite" ON)
+option(REFMAP_BUILD_BENCH "Build the benchmarks in tools/bench" ON)
+
+# Every executable lands in build/bin so scripts and tests find them in one place.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+
+include(cmake/RefmapTargets.cmake)
+include(GNUInstallDirs)
+
+find_package(Threads REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+
+add_subdirectory(drivers)
+# TODO(lead): unconditional once every folder has landed (the tree is being built in parallel).
+foreach(dir slam pipeline)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+add_subdirectory(tools)
+
+if(REFMAP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,21 @@
+# SCIP 2.0 codec: pure (no sockets, no clocks, standard library only), so it can also be
+# compiled on its own with clang for the libFuzzer target.
+set(REFMAP_SCIP_CODEC_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/scip/encoding.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/scip/command.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/scip/status.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/scip/reply_parser.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/scip/reply_encoder.cpp
+  CACHE INTERNAL "SCIP codec sources")
+add_library(refmap_scip_codec STATIC ${REFMAP_SCIP_CODEC_SOURCES})
+target_include_directories(refmap_scip_codec PUBLIC ${PROJECT_SOURCE_DIR})
+refmap_strict(refmap_scip_codec)
+
+# Drivers that touch wires and files: the Ethernet client, capture files, replay.
+add_library(refmap_drivers STATIC
+  scip/time_sync.cpp
+  scip/client.cpp
+  scip/capture.cpp
+  scip/replay_source.cpp)
+target_link_libraries(refmap_drivers PUBLIC refmap_scip_codec Boost::headers Threads::Threads)
+refmap_strict(refmap_drivers)

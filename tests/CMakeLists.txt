@@ -1,0 +1,23 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests read ../shared (real captures, datasets) when it is there and skip with a message
+# when it is not; they find bundled files through the source tree.
+get_filename_component(REFMAP_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
+
+# refmap_test_suite(name DIR LIBS ...): one executable per tested folder, from its *_test.cpp.
+function(refmap_test_suite name)
+  cmake_parse_arguments(ARG "" "DIR" "LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_DIR}/*_test.cpp)
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE REFMAP_SHARED_DIR="${REFMAP_SHARED_DIR}"
+                             REFMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             REFMAP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  refmap_strict(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+endfunction()
+
+refmap_test_suite(refmap_scip_tests DIR drivers/scip LIBS refmap_drivers)
+add_subdirectory(tools/sim)

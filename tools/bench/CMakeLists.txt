@@ -1,0 +1,11 @@
+find_package(benchmark REQUIRED)
+
+# refmap_bench(name source libs...): a Google Benchmark binary in build/bin.
+function(refmap_bench name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  refmap_strict(${name})
+endfunction()
+
+refmap_bench(scip_decode_bench scip_decode_bench.cpp refmap_scip_codec)
