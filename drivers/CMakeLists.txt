@@ -17,5 +17,6 @@ add_library(refmap_drivers STATIC
   scip/client.cpp
   scip/capture.cpp
   scip/replay_source.cpp)
-target_link_libraries(refmap_drivers PUBLIC refmap_scip_codec Boost::headers Threads::Threads)
+target_link_libraries(refmap_drivers PUBLIC refmap_scip_codec Boost::headers Threads::Threads
+                                            spdlog::spdlog)
 refmap_strict(refmap_drivers)

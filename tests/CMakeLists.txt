@@ -19,5 +19,7 @@ function(refmap_test_suite name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 endfunction()
 
-refmap_test_suite(refmap_scip_tests DIR drivers/scip LIBS refmap_drivers)
+refmap_test_suite(refmap_scip_tests DIR drivers/scip LIBS refmap_drivers nlohmann_json::nlohmann_json)
+add_dependencies(refmap_scip_tests refmap-scip-dump refmap-capture)
+refmap_test_suite(refmap_pipeline_tests DIR pipeline LIBS refmap_pipeline)
 add_subdirectory(tools/sim)

@@ -11,10 +11,12 @@ namespace refmap::bench {
 inline std::atomic<std::size_t> g_allocations{0};
 }  // namespace refmap::bench
 
-void* operator new(std::size_t size) {
+// noinline: g++ 12 otherwise sees malloc/free pairs through the inlined replacements and warns
+// (-Wmismatched-new-delete) about correct code.
+[[gnu::noinline]] void* operator new(std::size_t size) {
   refmap::bench::g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
