@@ -9,3 +9,4 @@ function(refmap_bench name source)
 endfunction()
 
 refmap_bench(scip_decode_bench scip_decode_bench.cpp refmap_scip_codec)
+refmap_bench(prefilter2d_bench prefilter2d_bench.cpp refmap_pipeline)
