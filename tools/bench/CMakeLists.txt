@@ -10,3 +10,4 @@ endfunction()
 
 refmap_bench(scip_decode_bench scip_decode_bench.cpp refmap_scip_codec)
 refmap_bench(prefilter2d_bench prefilter2d_bench.cpp refmap_pipeline)
+refmap_bench(sim_render_bench sim_render_bench.cpp refmap_sim)

@@ -1,0 +1,23 @@
+# refmap-sim simulation core: scene format, trajectory, ray tracer, ground truth (issue 3).
+add_library(refmap_sim STATIC
+  scene.cpp
+  trajectory.cpp
+  segment_grid.cpp
+  raytracer.cpp
+  truth.cpp)
+target_include_directories(refmap_sim PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(refmap_sim PUBLIC yaml-cpp nlohmann_json::nlohmann_json)
+refmap_strict(refmap_sim)
+
+# server + executable: see below
+
+# The simulated sensor's SCIP server (protocol state machine + TCP front end) and refmap-sim.
+add_library(refmap_sim_server STATIC
+  sensor_state.cpp
+  server.cpp)
+target_include_directories(refmap_sim_server PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(refmap_sim_server PUBLIC refmap_scip_codec Boost::headers Threads::Threads)
+refmap_strict(refmap_sim_server)
+
+refmap_executable(refmap-sim SOURCES main.cpp
+                  LIBS refmap_sim refmap_sim_server Boost::program_options)

@@ -1,0 +1,181 @@
+// refmap-sim: a simulated UTM-30LX-EW on a TCP port (docs/simulator.md).
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/program_options.hpp>
+#include <csignal>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "tools/sim/raytracer.hpp"
+#include "tools/sim/scene.hpp"
+#include "tools/sim/server.hpp"
+#include "tools/sim/truth.hpp"
+
+namespace {
+
+namespace po = boost::program_options;
+using refmap::sim::kStepCount;
+
+// Adapts the ray tracer to the server: one full scan per call, and its ground truth.
+class SimulatorRenderer final : public refmap::sim::ScanRenderer {
+ public:
+  SimulatorRenderer(const refmap::sim::Simulator& simulator, refmap::sim::TruthWriter* truth,
+                    std::ostream* stamps)
+      : simulator_(simulator), truth_(truth), stamps_(stamps) {}
+
+  void render(double scene_time_s, std::span<refmap::scip::StepEchoes> steps) override {
+    simulator_.render_scan(scene_time_s, scan_);
+    for (std::size_t i = 0; i < steps.size() && i < scan_.beams.size(); ++i) {
+      const refmap::sim::RenderedBeam& beam = scan_.beams[i];
+      refmap::scip::StepEchoes& out = steps[i];
+      if (beam.echo_count == 0) {  // a step without echo reports its error code
+        out.count = 1;
+        out.echo[0] = {beam.error, 0};
+        continue;
+      }
+      out.count = std::min<std::uint8_t>(beam.echo_count, refmap::scip::kMaxEchoes);
+      for (std::size_t e = 0; e < out.count; ++e)
+        out.echo[e] = {beam.echoes[e].range_mm, beam.echoes[e].intensity};
+    }
+  }
+
+  void stamped(std::uint32_t sensor_stamp_ms) override {
+    if (truth_) truth_->append(scan_);
+    // Sensor stamp of each truth scan, in truth order (docs/simulator.md, "Ground truth").
+    if (stamps_) *stamps_ << scans_ << ' ' << scan_.start_time_s << ' ' << sensor_stamp_ms << '\n';
+    ++scans_;
+  }
+
+  double duration_s() const override { return simulator_.trajectory_duration(); }
+
+ private:
+  const refmap::sim::Simulator& simulator_;
+  refmap::sim::TruthWriter* truth_;
+  std::ostream* stamps_;
+  refmap::sim::RenderedScan scan_;
+  std::uint64_t scans_ = 0;
+};
+
+bool parse_listen(const std::string& text, refmap::sim::ServerConfig& config) {
+  const std::size_t colon = text.rfind(':');
+  if (colon == std::string::npos) return false;
+  config.address = text.substr(0, colon);
+  try {
+    const int port = std::stoi(text.substr(colon + 1));
+    if (port < 0 || port > 65535) return false;
+    config.port = static_cast<std::uint16_t>(port);
+  } catch (const std::exception&) {
+    return false;
+  }
+  return !config.address.empty();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  refmap::sim::ServerConfig config;
+  refmap::sim::FaultConfig& f = config.faults;
+  std::string scene_file, listen = "127.0.0.1:10940", truth_file, clock = "scene";
+  bool once = false, loop = false, quiet = false;
+  std::optional<std::uint64_t> seed;
+  po::options_description options("refmap-sim: a simulated Hokuyo UTM-30LX-EW (SCIP 2.0 over TCP)");
+  options.add_options()("help,h", "show this help")("scene", po::value(&scene_file)->required(),
+                                                    "scene file (YAML, docs/scene-format.md)")(
+      "listen", po::value(&listen)->default_value(listen), "address:port to serve (port 0: any)")(
+      "speed", po::value(&config.speed)->default_value(1.0),
+      "scene seconds per host second; 0 = as fast as the client reads")(
+      "once", po::bool_switch(&once), "close the link and exit when the trajectory ends")(
+      "loop", po::bool_switch(&loop), "repeat the trajectory")(
+      "truth", po::value(&truth_file), "ground-truth JSON file (stamps in FILE.stamps)")(
+      "seed", po::value<std::uint64_t>(), "fault seed (default: the scene's seed)")(
+      "clock", po::value(&clock)->default_value(clock), "sensor clock: scene | host")(
+      "clock-start", po::value(&config.sensor.clock_start_ms)->default_value(0),
+      "sensor clock at start (ms)")("drop-after", po::value(&f.drop_after)->default_value(0),
+                                    "drop the link after N scans")(
+      "corrupt-checks", po::value(&f.corrupt_checks)->default_value(0.0),
+      "fraction of data-line check characters to corrupt")(
+      "garbage-every", po::value(&f.garbage_every)->default_value(0),
+      "a garbage burst every N scans")("stall-after", po::value(&f.stall_after)->default_value(0),
+                                       "stall after N scans")(
+      "stall-seconds", po::value(&f.stall_seconds)->default_value(0.0), "stall length (s)")(
+      "refuse-seconds", po::value(&f.refuse_seconds)->default_value(0.0),
+      "reset connections for the first T seconds")(
+      "tm0-fail-seconds", po::value(&f.tm0_fail_seconds)->default_value(0.0),
+      "TM0 answers status 10 for T seconds after a connection")("quiet,q", po::bool_switch(&quiet),
+                                                                "no event log on stderr");
+  try {
+    po::variables_map vm;
+    po::store(po::parse_command_line(argc, argv, options), vm);
+    if (vm.count("help")) {
+      std::cout << options << '\n';
+      return 0;
+    }
+    po::notify(vm);
+    if (vm.count("seed")) seed = vm["seed"].as<std::uint64_t>();
+  } catch (const std::exception& e) {
+    std::cerr << "refmap-sim: " << e.what() << "\n" << options << '\n';
+    return 2;
+  }
+  if (!parse_listen(listen, config)) {
+    std::cerr << "refmap-sim: --listen wants address:port, got '" << listen << "'\n";
+    return 2;
+  }
+  if (once && loop) {
+    std::cerr << "refmap-sim: --once and --loop exclude each other\n";
+    return 2;
+  }
+  if (clock != "scene" && clock != "host") {
+    std::cerr << "refmap-sim: --clock is scene or host\n";
+    return 2;
+  }
+  if (config.speed < 0.0 || f.corrupt_checks < 0.0 || f.corrupt_checks > 1.0 ||
+      f.stall_seconds < 0.0 || f.refuse_seconds < 0.0 || f.tm0_fail_seconds < 0.0) {
+    std::cerr << "refmap-sim: --speed and the fault durations must be >= 0, "
+                 "--corrupt-checks in [0, 1]\n";
+    return 2;
+  }
+  config.clock = clock == "host" ? refmap::sim::ClockMode::host : refmap::sim::ClockMode::scene;
+  config.sensor.trajectory_end = once   ? refmap::sim::TrajectoryEnd::once
+                                 : loop ? refmap::sim::TrajectoryEnd::loop
+                                        : refmap::sim::TrajectoryEnd::hold;
+  if (!quiet)
+    config.log = [](std::string_view line) { std::cerr << "refmap-sim: " << line << '\n'; };
+
+  try {
+    refmap::sim::Scene scene = refmap::sim::load_scene(scene_file);
+    f.seed = seed.value_or(scene.seed);
+    const refmap::sim::Simulator simulator(scene);
+    std::unique_ptr<refmap::sim::TruthWriter> truth;
+    std::ofstream stamps;
+    if (!truth_file.empty()) {
+      truth = std::make_unique<refmap::sim::TruthWriter>(truth_file, simulator.scene());
+      stamps.open(truth_file + ".stamps", std::ios::trunc);
+      stamps << "# scan scene_time_s sensor_stamp_ms\n";
+    }
+    SimulatorRenderer renderer(simulator, truth.get(), truth ? &stamps : nullptr);
+
+    boost::asio::io_context io;
+    refmap::sim::Server server(io, renderer, config);
+    server.on_finished([&io] { io.stop(); });
+    boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+    signals.async_wait([&](const boost::system::error_code& ec, int) {
+      if (!ec) io.stop();
+    });
+    if (!quiet)
+      std::cerr << "refmap-sim: serving " << scene_file << " on " << config.address << ':'
+                << server.port() << " (speed " << config.speed << ")\n";
+    io.run();
+    if (truth) truth->finish();
+    const refmap::sim::ServerCounters& c = server.counters();
+    if (!quiet)
+      std::cerr << "refmap-sim: " << c.sessions << " session(s), " << c.scans_sent << " scans, "
+                << c.bytes_sent << " bytes\n";
+  } catch (const std::exception& e) {
+    std::cerr << "refmap-sim: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

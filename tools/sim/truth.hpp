@@ -1,0 +1,40 @@
+// Ground-truth writer: one JSON document (docs/scene-format.md, "Truth file") with the scene's
+// objects and, appended scan by scan, each scan's timed poses and every echo's label.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <fstream>
+#include <iosfwd>
+#include <string>
+
+#include "tools/sim/raytracer.hpp"
+#include "tools/sim/scene.hpp"
+
+namespace refmap::sim {
+
+class TruthWriter {
+ public:
+  // Writes the header at once. The file variant throws std::runtime_error if it cannot open.
+  TruthWriter(const std::filesystem::path& file, const Scene& scene);
+  TruthWriter(std::ostream& out, const Scene& scene);
+  ~TruthWriter();  // finish(), errors swallowed: call finish() to see them
+  TruthWriter(const TruthWriter&) = delete;
+  TruthWriter& operator=(const TruthWriter&) = delete;
+
+  void append(const RenderedScan& scan);
+  // Closes the document (idempotent); throws std::runtime_error if writing failed.
+  void finish();
+  std::size_t scans_written() const { return scans_; }
+
+ private:
+  void write_header(const Scene& scene);
+
+  std::ofstream file_;
+  std::ostream* out_;
+  std::size_t scans_ = 0;
+  bool finished_ = false;
+  std::string line_;  // reused per scan
+};
+
+}  // namespace refmap::sim
