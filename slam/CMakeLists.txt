@@ -1,0 +1,14 @@
+# refmap_slam: 2D TSD-SLAM (thesis section 4.4, 6.1.5): grid, raycast, registration, editing,
+# occupancy export. Depends on Eigen only; knows nothing of drivers/ or pipeline/.
+add_library(refmap_slam STATIC
+  tsd_grid.cpp
+  tsd_edit.cpp
+  raycast.cpp
+  model_index.cpp
+  correlative_search.cpp
+  registration.cpp
+  tsd_slam2d.cpp
+  occupancy_export.cpp)
+target_include_directories(refmap_slam PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(refmap_slam PUBLIC Eigen3::Eigen)
+refmap_strict(refmap_slam)

@@ -1,0 +1,109 @@
+#include "slam/registration.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+namespace refmap::slam {
+
+namespace {
+
+float fit_score(const RegistrationResult& r, const Pose2& prediction, float tie_break) {
+  const Pose2 d = between(prediction, r.pose);
+  return r.inlier_fraction -
+         tie_break * static_cast<float>(d.x * d.x + d.y * d.y + 4.0 * d.yaw * d.yaw);
+}
+
+}  // namespace
+
+Registration::Registration(const RegistrationOptions& options)
+    : options_(options), index_(options.icp.max_correspondence), search_(options.search) {}
+
+RegistrationResult Registration::icp(std::span<const Eigen::Vector2f> points, const Model& model,
+                                     const Pose2& start) const {
+  const IcpOptions& o = options_.icp;
+  RegistrationResult r;
+  r.pose = start;
+  float kernel = o.kernel_start;
+  for (int it = 0; it < o.max_iterations; ++it) {
+    const float c = static_cast<float>(std::cos(r.pose.yaw));
+    const float s = static_cast<float>(std::sin(r.pose.yaw));
+    const Eigen::Vector2f t(static_cast<float>(r.pose.x), static_cast<float>(r.pose.y));
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    const float k2 = kernel * kernel;
+    for (const auto& p : points) {
+      const Eigen::Vector2f rp(c * p.x() - s * p.y(), s * p.x() + c * p.y());  // world, rotated
+      const Eigen::Vector2f q = rp + t;
+      const int j = index_.nearest(q, o.max_correspondence);
+      if (j < 0) continue;
+      const Eigen::Vector2f& n = model.normals[static_cast<std::size_t>(j)];
+      const float e = n.dot(q - model.points[static_cast<std::size_t>(j)]);  // point-to-line
+      const float u = 1.0f + e * e / k2;
+      const double w = 1.0 / (u * u);  // Geman-McClure
+      const Eigen::Vector3d J(n.x(), n.y(), n.y() * rp.x() - n.x() * rp.y());
+      H.noalias() += w * J * J.transpose();
+      g.noalias() += (w * e) * J;
+    }
+    r.iterations = it + 1;
+    H.diagonal().array() += 1e-9 + 1e-6 * H.trace();  // damping for degenerate corridors
+    const Eigen::Vector3d delta = -H.ldlt().solve(g);
+    if (!delta.allFinite()) break;
+    r.pose.x += delta.x();
+    r.pose.y += delta.y();
+    r.pose.yaw = wrap_angle(r.pose.yaw + delta.z());
+    const bool tiny = std::hypot(delta.x(), delta.y()) < o.converged_translation &&
+                      std::abs(delta.z()) < o.converged_rotation;
+    if (tiny && kernel <= o.kernel_min) {
+      r.converged = true;
+      break;
+    }
+    kernel = std::max(o.kernel_min, kernel * o.kernel_decay);
+  }
+  // Residual check at the final pose.
+  int inliers = 0;
+  double sq = 0.0;
+  for (const auto& p : points) {
+    const Eigen::Vector2f q = r.pose * p;
+    const int j = index_.nearest(q, o.max_correspondence);
+    if (j < 0) continue;
+    ++r.correspondences;
+    const float e = model.normals[static_cast<std::size_t>(j)].dot(
+        q - model.points[static_cast<std::size_t>(j)]);
+    if (std::abs(e) < o.inlier_distance) {
+      ++inliers;
+      sq += static_cast<double>(e) * e;
+    }
+  }
+  r.total_iterations = r.iterations;
+  r.inlier_fraction = points.empty() ? 0.0f : static_cast<float>(inliers) / points.size();
+  r.rms = inliers > 0 ? static_cast<float>(std::sqrt(sq / inliers)) : 0.0f;
+  r.valid = r.correspondences >= options_.min_correspondences &&
+            r.inlier_fraction >= options_.min_inlier_fraction;
+  return r;
+}
+
+RegistrationResult Registration::align(std::span<const Eigen::Vector2f> points, const Model& model,
+                                       const TsdGrid& grid, const Pose2& prediction) {
+  index_.build(model.points);
+  RegistrationResult best = icp(points, model, prediction);
+  const bool search = options_.coarse == CoarseSearchMode::kAlways ||
+                      (options_.coarse == CoarseSearchMode::kOnPoorFit &&
+                       (!best.valid || best.inlier_fraction < options_.good_fit));
+  if (!search) return best;
+  int total = best.total_iterations;
+  for (const auto& candidate : search_.search(grid, points, prediction)) {
+    if (candidate.score <= 0.0f) continue;
+    RegistrationResult r = icp(points, model, candidate.pose);
+    total += r.total_iterations;
+    r.coarse_used = true;
+    if (fit_score(r, prediction, options_.tie_break) >
+        fit_score(best, prediction, options_.tie_break)) {
+      best = r;
+    }
+  }
+  best.total_iterations = total;
+  return best;
+}
+
+}  // namespace refmap::slam

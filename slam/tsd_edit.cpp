@@ -1,0 +1,108 @@
+#include "slam/tsd_edit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace refmap::slam {
+
+namespace {
+
+struct CellRange {
+  int x0, y0, x1, y1;
+};
+
+CellRange cells_around(const TsdGrid& grid, Eigen::Vector2f lo, Eigen::Vector2f hi) {
+  const Eigen::Vector2f g0 = grid.to_grid(lo), g1 = grid.to_grid(hi);
+  return {std::max(0, static_cast<int>(std::floor(g0.x()))),
+          std::max(0, static_cast<int>(std::floor(g0.y()))),
+          std::min(grid.side() - 1, static_cast<int>(std::floor(g1.x()))),
+          std::min(grid.side() - 1, static_cast<int>(std::floor(g1.y())))};
+}
+
+// Even-odd rule.
+bool inside_polygon(std::span<const Eigen::Vector2f> poly, const Eigen::Vector2f& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Eigen::Vector2f& a = poly[i];
+    const Eigen::Vector2f& b = poly[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) &&
+        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
+      in = !in;
+    }
+  }
+  return in;
+}
+
+}  // namespace
+
+void force_surface(TsdGrid& grid, const Eigen::Vector2f& a, const Eigen::Vector2f& b,
+                   const Eigen::Vector2f& side_normal, const ForceSurfaceOptions& options) {
+  const Eigen::Vector2f ab = b - a;
+  const float length = ab.norm();
+  if (length < 1e-6f) return;
+  const Eigen::Vector2f u = ab / length;
+  Eigen::Vector2f n(-u.y(), u.x());
+  if (n.dot(side_normal) < 0.0f) n = -n;
+  const float rho = grid.truncation();
+  const float cell = grid.cell_size();
+  const float core = options.core_cells * cell;
+  const float weight = options.weight < 0.0f ? grid.options().max_weight : options.weight;
+  const Eigen::Vector2f margin = Eigen::Vector2f::Constant(2.0f * rho + cell);
+  const CellRange r = cells_around(grid, a.cwiseMin(b) - margin, a.cwiseMax(b) + margin);
+
+  // Pass 1: behind the band (s in [-2 rho, -rho)), negative cells whose normal line is still
+  // negative at the band's edge belong to an old crossing inside the band: clear them.
+  std::vector<Eigen::Vector2i> remnants;
+  for (int iy = r.y0; iy <= r.y1; ++iy) {
+    for (int ix = r.x0; ix <= r.x1; ++ix) {
+      const Eigen::Vector2f c = grid.cell_centre(ix, iy);
+      const float along = u.dot(c - a);
+      const float s = n.dot(c - a);
+      if (along < 0.0f || along > length || s >= -rho || s < -2.0f * rho) continue;
+      const TsdCell* old = grid.cell(ix, iy);
+      if (old == nullptr || old->weight <= 0.0f || old->tsd >= 0.0f) continue;
+      const Eigen::Vector2f edge = grid.to_grid(c + n * (-rho - 0.5f * cell - s));
+      const TsdCell* e =
+          grid.cell(static_cast<int>(std::floor(edge.x())), static_cast<int>(std::floor(edge.y())));
+      if (e != nullptr && e->weight > 0.0f && e->tsd < 0.0f) remnants.emplace_back(ix, iy);
+    }
+  }
+  for (const auto& k : remnants) *grid.mutable_cell(k.x(), k.y()) = TsdCell{};
+
+  // Pass 2: the band of one thin two-sided surface.
+  for (int iy = r.y0; iy <= r.y1; ++iy) {
+    for (int ix = r.x0; ix <= r.x1; ++ix) {
+      const Eigen::Vector2f c = grid.cell_centre(ix, iy);
+      const float along = u.dot(c - a);
+      const float s = n.dot(c - a);
+      if (along < 0.0f || along > length || std::abs(s) > rho) continue;
+      float tsd = s / rho;                     // front face at s = 0
+      if (s < -core) tsd = (-s - core) / rho;  // back face at s = -core
+      if (s <= 0.0f && s >= -core) tsd = std::min(tsd, -0.5f * cell / rho);  // core < 0
+      TsdCell* cell_ptr = grid.mutable_cell(ix, iy);
+      cell_ptr->tsd = tsd;
+      cell_ptr->weight = weight;
+    }
+  }
+}
+
+void clear_region(TsdGrid& grid, std::span<const Eigen::Vector2f> polygon, ClearTo to) {
+  if (polygon.size() < 3) return;
+  Eigen::Vector2f lo = polygon[0], hi = polygon[0];
+  for (const auto& p : polygon) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const CellRange r = cells_around(grid, lo, hi);
+  const TsdCell value = to == ClearTo::kFree ? TsdCell{1.0f, grid.options().max_weight} : TsdCell{};
+  for (int iy = r.y0; iy <= r.y1; ++iy) {
+    for (int ix = r.x0; ix <= r.x1; ++ix) {
+      if (!inside_polygon(polygon, grid.cell_centre(ix, iy))) continue;
+      if (to == ClearTo::kUnknown && grid.cell(ix, iy) == nullptr) continue;  // already unknown
+      *grid.mutable_cell(ix, iy) = value;
+    }
+  }
+}
+
+}  // namespace refmap::slam

@@ -1,0 +1,91 @@
+// TSD-SLAM front end for a 2D scanner (thesis section 4.4, Algorithm 3): per scan,
+// predict -> raycast the model at the prediction -> register -> accept/reject -> push when
+// moved enough -> publish the pose. Single-threaded; no allocation per scan after warm-up
+// (except the first touch of a map partition).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "slam/beam_geometry.hpp"
+#include "slam/pose2.hpp"
+#include "slam/raycast.hpp"
+#include "slam/registration.hpp"
+#include "slam/tsd_grid.hpp"
+
+namespace refmap::slam {
+
+struct TsdSlam2dOptions {
+  TsdGridOptions grid;
+  RaycastOptions raycast;
+  RegistrationOptions registration;
+  // The model is raycast over the sensor's field of view widened by this margin on each side
+  // (the prediction may be off) with `model_oversampling` rays per beam.
+  float model_angle_margin = 0.35f;  // rad (20 deg)
+  int model_oversampling = 1;
+  float min_range = 0.0f;   // m (appendix A: min_range); shorter points are ignored
+  float max_range = 30.0f;  // m (appendix A: max_range); longer points are ignored
+  // Plausibility limits of the thesis (appendix A: reg_trs_max 1.0 m, reg_sin_rot_max 0.5),
+  // applied to the registration's correction relative to the motion-model prediction: with a
+  // motion model the correction, not the motion, measures how surprising the match is.
+  float max_correction_translation = 1.0f;  // m
+  float max_correction_sin_rotation = 0.5f;
+  // Constant-velocity motion model: prediction = pose * (damping * last motion).
+  float motion_damping = 1.0f;
+  // Push only after this much motion since the last push (Algorithm 3, line 6: epsilon_move).
+  float push_min_translation = 0.05f;  // m
+  float push_min_rotation = 0.035f;    // rad (2 deg)
+};
+
+struct ScanResult {
+  Pose2 pose;             // world <- sensor, published
+  Pose2 prediction;       // world <- sensor, from the motion model
+  bool accepted = false;  // registration passed the residual checks and the limits
+  bool pushed = false;
+  bool coarse_used = false;
+  int iterations = 0;     // ICP iterations, all runs
+  float residual = 0.0f;  // m: point-to-line RMS over inliers
+  float inlier_fraction = 0.0f;
+  std::int64_t raycast_us = 0;
+  std::int64_t registration_us = 0;
+  std::int64_t push_us = 0;
+};
+
+class TsdSlam2d {
+ public:
+  TsdSlam2d(const TsdSlam2dOptions& options, const BeamGeometry& beams, const Pose2& start = {});
+
+  // One scan: end points in the sensor frame, in beam order (filtered echoes may be missing).
+  ScanResult process(std::span<const Eigen::Vector2f> points);
+
+  const Pose2& pose() const { return pose_; }
+  const TsdGrid& map() const { return map_; }
+  TsdGrid& map() { return map_; }  // for the map-editing interface (slam/tsd_edit.hpp)
+  const Model& model() const { return model_; }
+  std::int64_t scans() const { return scans_; }
+  std::int64_t rejected() const { return rejected_; }
+  const TsdSlam2dOptions& options() const { return options_; }
+
+ private:
+  Pose2 predict() const;
+  bool plausible(const Pose2& prediction, const Pose2& estimate) const;
+  bool moved_enough() const;
+  std::span<const Eigen::Vector2f> in_range(std::span<const Eigen::Vector2f> points);
+
+  TsdSlam2dOptions options_;
+  BeamGeometry beams_;
+  BeamGeometry model_beams_;  // widened, oversampled rays for the model
+  TsdGrid map_;
+  Registration registration_;
+  Model model_;
+  std::vector<Eigen::Vector2f> scan_;  // range-filtered copy of the input
+  Pose2 pose_;
+  Pose2 velocity_;  // last motion, previous sensor frame
+  Pose2 last_push_;
+  std::int64_t scans_ = 0;
+  std::int64_t rejected_ = 0;
+};
+
+}  // namespace refmap::slam

@@ -1,0 +1,79 @@
+#include "slam/occupancy_export.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+namespace refmap::slam {
+namespace {
+
+TsdGrid tiny_grid() {
+  TsdGridOptions o;
+  o.size_exp = 3;  // 8 x 8 cells of 0.5 m in partitions of 4 x 4
+  o.tile_exp = 2;
+  o.cell_size = 0.5f;
+  o.origin = {0.0f, 0.0f};
+  TsdGrid g(o);
+  *g.mutable_cell(1, 1) = {0.5f, 1.0f};   // free
+  *g.mutable_cell(2, 1) = {-0.2f, 1.0f};  // surface side of a crossing: occupied
+  *g.mutable_cell(3, 1) = {-0.9f, 1.0f};  // behind the surface: unknown
+  *g.mutable_cell(1, 2) = {1.0f, 2.0f};   // free
+  return g;
+}
+
+TEST(OccupancyExport, ClassifiesAndCropsToTheKnownCells) {
+  const OccupancyGrid m = to_occupancy(tiny_grid());
+  ASSERT_EQ(m.width, 3);
+  ASSERT_EQ(m.height, 2);
+  EXPECT_FLOAT_EQ(m.resolution, 0.5f);
+  EXPECT_FLOAT_EQ(m.origin.x(), 0.5f);
+  EXPECT_FLOAT_EQ(m.origin.y(), 0.5f);
+  EXPECT_EQ(m.at(0, 0), Occupancy::kFree);
+  EXPECT_EQ(m.at(1, 0), Occupancy::kOccupied);
+  EXPECT_EQ(m.at(2, 0), Occupancy::kUnknown);
+  EXPECT_EQ(m.at(0, 1), Occupancy::kFree);
+  EXPECT_EQ(m.at(1, 1), Occupancy::kUnknown);
+  EXPECT_EQ(m.at(2, 1), Occupancy::kUnknown);
+}
+
+TEST(OccupancyExport, PgmHeaderAndRowsTopDown) {
+  const std::string pgm = to_pgm(to_occupancy(tiny_grid()));
+  const std::string header = "P5\n3 2\n255\n";
+  ASSERT_EQ(pgm.size(), header.size() + 6);
+  EXPECT_EQ(pgm.substr(0, header.size()), header);
+  const std::vector<unsigned char> px(pgm.begin() + static_cast<long>(header.size()), pgm.end());
+  EXPECT_EQ(px, (std::vector<unsigned char>{254, 205, 205, 254, 0, 205}));
+}
+
+TEST(OccupancyExport, MapServerYaml) {
+  EXPECT_EQ(to_map_yaml(to_occupancy(tiny_grid()), "map.pgm"),
+            "image: map.pgm\nresolution: 0.5\norigin: [0.5, 0.5, 0.0]\nnegate: 0\n"
+            "occupied_thresh: 0.65\nfree_thresh: 0.196\n");
+}
+
+TEST(OccupancyExport, EmptyGrid) {
+  const OccupancyGrid m = to_occupancy(TsdGrid{});
+  EXPECT_EQ(m.width, 0);
+  EXPECT_EQ(to_pgm(m), "P5\n0 0\n255\n");
+}
+
+TEST(OccupancyExport, TrajectoryJson) {
+  const std::vector<StampedPose> poses{{0.0, {0.0, 0.0, 0.0}}, {0.025, {1.5, -2.0, 0.25}}};
+  EXPECT_EQ(trajectory_json(poses),
+            "{\"poses\": [\n  {\"time\": 0, \"x\": 0, \"y\": 0, \"yaw\": 0},\n"
+            "  {\"time\": 0.025, \"x\": 1.5, \"y\": -2, \"yaw\": 0.25}\n]}\n");
+  EXPECT_EQ(trajectory_json({}), "{\"poses\": []}\n");
+}
+
+TEST(OccupancyExport, WriterProducesBothFiles) {
+  const auto dir = std::filesystem::temp_directory_path() / "refmap_occupancy_export_test";
+  std::filesystem::create_directories(dir);
+  ASSERT_TRUE(write_map(to_occupancy(tiny_grid()), dir / "map"));
+  EXPECT_EQ(std::filesystem::file_size(dir / "map.pgm"), 17U);
+  EXPECT_TRUE(std::filesystem::exists(dir / "map.yaml"));
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace refmap::slam

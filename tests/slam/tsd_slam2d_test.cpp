@@ -1,0 +1,78 @@
+#include "slam/tsd_slam2d.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tests/slam/synthetic_room.hpp"
+
+namespace refmap::slam {
+namespace {
+
+TEST(TsdSlam2d, TracksASmoothTrajectory) {
+  const auto walls = testing::room();
+  const BeamGeometry beams;
+  TsdSlam2d slam(TsdSlam2dOptions{}, beams);
+  Pose2 truth;
+  int pushes = 0;
+  for (int k = 0; k < 80; ++k) {
+    truth = Pose2{0.03 * k, 0.01 * k * std::sin(0.1 * k), 0.02 * k};
+    const ScanResult r = slam.process(testing::scan(walls, truth, beams));
+    EXPECT_TRUE(r.accepted) << "scan " << k;
+    pushes += r.pushed ? 1 : 0;
+    if (k > 0) {
+      EXPECT_GT(r.raycast_us + r.registration_us, 0);
+      EXPECT_GT(r.iterations, 0);
+    }
+  }
+  EXPECT_NEAR(slam.pose().x, truth.x, 0.02);
+  EXPECT_NEAR(slam.pose().y, truth.y, 0.02);
+  EXPECT_NEAR(wrap_angle(slam.pose().yaw - truth.yaw), 0.0, 0.005);
+  EXPECT_EQ(slam.rejected(), 0);
+  EXPECT_EQ(slam.scans(), 80);
+  // 3 cm and 1.1 deg per scan: below the 5 cm / 2 deg push thresholds every other scan.
+  EXPECT_LT(pushes, 60);
+  EXPECT_GT(pushes, 30);
+}
+
+TEST(TsdSlam2d, ImplausibleJumpIsRejectedAndCounted) {
+  const auto walls = testing::room();
+  const BeamGeometry beams;
+  TsdSlam2dOptions o;
+  o.max_correction_translation = 0.2f;  // the jump below is found, then judged implausible
+  TsdSlam2d slam(o, beams);
+  slam.process(testing::scan(walls, {}, beams));
+  slam.process(testing::scan(walls, {0.02, 0.0, 0.0}, beams));
+  const ScanResult jump = slam.process(testing::scan(walls, {0.6, 0.3, 0.0}, beams));
+  EXPECT_FALSE(jump.accepted);
+  EXPECT_FALSE(jump.pushed);
+  EXPECT_EQ(slam.rejected(), 1);
+  // The published pose is the prediction (constant velocity), not the rejected match.
+  EXPECT_NEAR(jump.pose.x, jump.prediction.x, 1e-9);
+  EXPECT_NEAR(jump.pose.x, 0.04, 0.01);
+}
+
+TEST(TsdSlam2d, SinRotationLimit) {
+  const auto walls = testing::room();
+  const BeamGeometry beams;
+  TsdSlam2dOptions o;
+  o.max_correction_sin_rotation = 0.1f;  // about 5.7 deg
+  TsdSlam2d slam(o, beams);
+  slam.process(testing::scan(walls, {}, beams));
+  EXPECT_TRUE(slam.process(testing::scan(walls, {0.0, 0.0, 0.05}, beams)).accepted);
+  EXPECT_FALSE(slam.process(testing::scan(walls, {0.0, 0.0, 0.45}, beams)).accepted);
+  EXPECT_EQ(slam.rejected(), 1);
+}
+
+TEST(TsdSlam2d, RangeFilterDropsPointsOutsideLimits) {
+  TsdSlam2dOptions o;
+  o.max_range = 3.0f;
+  TsdSlam2d slam(o, BeamGeometry{});
+  const std::vector<Eigen::Vector2f> pts{{5.0f, 0.0f}, {0.0f, 4.0f}};
+  const ScanResult r = slam.process(pts);
+  EXPECT_TRUE(r.pushed);
+  EXPECT_EQ(slam.map().allocated_tiles(), 0U);  // nothing within range: nothing written
+}
+
+}  // namespace
+}  // namespace refmap::slam

@@ -1,0 +1,111 @@
+// The whole 2D path on the bundled scenes (issue 4): a capture of each scene is rendered once
+// (refmap-sim's ray tracer, encoded as the sensor sends it), then replayed as fast as possible
+// through the real ReplaySource -> Pipeline2d (Pre-Filter -> TSD-SLAM), lossless.
+// Reports the replay speed as a multiple of real time, per-stage median / p99 and resident memory.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "drivers/scip/capture.hpp"
+#include "drivers/scip/replay_source.hpp"
+#include "drivers/scip/reply_encoder.hpp"
+#include "pipeline/pipeline2d.hpp"
+#include "tools/sim/raytracer.hpp"
+#include "tools/sim/scene.hpp"
+#include "tools/sim/scip_steps.hpp"
+
+namespace {
+
+using namespace refmap;
+
+struct SceneCapture {
+  std::filesystem::path file;
+  double duration_s = 0;
+};
+
+// Renders every scan of the scene's trajectory into a capture, once per process.
+SceneCapture capture_of(const std::string& scene_name) {
+  const auto scene_file = std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes" / (scene_name + ".yaml");
+  const auto file = std::filesystem::temp_directory_path() / ("refmap-bench-" + scene_name + ".refcap");
+  sim::Simulator simulator(sim::load_scene(scene_file));
+  SceneCapture capture{file, simulator.trajectory_duration()};
+  if (std::filesystem::exists(file)) return capture;
+  scip::CaptureWriter writer(file);
+  const scip::MeasurementRequest request{};  // NE0000108001000
+  const std::string echo = scip::echo_text(request);
+  std::vector<scip::StepEchoes> steps(1081);
+  sim::RenderedScan rendered;
+  std::string bytes, scratch;
+  writer.write_record(scip::RecordType::SessionStart, 0, {});
+  for (std::uint32_t k = 0; k * 0.025 <= capture.duration_s; ++k) {
+    simulator.render_scan(k * 0.025, rendered);
+    sim::to_scip_steps(rendered, steps);
+    bytes.clear();
+    scip::append_scan_reply(bytes, echo, "99", k * 25, scip::traits(request.kind), steps, scratch);
+    writer.write_record(scip::RecordType::SensorBytes, static_cast<std::int64_t>(k) * 25'000'000, bytes);
+  }
+  writer.close();
+  return capture;
+}
+
+double resident_mib() {
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  while (status >> key) {
+    if (key == "VmRSS:") {
+      double kib = 0;
+      status >> kib;
+      return kib / 1024.0;
+    }
+  }
+  return 0;
+}
+
+void BM_Replay2d(benchmark::State& state, const std::string& scene_name, bool filters) {
+  const SceneCapture capture = capture_of(scene_name);
+  pipeline::PipelineStats stats;
+  double rss = 0;
+  std::uint64_t scans = 0;
+  for (auto _ : state) {
+    pipeline::Pipeline2dOptions options;
+    options.filters = filters;
+    options.overload = pipeline::OverloadPolicy::Backpressure;
+    pipeline::Pipeline2d pipe(options);
+    scip::ReplaySource source(capture.file, scip::ReplayOptions{}, pipe);
+    const auto start = std::chrono::steady_clock::now();
+    scans = source.run().scans;
+    pipe.finish();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    state.SetIterationTime(wall);
+    state.counters["x_realtime"] = capture.duration_s / wall;
+    stats = pipe.stats();
+    rss = resident_mib();
+  }
+  state.counters["scans"] = static_cast<double>(scans);
+  state.counters["prefilter_med_us"] = stats.prefilter.latency.median_us;
+  state.counters["prefilter_p99_us"] = stats.prefilter.latency.p99_us;
+  state.counters["raycast_med_us"] = stats.raycast.median_us;
+  state.counters["registration_med_us"] = stats.registration.median_us;
+  state.counters["push_med_us"] = stats.push.median_us;
+  state.counters["slam_med_us"] = stats.slam.latency.median_us;
+  state.counters["slam_p99_us"] = stats.slam.latency.p99_us;
+  state.counters["path_med_us"] = stats.prefilter.latency.median_us + stats.slam.latency.median_us;
+  state.counters["path_p99_us"] = stats.prefilter.latency.p99_us + stats.slam.latency.p99_us;
+  state.counters["rejected"] = static_cast<double>(stats.rejected_registrations);
+  state.counters["rss_mib"] = rss;
+}
+
+BENCHMARK_CAPTURE(BM_Replay2d, office_mirror, std::string("office-mirror"), true)
+    ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Replay2d, corridor_glass, std::string("corridor-glass"), true)
+    ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Replay2d, drive_by, std::string("drive-by"), true)
+    ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Replay2d, office_mirror_filters_off, std::string("office-mirror"), false)
+    ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

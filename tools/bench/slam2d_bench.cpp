@@ -1,0 +1,117 @@
+// Per-scan cost of the 2D TSD-SLAM parts (raycast, registration, push) on 1081-beam synthetic
+// scans of a 10 m x 7 m room, the robot moving 2 cm and 0.6 deg per scan (0.8 m/s, 24 deg/s at
+// 40 Hz). Reports median and p99 per part in microseconds as counters; target: the whole
+// per-scan path under 2.5 ms median.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "slam/tsd_slam2d.hpp"
+
+namespace {
+
+using refmap::slam::BeamGeometry;
+using refmap::slam::Pose2;
+
+struct Wall {
+  Eigen::Vector2d a, b;
+};
+
+const std::vector<Wall>& room() {
+  static const std::vector<Wall> w = {
+      {{-4, -3}, {6, -3}},    {{6, -3}, {6, 4}},      {{6, 4}, {-4, 4}},      {{-4, 4}, {-4, -3}},
+      {{1, 1}, {1.6, 1}},     {{1.6, 1}, {1.6, 1.5}}, {{1.6, 1.5}, {1, 1.5}}, {{1, 1.5}, {1, 1}},
+      {{-2, -3}, {-2, -1.5}}, {{3, 4}, {4, 2.8}}};
+  return w;
+}
+
+std::vector<Eigen::Vector2f> scan(const Pose2& pose, const BeamGeometry& beams) {
+  std::vector<Eigen::Vector2f> pts;
+  for (int i = 0; i < beams.count; ++i) {
+    const double a = beams.angle(i), wa = pose.yaw + a;
+    const Eigen::Vector2d o(pose.x, pose.y), d(std::cos(wa), std::sin(wa));
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& w : room()) {
+      const Eigen::Vector2d e = w.b - w.a, ao = w.a - o;
+      const double den = d.x() * e.y() - d.y() * e.x();
+      if (std::abs(den) < 1e-12) continue;
+      const double t = (ao.x() * e.y() - ao.y() * e.x()) / den;
+      const double s = (ao.x() * d.y() - ao.y() * d.x()) / den;
+      if (t > 1e-9 && s >= 0.0 && s <= 1.0) best = std::min(best, t);
+    }
+    if (best < beams.max_range) {
+      pts.emplace_back(static_cast<float>(best * std::cos(a)),
+                       static_cast<float>(best * std::sin(a)));
+    }
+  }
+  return pts;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
+// Scans on a closed loop (ellipse) inside the room, precomputed.
+std::vector<std::vector<Eigen::Vector2f>> loop_scans(const BeamGeometry& beams, int n) {
+  std::vector<std::vector<Eigen::Vector2f>> scans;
+  for (int k = 0; k < n; ++k) {
+    const double u = 0.0035 * k;  // rad along the loop: ~2 cm a scan
+    const Pose2 p{1.0 + 2.5 * std::cos(u) - 2.5, 1.8 * std::sin(u) - 0.8, u + 0.01 * k};
+    scans.push_back(scan(p, beams));
+  }
+  return scans;
+}
+
+void BM_TsdSlam2dPerScan(benchmark::State& state) {
+  const BeamGeometry beams;
+  const auto scans = loop_scans(beams, 400);
+  std::vector<double> raycast, registration, push, total;
+  for (auto _ : state) {
+    state.PauseTiming();
+    refmap::slam::TsdSlam2d slam(refmap::slam::TsdSlam2dOptions{}, beams);
+    for (int k = 0; k < 20; ++k) slam.process(scans[static_cast<std::size_t>(k)]);  // warm-up
+    raycast.clear();
+    registration.clear();
+    push.clear();
+    total.clear();
+    state.ResumeTiming();
+    for (std::size_t k = 20; k < scans.size(); ++k) {
+      const auto r = slam.process(scans[k]);
+      raycast.push_back(static_cast<double>(r.raycast_us));
+      registration.push_back(static_cast<double>(r.registration_us));
+      if (r.pushed) push.push_back(static_cast<double>(r.push_us));
+      total.push_back(static_cast<double>(r.raycast_us + r.registration_us + r.push_us));
+      benchmark::DoNotOptimize(r);
+    }
+    state.counters["rejected"] = static_cast<double>(slam.rejected());
+  }
+  state.counters["raycast_med_us"] = percentile(raycast, 0.5);
+  state.counters["raycast_p99_us"] = percentile(raycast, 0.99);
+  state.counters["register_med_us"] = percentile(registration, 0.5);
+  state.counters["register_p99_us"] = percentile(registration, 0.99);
+  state.counters["push_med_us"] = percentile(push, 0.5);
+  state.counters["push_p99_us"] = percentile(push, 0.99);
+  state.counters["scan_med_us"] = percentile(total, 0.5);
+  state.counters["scan_p99_us"] = percentile(total, 0.99);
+}
+BENCHMARK(BM_TsdSlam2dPerScan)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_TsdGridPush(benchmark::State& state) {
+  const BeamGeometry beams;
+  const auto pts = scan({0.3, -0.2, 0.4}, beams);
+  refmap::slam::TsdGrid grid;
+  for (auto _ : state) {
+    grid.push(pts, {0.3, -0.2, 0.4}, beams.angle_increment);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_TsdGridPush)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

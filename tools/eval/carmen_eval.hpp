@@ -1,0 +1,38 @@
+// Runs the 2D TSD-SLAM over a CARMEN log's laser scans (laser only, no odometry) and compares
+// every relative motion between consecutive scans with the log's reference poses.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "slam/pose2.hpp"
+#include "slam/tsd_slam2d.hpp"
+#include "tools/eval/carmen.hpp"
+
+namespace refmap::eval {
+
+struct ErrorStats {
+  double mean = 0.0, median = 0.0, max = 0.0;
+};
+
+struct CarmenEvalReport {
+  std::int64_t scans = 0;
+  std::int64_t rejected = 0;
+  ErrorStats trans_m;                   // |t_est - t_ref| of the relative motions, m
+  ErrorStats rot_deg;                   // |yaw_est - yaw_ref| of the relative motions, deg
+  std::vector<slam::Pose2> trajectory;  // SLAM poses, world <- laser (world = first scan)
+  double mean_scan_us = 0.0;
+};
+
+// Options used for CARMEN logs: the SLAM defaults (thesis limits included) plus a coarse search
+// on every scan, a model raycast 40 deg wider than the 180 deg scan at 0.5 deg, and a damped
+// constant-velocity prediction (the logs keep one scan per ~0.5 m / 18 deg).
+slam::TsdSlam2dOptions carmen_slam_options();
+
+// Ranges >= no_return_range (m) are "no return" and dropped.
+CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOptions& options,
+                                 float no_return_range = 80.0f);
+
+ErrorStats error_stats(std::vector<double> values);
+
+}  // namespace refmap::eval

@@ -1,0 +1,159 @@
+// refmap-eval: offline evaluations of refmap's algorithms (docs/eval.md).
+//   refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json]
+//                                      a refmapd run against refmap-sim's ground truth
+//   refmap-eval carmen FILE [--json]   2D TSD-SLAM over a CARMEN log vs its reference poses
+#include <boost/program_options.hpp>
+#include <cstdio>
+#include <exception>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "tools/eval/carmen.hpp"
+#include "tools/eval/carmen_eval.hpp"
+#include "tools/eval/scene_eval.hpp"
+#include "tools/eval/truth_reader.hpp"
+
+namespace po = boost::program_options;
+
+namespace {
+
+int run_carmen(const std::vector<std::string>& args) {
+  std::string file;
+  refmap::slam::TsdSlam2dOptions slam = refmap::eval::carmen_slam_options();
+  po::options_description opts("refmap-eval carmen FILE [options]");
+  opts.add_options()("help,h", "this help")("file", po::value(&file)->required(),
+                                            "CARMEN log (.log or .log.gz)")(
+      "json", "print the result as one JSON object")(
+      "max-correction-translation", po::value(&slam.max_correction_translation),
+      "m: reject corrections of the prediction larger than this (thesis: 1.0)")(
+      "max-correction-sin-rotation", po::value(&slam.max_correction_sin_rotation),
+      "reject corrections whose |sin(yaw)| exceeds this (thesis: 0.5)")(
+      "motion-damping", po::value(&slam.motion_damping),
+      "constant-velocity prediction = pose * (damping * last motion)");
+  po::positional_options_description pos;
+  pos.add("file", 1);
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(opts).positional(pos).run(), vm);
+  if (vm.count("help") != 0U) {
+    std::cout << opts << '\n';
+    return 0;
+  }
+  po::notify(vm);
+
+  const refmap::eval::CarmenLog log = refmap::eval::read_carmen_file(file);
+  if (log.scans.empty()) {
+    std::cerr << "refmap-eval carmen: no FLASER scans in " << file << '\n';
+    return 1;
+  }
+  const auto r = refmap::eval::evaluate_carmen(log, slam);
+  if (vm.count("json") != 0U) {
+    const nlohmann::json j = {{"scans", r.scans},
+                              {"rejected", r.rejected},
+                              {"trans_err_mean_m", r.trans_m.mean},
+                              {"trans_err_median_m", r.trans_m.median},
+                              {"trans_err_max_m", r.trans_m.max},
+                              {"rot_err_mean_deg", r.rot_deg.mean},
+                              {"rot_err_median_deg", r.rot_deg.median},
+                              {"rot_err_max_deg", r.rot_deg.max},
+                              {"malformed_lines", log.malformed},
+                              {"mean_scan_us", r.mean_scan_us}};
+    std::cout << j.dump(2) << '\n';
+  } else {
+    std::printf("scans %lld, rejected %lld, malformed lines %d, %.0f us per scan\n",
+                static_cast<long long>(r.scans), static_cast<long long>(r.rejected), log.malformed,
+                r.mean_scan_us);
+    std::printf("relative translation error [m]:   mean %.4f  median %.4f  max %.4f\n",
+                r.trans_m.mean, r.trans_m.median, r.trans_m.max);
+    std::printf("relative rotation error [deg]:    mean %.4f  median %.4f  max %.4f\n",
+                r.rot_deg.mean, r.rot_deg.median, r.rot_deg.max);
+  }
+  return 0;
+}
+
+void print_scores(const std::string& title, const nlohmann::json& r) {
+  auto fraction = [](const nlohmann::json& v) {
+    return v.is_null() ? std::string("-") : std::to_string(v.get<double>());
+  };
+  std::printf("%s: ATE rmse %.4f m, max %.4f m (%zu poses); phantom fraction %.4f (%zu of %zu cells)\n",
+              title.c_str(), r["ate_rmse_m"].get<double>(), r["ate_max_m"].get<double>(),
+              r["poses_matched"].get<std::size_t>(), r["phantom_fraction"].get<double>(),
+              r["phantom_cells"].get<std::size_t>(), r["occupied_cells"].get<std::size_t>());
+  const auto& c = r["coverage"];
+  std::printf("  coverage: mirror %s, glass %s, behind_glass %s, walls %s\n", fraction(c["mirror"]).c_str(),
+              fraction(c["glass"]).c_str(), fraction(c["behind_glass"]).c_str(), fraction(c["walls"]).c_str());
+}
+
+int run_truth(const std::vector<std::string>& args) {
+  std::string truth_file, run_dir, baseline_dir;
+  po::options_description opts("refmap-eval --truth TRUTH.json --run DIR [options]");
+  opts.add_options()("help,h", "this help")("truth", po::value(&truth_file)->required(),
+                                            "refmap-sim ground truth (--truth of refmap-sim)")(
+      "run", po::value(&run_dir)->required(), "refmapd output directory")(
+      "baseline", po::value(&baseline_dir), "a second run (e.g. --filters off) to compare with")(
+      "json", "print the result as one JSON object");
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(opts).run(), vm);
+  if (vm.count("help") != 0U) {
+    std::cout << opts << '\n';
+    return 0;
+  }
+  po::notify(vm);
+  const refmap::eval::Truth truth = refmap::eval::read_truth(truth_file);
+  nlohmann::json result = refmap::eval::evaluate_run(truth, run_dir);
+  if (!baseline_dir.empty()) result["baseline"] = refmap::eval::evaluate_run(truth, baseline_dir);
+  if (vm.count("json") != 0U) {
+    std::cout << result.dump(2) << '\n';
+  } else {
+    print_scores("run", result);
+    if (result.contains("baseline")) print_scores("baseline", result["baseline"]);
+  }
+  return 0;
+}
+
+const std::map<std::string, std::function<int(const std::vector<std::string>&)>>& subcommands() {
+  static const std::map<std::string, std::function<int(const std::vector<std::string>&)>> m = {
+      {"carmen", run_carmen}};
+  return m;
+}
+
+int usage(std::ostream& out) {
+  out << "usage: refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json]\n"
+         "       refmap-eval carmen FILE [--json]\n"
+         "  --truth/--run         a refmapd run against refmap-sim's ground truth\n"
+         "  carmen FILE           2D TSD-SLAM over a CARMEN log against its reference poses\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) return usage(std::cerr);
+  const std::string name = argv[1];
+  if (name == "-h" || name == "--help") {
+    usage(std::cout);
+    return 0;
+  }
+  if (name.starts_with("--")) {  // the default mode: a run against ground truth
+    try {
+      return run_truth(std::vector<std::string>(argv + 1, argv + argc));
+    } catch (const std::exception& e) {
+      std::cerr << "refmap-eval: " << e.what() << '\n';
+      return 1;
+    }
+  }
+  const auto it = subcommands().find(name);
+  if (it == subcommands().end()) {
+    std::cerr << "refmap-eval: unknown subcommand '" << name << "'\n";
+    return usage(std::cerr);
+  }
+  try {
+    return it->second(std::vector<std::string>(argv + 2, argv + argc));
+  } catch (const std::exception& e) {
+    std::cerr << "refmap-eval " << name << ": " << e.what() << '\n';
+    return 1;
+  }
+}

@@ -1,0 +1,61 @@
+#include "tools/eval/scene_eval.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "tools/eval/alignment.hpp"
+#include "tools/eval/map_metrics.hpp"
+
+namespace refmap::eval {
+namespace {
+
+nlohmann::json optional_json(const std::optional<double>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
+
+}  // namespace
+
+nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir) {
+  const std::filesystem::path dir(run_dir);
+  std::ifstream in(dir / "trajectory.json");
+  if (!in) throw std::runtime_error((dir / "trajectory.json").string() + ": cannot open");
+  const nlohmann::json trajectory = nlohmann::json::parse(in, nullptr, false);
+  if (trajectory.is_discarded() || !trajectory.contains("poses")) {
+    throw std::runtime_error((dir / "trajectory.json").string() + ": not a refmapd trajectory");
+  }
+  std::vector<Eigen::Vector2d> estimated, reference;
+  for (const auto& p : trajectory.at("poses")) {
+    const auto stamp = static_cast<std::uint32_t>(p.at("sensor_time_ms").get<std::uint64_t>() & 0xffffffu);
+    const auto it = truth.pose_by_stamp.find(stamp);
+    if (it == truth.pose_by_stamp.end()) continue;
+    estimated.emplace_back(p.at("x").get<double>(), p.at("y").get<double>());
+    reference.push_back(it->second.position);
+  }
+  if (estimated.size() < 2) {
+    throw std::runtime_error(run_dir + ": fewer than 2 poses match the truth by sensor stamp");
+  }
+  const Rigid2 scene_from_map = align_rigid(estimated, reference);
+  const TrajectoryError ate = absolute_trajectory_error(estimated, reference, scene_from_map);
+
+  const OccupancyMap map = read_occupancy_map((dir / "map.yaml").string());
+  // Phantoms against every surface; coverage only of surfaces some beam reached.
+  const auto all = truth_segments(truth, true);
+  const auto seen = truth_segments(truth, false);
+  const MapScores phantoms = score_map(map, scene_from_map, all);
+  const MapScores coverage = score_map(map, scene_from_map, seen);
+  return {{"ate_rmse_m", ate.rmse_m},
+          {"ate_max_m", ate.max_m},
+          {"poses_matched", ate.pairs},
+          {"alignment", {{"yaw", scene_from_map.yaw}, {"x", scene_from_map.t.x()}, {"y", scene_from_map.t.y()}}},
+          {"phantom_fraction", phantoms.phantom_fraction},
+          {"occupied_cells", phantoms.occupied_cells},
+          {"phantom_cells", phantoms.phantom_cells},
+          {"coverage",
+           {{"mirror", optional_json(coverage.mirror)},
+            {"glass", optional_json(coverage.glass)},
+            {"behind_glass", optional_json(coverage.behind_glass)},
+            {"walls", optional_json(coverage.walls)}}}};
+}
+
+}  // namespace refmap::eval

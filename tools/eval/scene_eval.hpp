@@ -1,0 +1,18 @@
+// refmap-eval --truth TRUTH --run DIR: a run of refmapd against refmap-sim's ground truth.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "tools/eval/truth_reader.hpp"
+
+namespace refmap::eval {
+
+// Reads DIR/trajectory.json and DIR/map.yaml (+ map.pgm), aligns the trajectory to the truth
+// (poses paired by sensor stamp), and scores the map in the scene frame. Keys: ate_rmse_m,
+// ate_max_m, poses_matched, phantom_fraction, occupied_cells, phantom_cells, coverage {mirror,
+// glass, behind_glass, walls} (null where the scene has none). Throws std::runtime_error.
+nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir);
+
+}  // namespace refmap::eval
