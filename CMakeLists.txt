@@ -30,7 +30,7 @@ find_package(spdlog REQUIRED)
 
 add_subdirectory(drivers)
 # TODO(lead): unconditional once every folder has landed (the tree is being built in parallel).
-foreach(dir slam pipeline)
+foreach(dir slam pipeline daemon)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

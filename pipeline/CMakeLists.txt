@@ -5,7 +5,9 @@ add_library(refmap_pipeline STATIC
   line_extraction.cpp
   sector.cpp
   prefilter2d_options.cpp
-  prefilter2d.cpp)
+  prefilter2d.cpp
+  scan_conversion.cpp
+  pipeline2d.cpp)
 target_include_directories(refmap_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(refmap_pipeline PUBLIC Eigen3::Eigen Boost::headers Threads::Threads)
+target_link_libraries(refmap_pipeline PUBLIC refmap_slam refmap_scip_codec Eigen3::Eigen Boost::headers Threads::Threads)
 refmap_strict(refmap_pipeline)

@@ -63,7 +63,8 @@ int main(int argc, char** argv) {
       "command", po::value(&command)->default_value(command), "measurement request")(
       "duration", po::value(&duration_s)->default_value(0), "seconds to record (0: until signal)")(
       "output,o", po::value(&output)->required(), "capture file to write")(
-      "no-time-sync", "skip TM0/TM1/TM2 clock synchronisation");
+      "no-time-sync", "skip TM0/TM1/TM2 clock synchronisation")(
+      "stop-on-disconnect", "end the recording when the scanner closes the connection");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, desc), vm);
@@ -92,6 +93,7 @@ int main(int argc, char** argv) {
   }
   options.measurement = *request;
   options.time_sync = vm.count("no-time-sync") == 0;
+  options.stop_on_disconnect = vm.count("stop-on-disconnect") > 0;
   if (duration_s < 0) {
     std::cerr << "refmap-capture: --duration must be >= 0\n";
     return 2;

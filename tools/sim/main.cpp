@@ -12,6 +12,7 @@
 #include "tools/sim/raytracer.hpp"
 #include "tools/sim/scene.hpp"
 #include "tools/sim/server.hpp"
+#include "tools/sim/scip_steps.hpp"
 #include "tools/sim/truth.hpp"
 
 namespace {
@@ -22,31 +23,16 @@ using refmap::sim::kStepCount;
 // Adapts the ray tracer to the server: one full scan per call, and its ground truth.
 class SimulatorRenderer final : public refmap::sim::ScanRenderer {
  public:
-  SimulatorRenderer(const refmap::sim::Simulator& simulator, refmap::sim::TruthWriter* truth,
-                    std::ostream* stamps)
-      : simulator_(simulator), truth_(truth), stamps_(stamps) {}
+  SimulatorRenderer(const refmap::sim::Simulator& simulator, refmap::sim::TruthWriter* truth)
+      : simulator_(simulator), truth_(truth) {}
 
   void render(double scene_time_s, std::span<refmap::scip::StepEchoes> steps) override {
     simulator_.render_scan(scene_time_s, scan_);
-    for (std::size_t i = 0; i < steps.size() && i < scan_.beams.size(); ++i) {
-      const refmap::sim::RenderedBeam& beam = scan_.beams[i];
-      refmap::scip::StepEchoes& out = steps[i];
-      if (beam.echo_count == 0) {  // a step without echo reports its error code
-        out.count = 1;
-        out.echo[0] = {beam.error, 0};
-        continue;
-      }
-      out.count = std::min<std::uint8_t>(beam.echo_count, refmap::scip::kMaxEchoes);
-      for (std::size_t e = 0; e < out.count; ++e)
-        out.echo[e] = {beam.echoes[e].range_mm, beam.echoes[e].intensity};
-    }
+    refmap::sim::to_scip_steps(scan_, steps);
   }
 
   void stamped(std::uint32_t sensor_stamp_ms) override {
-    if (truth_) truth_->append(scan_);
-    // Sensor stamp of each truth scan, in truth order (docs/simulator.md, "Ground truth").
-    if (stamps_) *stamps_ << scans_ << ' ' << scan_.start_time_s << ' ' << sensor_stamp_ms << '\n';
-    ++scans_;
+    if (truth_) truth_->append(scan_, sensor_stamp_ms);
   }
 
   double duration_s() const override { return simulator_.trajectory_duration(); }
@@ -54,9 +40,7 @@ class SimulatorRenderer final : public refmap::sim::ScanRenderer {
  private:
   const refmap::sim::Simulator& simulator_;
   refmap::sim::TruthWriter* truth_;
-  std::ostream* stamps_;
   refmap::sim::RenderedScan scan_;
-  std::uint64_t scans_ = 0;
 };
 
 bool parse_listen(const std::string& text, refmap::sim::ServerConfig& config) {
@@ -89,7 +73,7 @@ int main(int argc, char** argv) {
       "scene seconds per host second; 0 = as fast as the client reads")(
       "once", po::bool_switch(&once), "close the link and exit when the trajectory ends")(
       "loop", po::bool_switch(&loop), "repeat the trajectory")(
-      "truth", po::value(&truth_file), "ground-truth JSON file (stamps in FILE.stamps)")(
+      "truth", po::value(&truth_file), "ground-truth JSON file (docs/scene-format.md)")(
       "seed", po::value<std::uint64_t>(), "fault seed (default: the scene's seed)")(
       "clock", po::value(&clock)->default_value(clock), "sensor clock: scene | host")(
       "clock-start", po::value(&config.sensor.clock_start_ms)->default_value(0),
@@ -149,13 +133,10 @@ int main(int argc, char** argv) {
     f.seed = seed.value_or(scene.seed);
     const refmap::sim::Simulator simulator(scene);
     std::unique_ptr<refmap::sim::TruthWriter> truth;
-    std::ofstream stamps;
     if (!truth_file.empty()) {
       truth = std::make_unique<refmap::sim::TruthWriter>(truth_file, simulator.scene());
-      stamps.open(truth_file + ".stamps", std::ios::trunc);
-      stamps << "# scan scene_time_s sensor_stamp_ms\n";
     }
-    SimulatorRenderer renderer(simulator, truth.get(), truth ? &stamps : nullptr);
+    SimulatorRenderer renderer(simulator, truth.get());
 
     boost::asio::io_context io;
     refmap::sim::Server server(io, renderer, config);

@@ -83,7 +83,7 @@ void TruthWriter::write_header(const Scene& scene) {
   *out_ << text << ",\"scans\":[\n";
 }
 
-void TruthWriter::append(const RenderedScan& scan) {
+void TruthWriter::append(const RenderedScan& scan, std::optional<std::uint32_t> sensor_stamp_ms) {
   if (finished_) throw std::logic_error("TruthWriter::append after finish");
   // Labels: one group of letters per beam (echoes in range order), groups separated by a space;
   // a beam without echoes is '-' and its SCIP error code.
@@ -118,6 +118,7 @@ void TruthWriter::append(const RenderedScan& scan) {
             {"labels", labels},
             {"objects", objects},
             {"phantoms", phantoms}};
+  if (sensor_stamp_ms) j["stamp_ms"] = *sensor_stamp_ms;
   *out_ << (scans_ > 0 ? ",\n" : "") << j.dump();
   ++scans_;
 }

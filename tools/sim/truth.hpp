@@ -5,7 +5,9 @@
 #include <cstddef>
 #include <filesystem>
 #include <fstream>
+#include <cstdint>
 #include <iosfwd>
+#include <optional>
 #include <string>
 
 #include "tools/sim/raytracer.hpp"
@@ -22,7 +24,8 @@ class TruthWriter {
   TruthWriter(const TruthWriter&) = delete;
   TruthWriter& operator=(const TruthWriter&) = delete;
 
-  void append(const RenderedScan& scan);
+  // sensor_stamp_ms: the 24-bit SCIP stamp the server sent with this scan (matches decoded scans).
+  void append(const RenderedScan& scan, std::optional<std::uint32_t> sensor_stamp_ms = std::nullopt);
   // Closes the document (idempotent); throws std::runtime_error if writing failed.
   void finish();
   std::size_t scans_written() const { return scans_; }

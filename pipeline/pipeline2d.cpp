@@ -1,0 +1,159 @@
+#include "pipeline/pipeline2d.hpp"
+
+#include <chrono>
+
+namespace refmap::pipeline {
+namespace {
+
+double elapsed_us(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - since).count();
+}
+
+// Pools hold what can be in flight: a full channel plus one scan inside each adjacent stage
+// (and one spare), so with Backpressure acquire() never fails.
+std::size_t pool_size(const Pipeline2dOptions& o) { return o.queue_capacity + 3; }
+
+}  // namespace
+
+Pipeline2d::Pipeline2d(const Pipeline2dOptions& options, ScanObserver* observer)
+    : options_(options),
+      observer_(observer),
+      raw_pool_(pool_size(options)),
+      masked_pool_(pool_size(options)),
+      to_prefilter_(options.queue_capacity),
+      to_slam_(options.queue_capacity) {
+  points_.reserve(kMaxScanPoints);
+  trajectory_.reserve(1 << 16);  // ~27 min at 40 Hz before the first (amortised) growth
+  prefilter_thread_ = std::thread([this] { run_prefilter(); });
+  slam_thread_ = std::thread([this] { run_slam(); });
+}
+
+Pipeline2d::~Pipeline2d() { finish(); }
+
+void Pipeline2d::on_device(const scip::DeviceInfo& device) {
+  if (device.params.angular_resolution > 0) geometry_.angular_resolution = device.params.angular_resolution;
+  if (device.params.front_step > 0) geometry_.front_step = device.params.front_step;
+  if (device.params.dmin_mm > 0) geometry_.dmin_mm = static_cast<std::uint32_t>(device.params.dmin_mm);
+  if (device.params.scan_rpm > 0) geometry_.scan_period_s = 60.0 / device.params.scan_rpm;
+}
+
+void Pipeline2d::on_scan(const scip::TimedScan& timed) {
+  if (finished_.load(std::memory_order_acquire)) return;
+  scans_in_.fetch_add(1, std::memory_order_relaxed);
+  const bool live = options_.overload == OverloadPolicy::DropOldest;
+  // The pools are sized so that with Backpressure a buffer is always free (see pool_size).
+  LaserScan* scan = raw_pool_.acquire();
+  if (!scan) {
+    dropped_no_buffer_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  to_laser_scan(timed.scan, geometry_, sequence_++, timed.host_time_ns, timed.sensor_time_ms, *scan);
+  const bool queued = live ? to_prefilter_.push(scan) : to_prefilter_.push_wait(scan);
+  if (!queued) raw_pool_.release(scan);
+}
+
+template <typename T>
+std::optional<T*> Pipeline2d::take(Channel<T*>& channel, BufferPool<T>& pool) {
+  if (options_.overload == OverloadPolicy::DropOldest) {
+    return channel.pop_newest(options_.live_backlog, [&](T* stale) { pool.release(stale); });
+  }
+  return channel.pop_wait();
+}
+
+void Pipeline2d::run_prefilter() {
+  Prefilter2D prefilter(options_.prefilter);
+  const bool live = options_.overload == OverloadPolicy::DropOldest;
+  while (const auto next = take(to_prefilter_, raw_pool_)) {
+    LaserScan* scan = *next;
+    MaskedScan* masked = masked_pool_.acquire();
+    if (!masked) {
+      dropped_no_buffer_.fetch_add(1, std::memory_order_relaxed);
+      raw_pool_.release(scan);
+      continue;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    if (options_.filters) {
+      prefilter.filter(*scan, *masked);
+    } else {
+      mask_unfiltered(*scan, options_.prefilter.range_min_m, options_.prefilter.range_max_m, *masked);
+    }
+    prefilter_latency_.record(elapsed_us(start));
+    raw_pool_.release(scan);
+    prefiltered_.fetch_add(1, std::memory_order_relaxed);
+    const bool queued = live ? to_slam_.push(masked) : to_slam_.push_wait(masked);
+    if (!queued) masked_pool_.release(masked);
+  }
+  to_slam_.close();
+}
+
+void Pipeline2d::run_slam() {
+  while (const auto next = take(to_slam_, masked_pool_)) {
+    MaskedScan* scan = *next;
+    const auto start = std::chrono::steady_clock::now();
+    if (!slam_) {
+      // The beam layout is known with the first scan (one allocation, not per scan).
+      slam::BeamGeometry beams;
+      beams.angle_min = scan->angle_min_rad;
+      beams.angle_increment = scan->angle_increment_rad;
+      beams.count = scan->beam_count;
+      beams.max_range = options_.slam.max_range;
+      slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams);
+    }
+    points_.clear();
+    for (const ScanPoint& p : scan->mapping_points()) points_.emplace_back(p.x_m, p.y_m);
+    const slam::ScanResult result = slam_->process(points_);
+    slam_latency_.record(elapsed_us(start));
+    raycast_latency_.record(static_cast<double>(result.raycast_us));
+    registration_latency_.record(static_cast<double>(result.registration_us));
+    if (result.pushed) push_latency_.record(static_cast<double>(result.push_us));
+    if (!result.accepted) rejected_.fetch_add(1, std::memory_order_relaxed);
+    trajectory_.push_back({scan->sequence, scan->host_time_ns, scan->sensor_time_ms, result.pose,
+                           result.accepted});
+    if (observer_) observer_->on_scan(*scan, result);
+    masked_pool_.release(scan);
+    const auto done = slammed_.fetch_add(1, std::memory_order_relaxed) + 1;
+    if (options_.snapshot_every_scans > 0 &&
+        done % static_cast<std::uint64_t>(options_.snapshot_every_scans) == 0) {
+      publish_snapshot();
+    }
+  }
+  if (slam_) publish_snapshot();
+}
+
+void Pipeline2d::publish_snapshot() {
+  auto snap = std::make_shared<MapSnapshot>();
+  snap->scans = slammed_.load(std::memory_order_relaxed);
+  snap->pose = slam_->pose();
+  snap->grid = slam::to_occupancy(slam_->map());
+  snapshot_.store(std::move(snap));
+}
+
+void Pipeline2d::finish() {
+  if (finished_.exchange(true)) return;
+  to_prefilter_.close();
+  if (prefilter_thread_.joinable()) prefilter_thread_.join();
+  if (slam_thread_.joinable()) slam_thread_.join();
+}
+
+std::optional<slam::OccupancyGrid> Pipeline2d::occupancy() const {
+  if (!slam_) return std::nullopt;
+  return slam::to_occupancy(slam_->map());
+}
+
+PipelineStats Pipeline2d::stats() const {
+  PipelineStats s;
+  s.scans_in = scans_in_.load(std::memory_order_relaxed);
+  s.dropped_no_buffer = dropped_no_buffer_.load(std::memory_order_relaxed);
+  s.refused = to_prefilter_.refused() + to_slam_.refused();
+  s.prefilter = {prefiltered_.load(std::memory_order_relaxed), to_prefilter_.depth(),
+                 to_prefilter_.dropped(), prefilter_latency_.summary()};
+  s.slam = {slammed_.load(std::memory_order_relaxed), to_slam_.depth(), to_slam_.dropped(),
+            slam_latency_.summary()};
+  s.raycast = raycast_latency_.summary();
+  s.registration = registration_latency_.summary();
+  s.push = push_latency_.summary();
+  s.rejected_registrations = rejected_.load(std::memory_order_relaxed);
+  return s;
+}
+
+}  // namespace refmap::pipeline
