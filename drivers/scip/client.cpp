@@ -281,6 +281,8 @@ struct Client::Impl final : ReplySink {
     counters.clock_offset_ns = clock.offset_ns();
     counters.drift_ppm = clock.drift_ppm();
     sink.on_scan(TimedScan{scan, host_ns, sensor_ms, scan.timestamp_ms});
+    // A sink applying backpressure (lossless runs) may hold us; that is not a stalled sensor.
+    last_scan = Clock::now();
     if (request_traits.continuous && options.measurement.num_scans > 0 && scan.echo.num_scans == 0) {
       finished = true;  // the sensor stops by itself after the last requested scan
     }
