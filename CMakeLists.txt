@@ -28,16 +28,16 @@ find_package(yaml-cpp REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(spdlog REQUIRED)
 
+if(REFMAP_BUILD_TESTS)
+  enable_testing()  # before the folders: tools/fuzz adds its bounded fuzz run as a test
+endif()
+
 add_subdirectory(drivers)
-# TODO(lead): unconditional once every folder has landed (the tree is being built in parallel).
-foreach(dir slam pipeline daemon)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+add_subdirectory(slam)      # maps and registration; knows nothing of drivers or pipeline
+add_subdirectory(pipeline)  # stages, filters, rings; uses drivers' scan types and slam
+add_subdirectory(daemon)    # wiring, outputs, refmapd
 add_subdirectory(tools)
 
 if(REFMAP_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()

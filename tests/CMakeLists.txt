@@ -21,7 +21,7 @@ endfunction()
 
 refmap_test_suite(refmap_scip_tests DIR drivers/scip LIBS refmap_drivers nlohmann_json::nlohmann_json)
 add_dependencies(refmap_scip_tests refmap-scip-dump refmap-capture)
-refmap_test_suite(refmap_pipeline_tests DIR pipeline LIBS refmap_pipeline)
+refmap_test_suite(refmap_pipeline_tests DIR pipeline LIBS refmap_pipeline refmap_sim)
 refmap_test_suite(refmap_slam_tests DIR slam LIBS refmap_slam)
 refmap_test_suite(refmap_eval_tests DIR tools/eval LIBS refmap_eval_lib)
 add_subdirectory(tools/sim)
