@@ -1,26 +1,33 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the main job on the bundled default (no hardware).
 #
-# Now (issues 2-3): starts refmap-sim on the corridor-glass scene, records the scanner stream with
-# refmap-capture through the real SCIP client for a few seconds, and decodes the capture with
-# refmap-scip-dump. Later issues replace this with `refmapd --mode sim`.
+# Now (issues 2-4): refmap-sim serves the corridor-glass scene (a UTM-30LX-EW on 127.0.0.1), refmapd
+# maps it live through the real SCIP client and 2D pipeline (Pre-Filter, TSD-SLAM), and refmap-eval
+# scores the map against the simulator's ground truth. Issue 5 turns this into `refmapd --mode sim`.
+#
+#   ./run.sh [SCENE] [SPEED]     e.g. ./run.sh office-mirror 2   (default: corridor-glass, 4x)
 set -euo pipefail
 cd "$(dirname "$0")"
-duration=${1:-5}
+scene=${1:-corridor-glass}
+speed=${2:-4}
 ./scripts/install-deps.sh
 ./scripts/build.sh
 bin=build/bin
 port=${REFMAP_SIM_PORT:-10940}
-out=${REFMAP_RUN_DIR:-build/run}
+out=${REFMAP_RUN_DIR:-build/run/$scene}
 mkdir -p "$out"
 
-"$bin/refmap-sim" --scene config/scenes/corridor-glass.yaml --listen "127.0.0.1:$port" \
-  --truth "$out/truth.json" &
+echo "run.sh: refmap-sim serves config/scenes/$scene.yaml on 127.0.0.1:$port at ${speed}x real time"
+"$bin/refmap-sim" --scene "config/scenes/$scene.yaml" --listen "127.0.0.1:$port" --speed "$speed" \
+  --once --truth "$out/truth.json" -q &
 sim=$!
 trap 'kill $sim 2>/dev/null || true' EXIT
 sleep 0.5
-echo "run.sh: recording $duration s of NE scans from refmap-sim on 127.0.0.1:$port"
-"$bin/refmap-capture" --scanner "127.0.0.1:$port" --duration "$duration" --output "$out/session.refcap"
-echo "run.sh: decoded replies:"
-"$bin/refmap-scip-dump" "$out/session.refcap" | tail -n 5
-echo "run.sh: capture in $out/session.refcap, ground truth in $out/truth.json"
+echo "run.sh: refmapd maps it live until the trajectory ends (Ctrl-C stops early and still writes the map)"
+"$bin/refmapd" --scanner "127.0.0.1:$port" --stop-on-disconnect --output-dir "$out"
+wait "$sim" 2>/dev/null || true
+echo
+echo "run.sh: the map against the ground truth:"
+"$bin/refmap-eval" --truth "$out/truth.json" --run "$out"
+echo
+echo "run.sh: outputs in $out: map.pgm + map.yaml (ROS map_server), trajectory.json, run.json"
