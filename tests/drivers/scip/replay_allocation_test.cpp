@@ -2,6 +2,8 @@
 // test binary (test-only global state: the replacement is binary-wide, so it is the only one in
 // refmap_scip_tests).
 #include <gtest/gtest.h>
+
+#include "tools/bench/allocation_counter.hpp"
 #include <unistd.h>
 
 #include <atomic>
@@ -14,17 +16,7 @@
 #include "drivers/scip/replay_source.hpp"
 #include "drivers/scip/reply_encoder.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using refmap::bench::g_allocations;
 
 namespace refmap::scip {
 namespace {
@@ -34,7 +26,7 @@ class CountingSink : public ScanSink {
  public:
   CountingSink() { counts.reserve(1000); }
   void on_scan(const TimedScan&) override { counts.push_back(g_allocations.load()); }
-  std::vector<long> counts;
+  std::vector<std::size_t> counts;
 };
 
 TEST(ReplayAllocation, NoAllocationPerScanAfterWarmUp) {
@@ -68,8 +60,8 @@ TEST(ReplayAllocation, NoAllocationPerScanAfterWarmUp) {
     const auto report = ReplaySource(path, options, sink).run();
     ASSERT_EQ(report.scans, 200u);
     ASSERT_EQ(sink.counts.size(), 200u);
-    EXPECT_GT(sink.counts[0], 0);  // the counter works: opening and warm-up allocate
-    EXPECT_EQ(sink.counts.back() - sink.counts[5], 0) << "allocations after warm-up";
+    EXPECT_GT(sink.counts[0], 0u);  // the counter works: opening and warm-up allocate
+    EXPECT_EQ(sink.counts.back() - sink.counts[5], 0u) << "allocations after warm-up";
   }
   std::filesystem::remove(path);
 }

@@ -2,6 +2,8 @@
 // this test binary (test-only global state).
 #include <gtest/gtest.h>
 
+#include "tools/bench/allocation_counter.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
@@ -9,17 +11,7 @@
 
 #include "tools/sim/raytracer.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using refmap::bench::g_allocations;
 
 namespace refmap::sim {
 namespace {
@@ -29,10 +21,10 @@ TEST(Allocation, RenderScanDoesNotAllocateAfterWarmUp) {
       load_scene(std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes/office-mirror.yaml"));
   RenderedScan scan;
   sim.render_scan(0.0, scan);  // warm-up: sizes the buffer
-  const long before = g_allocations.load();
+  const std::size_t before = g_allocations.load();
   for (int k = 1; k < 50; ++k) sim.render_scan(k * 0.025, scan);
   sim.render_scan(2.0, ScanOptions{100, 900}, scan);
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(g_allocations.load() - before, 0u);
 }
 
 }  // namespace
