@@ -12,36 +12,13 @@
 #include "tools/sim/raytracer.hpp"
 #include "tools/sim/scene.hpp"
 #include "tools/sim/server.hpp"
-#include "tools/sim/scip_steps.hpp"
+#include "tools/sim/simulator_renderer.hpp"
 #include "tools/sim/truth.hpp"
 
 namespace {
 
 namespace po = boost::program_options;
 using refmap::sim::kStepCount;
-
-// Adapts the ray tracer to the server: one full scan per call, and its ground truth.
-class SimulatorRenderer final : public refmap::sim::ScanRenderer {
- public:
-  SimulatorRenderer(const refmap::sim::Simulator& simulator, refmap::sim::TruthWriter* truth)
-      : simulator_(simulator), truth_(truth) {}
-
-  void render(double scene_time_s, std::span<refmap::scip::StepEchoes> steps) override {
-    simulator_.render_scan(scene_time_s, scan_);
-    refmap::sim::to_scip_steps(scan_, steps);
-  }
-
-  void stamped(std::uint32_t sensor_stamp_ms) override {
-    if (truth_) truth_->append(scan_, sensor_stamp_ms);
-  }
-
-  double duration_s() const override { return simulator_.trajectory_duration(); }
-
- private:
-  const refmap::sim::Simulator& simulator_;
-  refmap::sim::TruthWriter* truth_;
-  refmap::sim::RenderedScan scan_;
-};
 
 bool parse_listen(const std::string& text, refmap::sim::ServerConfig& config) {
   const std::size_t colon = text.rfind(':');
@@ -136,7 +113,7 @@ int main(int argc, char** argv) {
     if (!truth_file.empty()) {
       truth = std::make_unique<refmap::sim::TruthWriter>(truth_file, simulator.scene());
     }
-    SimulatorRenderer renderer(simulator, truth.get());
+    refmap::sim::SimulatorRenderer renderer(simulator, truth.get());
 
     boost::asio::io_context io;
     refmap::sim::Server server(io, renderer, config);
