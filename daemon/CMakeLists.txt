@@ -1,7 +1,9 @@
-# refmap_daemon: wiring of sources, pipeline and outputs; refmapd is a thin front end over it.
-add_library(refmap_daemon STATIC run_outputs.cpp stop_signal.cpp)
+# refmap_daemon: configuration, wiring of sources, pipeline and outputs; refmapd is a thin front
+# end over it.
+add_library(refmap_daemon STATIC config.cpp config_registry.cpp run_outputs.cpp stop_signal.cpp)
 target_include_directories(refmap_daemon PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(refmap_daemon PUBLIC refmap_pipeline refmap_drivers nlohmann_json::nlohmann_json)
+target_link_libraries(refmap_daemon PUBLIC refmap_pipeline refmap_drivers nlohmann_json::nlohmann_json
+                      PRIVATE yaml-cpp)
 refmap_strict(refmap_daemon)
 
 refmap_executable(refmapd SOURCES refmapd_main.cpp

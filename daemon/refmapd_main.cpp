@@ -7,10 +7,12 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <boost/program_options.hpp>
 #include <spdlog/spdlog.h>
 
+#include "daemon/config.hpp"
 #include "daemon/run_outputs.hpp"
 #include "daemon/stop_signal.hpp"
 #include "drivers/scip/client.hpp"
@@ -44,17 +46,55 @@ int fail(const std::string& message) {
   return 2;
 }
 
+// The configuration file and --set, then the dedicated flags on top (they override the file).
+daemon::Config configure(const po::variables_map& vm, const std::string& scanner,
+                         const std::string& filters, const std::string& overload,
+                         const std::string& command) {
+  std::optional<std::filesystem::path> file;
+  if (vm.count("config")) file = vm["config"].as<std::string>();
+  const auto sets = vm.count("set") ? vm["set"].as<std::vector<std::string>>()
+                                    : std::vector<std::string>{};
+  daemon::Config config = daemon::startup_config(file, sets);
+  if (!scanner.empty()) {
+    const auto endpoint = parse_endpoint(scanner);
+    if (!endpoint) throw daemon::ConfigError("--scanner must be HOST:PORT, not '" + scanner + "'");
+    daemon::apply_override(config, "scanner.host", endpoint->host, "--scanner");
+    daemon::apply_override(config, "scanner.port", std::to_string(endpoint->port), "--scanner");
+  }
+  if (!filters.empty()) {
+    if (filters != "on" && filters != "off") {
+      throw daemon::ConfigError("--filters must be on or off, not '" + filters + "'");
+    }
+    daemon::apply_override(config, "pipeline.filters", filters == "on" ? "true" : "false",
+                           "--filters");
+  }
+  if (!overload.empty()) {
+    daemon::apply_override(config, "pipeline.overload", overload, "--overload");
+  }
+  if (!command.empty()) daemon::apply_override(config, "scanner.command", command, "--command");
+  return config;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   daemon::StopSignal stop_signal;  // blocks SIGINT/SIGTERM in every thread started after it
 
-  std::string scanner, replay, output_dir = ".", filters = "on", overload, command;
+  std::string scanner, replay, output_dir = ".", filters, overload, command;
   double duration = 0.0, speed = 1.0;
-  bool stop_on_disconnect = false, paced = false;
+  bool stop_on_disconnect = false, paced = false, live_from_config = false, print_config = false;
   po::options_description desc("refmapd (batch runner)");
   desc.add_options()("help,h", "this help")(
+      "config", po::value<std::string>(),
+      "configuration file (default: /etc/refmap/refmap.yaml if it exists, else built-in "
+      "defaults; docs/configuration.md)")(
+      "set", po::value<std::vector<std::string>>()->composing(),
+      "KEY=VALUE: override one configuration key, e.g. prefilter2d.ransac_threshold_m=0.05 "
+      "(repeatable)")(
+      "print-config", po::bool_switch(&print_config), "print the effective configuration and exit")(
       "scanner", po::value(&scanner), "live scanner HOST:PORT (e.g. refmap-sim)")(
+      "live", po::bool_switch(&live_from_config),
+      "live scanner at scanner.host:scanner.port of the configuration")(
       "replay", po::value(&replay), "capture file (or plain SCIP byte file) to replay")(
       "output-dir", po::value(&output_dir), "where map.pgm, map.yaml, trajectory.json, run.json go")(
       "duration", po::value(&duration), "stop after this many seconds (0: until the source ends)")(
@@ -78,23 +118,29 @@ int main(int argc, char** argv) {
     std::cout << desc << "\n";
     return 0;
   }
-  if (scanner.empty() == replay.empty()) return fail("give exactly one of --scanner or --replay");
-  if (filters != "on" && filters != "off") return fail("--filters must be on or off, not '" + filters + "'");
-  if (!overload.empty() && overload != "drop" && overload != "wait") {
-    return fail("--overload must be drop or wait, not '" + overload + "'");
+  daemon::Config config;
+  try {
+    config = configure(vm, scanner, filters, overload, command);
+  } catch (const daemon::ConfigError& e) {
+    return fail(e.what());
   }
+  if (print_config) {
+    std::cout << daemon::dump_config(config);
+    return 0;
+  }
+  spdlog::set_level(spdlog::level::from_str(config.log_level));
+  const bool live = !scanner.empty() || live_from_config;
+  if (live == !replay.empty()) return fail("give exactly one of --scanner (or --live) or --replay");
   if (duration < 0) return fail("--duration must be >= 0");
 
-  pipeline::Pipeline2dOptions options;
-  options.filters = filters == "on";
-  const bool live = !scanner.empty();
-  options.overload = (overload.empty() ? (live ? "drop" : "wait") : overload) == "drop"
-                         ? pipeline::OverloadPolicy::DropOldest
-                         : pipeline::OverloadPolicy::Backpressure;
-  if (const auto problem = options.prefilter.validate()) return fail(*problem);
+  pipeline::Pipeline2dOptions options = config.pipeline;
+  options.overload = config.overload.value_or(live ? pipeline::OverloadPolicy::DropOldest
+                                                   : pipeline::OverloadPolicy::Backpressure);
+  filters = options.filters ? "on" : "off";
+  const std::string endpoint = config.scanner.host + ":" + std::to_string(config.scanner.port);
 
   nlohmann::json info = {{"source", live ? "scanner" : "replay"},
-                         {"input", live ? scanner : replay},
+                         {"input", live ? endpoint : replay},
                          {"filters", filters},
                          {"overload", options.overload == pipeline::OverloadPolicy::DropOldest ? "drop" : "wait"}};
   pipeline::Pipeline2d pipe(options);
@@ -102,24 +148,15 @@ int main(int argc, char** argv) {
   std::function<void()> stop_source;
   std::thread source_thread;
   if (live) {
-    const auto endpoint = parse_endpoint(scanner);
-    if (!endpoint) return fail("--scanner must be HOST:PORT, not '" + scanner + "'");
-    scip::ClientOptions client_options;
-    client_options.host = endpoint->host;
-    client_options.port = endpoint->port;
+    scip::ClientOptions client_options = config.scanner;
     client_options.stop_on_disconnect = stop_on_disconnect;
-    if (!command.empty()) {
-      const auto request = scip::parse_measurement_request(command);
-      if (!request) return fail("--command is not a SCIP measurement request: '" + command + "'");
-      client_options.measurement = *request;
-    }
     auto client = std::make_shared<scip::Client>(client_options, pipe);
     stop_source = [client] { client->stop(); };
     source_thread = std::thread([client, &stop_signal] {
       client->run();
       stop_signal.raise();
     });
-    spdlog::info("refmapd: streaming from {} (filters {})", scanner, filters);
+    spdlog::info("refmapd: streaming from {} (filters {})", endpoint, filters);
   } else {
     if (!std::filesystem::exists(replay)) return fail("no such capture: " + replay);
     scip::ReplayOptions replay_options;

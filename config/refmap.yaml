@@ -1,0 +1,71 @@
+# refmapd configuration: every tunable of the 2D path (docs/configuration.md has units and ranges).
+# Defaults are the thesis' parameters (appendix A) where it gives one; "refmap" marks refmap's own.
+# Unknown keys, wrong types and values out of range stop refmapd with a one-line message.
+# A file may leave keys out (they keep these values); `refmapd --print-config` shows the result.
+# Install as /etc/refmap/refmap.yaml, or pass --config FILE; --set KEY=VALUE overrides one key.
+
+scanner:
+  host: 192.168.0.10           # UTM-30LX-EW factory address (not in appendix A)
+  port: 10940                  # UTM-30LX-EW factory port (not in appendix A)
+  command: NE0000108001000     # appendix A.1: 1081 scan points, echoes 1-2 with intensity (A.2: publish_multiecho, publish_intensity true)
+  connect_timeout_ms: 2000     # refmap
+  reply_timeout_ms: 1000       # refmap: handshake replies
+  stall_timeout_ms: 1000       # refmap: no scan for this long (40 scans at 25 ms) = fault, reconnect
+  time_sync: true              # refmap: SCIP TM clock sync (appendix A.2: calibrate_time false is the ROS driver's latency calibration)
+  time_sync_queries: 10        # refmap: TM1 queries per sync
+
+prefilter2d:                   # 2D Pre-Filter, thesis Algorithm 9 (appendix A.5.1)
+  range_min_m: 0.3             # appendix A: minMeasureDistance 300 mm
+  range_max_m: 60.0            # appendix A: maxMeasureDistance 60000 mm
+  sparse_window_beams: 1       # refmap: removeSparsePoints() window (0: off)
+  sparse_min_neighbours: 1     # refmap
+  jump_min_m: 0.05             # refmap
+  jump_max_incidence_rad: 1.3089969  # refmap: 75 degrees
+  echo_difference_m: 0.05      # appendix A: substract_threshold_dist
+  min_surface_points: 30       # appendix A: ransac_points2fit
+  ransac_iterations: 100       # appendix A: ransac_iterations
+  ransac_threshold_m: 0.04     # appendix A: ransac_threshold
+  min_object_points: 10        # refmap
+  object_max_gap_m: 0.3        # refmap
+  max_objects: 8               # appendix A: multiline true (1 would be multiline false)
+  seed: 0x5EEDF1173E2D         # refmap: RANSAC seed, mixed with the scan sequence number
+  plane_epsilon_m: 0.05        # appendix A: particlefilter_threshold_dist_mirror
+  sector_margin_rad: 0.043633231  # appendix A: particlefilter_threshold_angle 10 steps = 2.5 degrees
+
+slam2d:                        # TSD-SLAM, thesis section 4.4 (appendix A.7.3)
+  size_exp: 11                 # appendix A: map_size 11 (2^11 cells a side)
+  cell_size_m: 0.025           # appendix A: cellsize 0.015 m; refmap 0.025 so 2^11 cells span 51.2 m
+  truncation_cells: 10         # appendix A: truncation_radius 10
+  noise_m: 0.05                # appendix A: zrand 0.05 m
+  max_weight: 20               # refmap: weight cap (bounded memory, dynamic map)
+  min_range_m: 0.0             # appendix A: min_range 0.0 m
+  max_range_m: 30.0            # appendix A: max_range 30.0 m
+  model_angle_margin_rad: 0.35  # refmap: model raycast beyond the field of view (20 degrees)
+  model_oversampling: 1        # refmap: model rays per beam
+  max_correction_translation_m: 1.0  # appendix A: reg_trs_max 1.0 m
+  max_correction_sin_rotation: 0.5   # appendix A: reg_sin_rot_max 0.5
+  motion_damping: 1.0          # refmap: constant-velocity prediction factor
+  push_min_translation_m: 0.05  # refmap: epsilon_move of Algorithm 3
+  push_min_rotation_rad: 0.035  # refmap: 2 degrees
+  icp_max_iterations: 80       # appendix A: icp_iterations 80
+  icp_max_correspondence_m: 0.3  # refmap
+  icp_kernel_start_m: 0.15     # refmap: Geman-McClure scale at the first iteration
+  icp_kernel_min_m: 0.03       # refmap: smallest scale
+  icp_kernel_decay: 0.8        # refmap: scale factor per iteration
+  icp_inlier_distance_m: 0.05  # refmap
+  icp_converged_translation_m: 0.0001  # refmap: stop when an update is below this ...
+  icp_converged_rotation_rad: 0.0001   # refmap: ... and this
+  coarse_search: on_poor_fit   # refmap: never | on_poor_fit | always
+  good_fit: 0.6                # refmap: inlier fraction that skips the coarse search
+  min_inlier_fraction: 0.25    # refmap: below this a registration is rejected
+  min_correspondences: 20      # refmap
+
+pipeline:
+  filters: true                # refmap: false maps echo 1 unfiltered (the baseline, --filters off)
+  overload: auto               # refmap: auto | drop | wait (auto: drop live, wait on replay)
+  queue_capacity: 8            # refmap: scans per channel
+  live_backlog: 2              # refmap: scans allowed to wait before dropping (drop)
+  snapshot_every_scans: 40     # refmap: map snapshot period (0: at the end only)
+
+logging:
+  level: info                  # refmap: trace | debug | info | warn | error | critical | off

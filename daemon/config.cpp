@@ -1,0 +1,191 @@
+#include "daemon/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "daemon/config_registry.hpp"
+
+namespace refmap::daemon {
+
+namespace {
+
+using detail::ConfigKey;
+
+// A value as it goes into a one-line message: control characters escaped, long text cut.
+std::string quote_value(std::string_view text) {
+  std::string out;
+  for (const char ch : text.substr(0, 60)) {
+    if (ch == '\n') {
+      out += "\\n";
+    } else if (static_cast<unsigned char>(ch) < 0x20) {
+      out += '?';
+    } else {
+      out += ch;
+    }
+  }
+  if (text.size() > 60) out += "...";
+  return out;
+}
+
+[[noreturn]] void fail(std::string_view source, const std::string& what) {
+  throw ConfigError(std::string(source) + ": " + what);
+}
+
+[[noreturn]] void unknown_key(std::string_view source, const std::string& dotted) {
+  std::string what = "unknown key '" + quote_value(dotted) + "'";
+  if (const ConfigKey* near = detail::nearest_key(dotted)) {
+    what += " (did you mean '" + std::string(near->key) + "'?)";
+  }
+  fail(source, what);
+}
+
+// True when some key lies under `prefix` (a group such as "slam2d").
+bool is_group(std::string_view prefix) {
+  for (const ConfigKey& k : detail::config_registry()) {
+    if (k.key.size() > prefix.size() && k.key.starts_with(prefix) && k.key[prefix.size()] == '.') {
+      return true;
+    }
+  }
+  return false;
+}
+
+std::string_view kind_of(const YAML::Node& node) {
+  if (node.IsMap()) return "a map";
+  if (node.IsSequence()) return "a list";
+  return "empty";
+}
+
+void set_key(Config& config, const ConfigKey& key, std::string_view value,
+             std::string_view source) {
+  if (auto problem = key.set(config, value)) {
+    fail(source, std::string(key.key) + " = " + quote_value(value) + ": " + *problem);
+  }
+}
+
+void set_from_node(Config& config, const ConfigKey& key, const YAML::Node& node,
+                   std::string_view source) {
+  if (!node.IsScalar()) {
+    fail(source, std::string(key.key) + ": must be " + std::string(key.type) + ", not " +
+                     std::string(kind_of(node)));
+  }
+  const std::string& text = node.Scalar();
+  // A quoted scalar is a string in YAML: "0.04" is not a number.
+  if (!key.text && node.Tag() == "!") {
+    fail(source, std::string(key.key) + " = \"" + quote_value(text) + "\": must be " +
+                     std::string(key.type) + ", not a quoted string");
+  }
+  set_key(config, key, text, source);
+}
+
+void walk(Config& config, const YAML::Node& map, const std::string& prefix, std::string_view source,
+          std::set<std::string>& seen) {
+  for (const auto& entry : map) {
+    if (!entry.first.IsScalar()) fail(source, "a key under '" + prefix + "' is not a name");
+    const std::string dotted =
+        prefix.empty() ? entry.first.Scalar() : prefix + "." + entry.first.Scalar();
+    if (!seen.insert(dotted).second) fail(source, "duplicate key '" + quote_value(dotted) + "'");
+    if (const ConfigKey* key = detail::find_key(dotted)) {
+      set_from_node(config, *key, entry.second, source);
+    } else if (is_group(dotted)) {
+      if (entry.second.IsNull()) continue;  // an empty group keeps its defaults
+      if (!entry.second.IsMap()) {
+        fail(source, dotted + ": must be a map of keys, not " +
+                         (entry.second.IsScalar() ? "'" + quote_value(entry.second.Scalar()) + "'"
+                                                  : std::string(kind_of(entry.second))));
+      }
+      walk(config, entry.second, dotted, source, seen);
+    } else {
+      unknown_key(source, dotted);
+    }
+  }
+}
+
+void validate(const Config& config, std::string_view source) {
+  if (auto problem = detail::validate_config(config)) fail(source, *problem);
+}
+
+}  // namespace
+
+Config parse_config(std::string_view yaml, std::string_view source_name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(yaml));
+  } catch (const YAML::Exception& e) {
+    fail(source_name, "line " + std::to_string(e.mark.line + 1) + ", column " +
+                          std::to_string(e.mark.column + 1) + ": " + quote_value(e.msg));
+  }
+  Config config;
+  if (root.IsNull()) return config;  // an empty file: every default
+  if (!root.IsMap()) fail(source_name, "must be a map of groups (scanner, prefilter2d, ...)");
+  std::set<std::string> seen;
+  try {
+    walk(config, root, "", source_name, seen);
+  } catch (const YAML::Exception& e) {
+    fail(source_name, quote_value(e.msg));
+  }
+  validate(config, source_name);
+  return config;
+}
+
+Config load_config(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path.string() + ": cannot open the configuration file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_config(text.str(), path.string());
+}
+
+void apply_override(Config& config, std::string_view dotted_key, std::string_view value,
+                    std::string_view source_name) {
+  const ConfigKey* key = detail::find_key(dotted_key);
+  if (!key) unknown_key(source_name, std::string(dotted_key));
+  Config changed = config;  // unchanged on error
+  set_key(changed, *key, value, source_name);
+  validate(changed, source_name);
+  config = std::move(changed);
+}
+
+void apply_assignment(Config& config, std::string_view assignment) {
+  const auto equals = assignment.find('=');
+  if (equals == std::string_view::npos || equals == 0) {
+    throw ConfigError("--set: '" + quote_value(assignment) + "' is not KEY=VALUE");
+  }
+  apply_override(config, assignment.substr(0, equals), assignment.substr(equals + 1));
+}
+
+Config startup_config(const std::optional<std::filesystem::path>& file,
+                      const std::vector<std::string>& assignments) {
+  Config config;
+  if (file) {
+    config = load_config(*file);
+  } else if (std::error_code ec; std::filesystem::exists(kSystemConfigPath, ec)) {
+    config = load_config(kSystemConfigPath);
+  }
+  for (const std::string& assignment : assignments) apply_assignment(config, assignment);
+  return config;
+}
+
+std::string dump_config(const Config& config) {
+  std::string out, group;
+  for (const ConfigKey& key : detail::config_registry()) {
+    const auto dot = key.key.find('.');
+    const std::string_view this_group = key.key.substr(0, dot);
+    if (this_group != group) {
+      group = this_group;
+      out += group + ":\n";
+    }
+    out += "  " + std::string(key.key.substr(dot + 1)) + ": " + key.get(config) + "\n";
+  }
+  return out;
+}
+
+std::vector<std::string> config_keys() {
+  std::vector<std::string> keys;
+  for (const ConfigKey& key : detail::config_registry()) keys.emplace_back(key.key);
+  return keys;
+}
+
+}  // namespace refmap::daemon
