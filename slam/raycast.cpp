@@ -55,7 +55,9 @@ void raycast(const TsdGrid& grid, const Pose2& world_from_sensor, const BeamGeom
   const float cell = grid.cell_size();
   const float free_step = options.free_step_factor * grid.truncation();
   const float t_start = std::max(options.min_range, 0.5f * cell);
-  for (int i = 0; i < beams.count; ++i) {
+  const float min_spacing2 = options.min_point_spacing * options.min_point_spacing;
+  for (int i = 0, next = 1; i < beams.count; i += next) {
+    next = 1;
     const double a = world_from_sensor.yaw + static_cast<double>(beams.angle(i));
     const Eigen::Vector2f dir(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)));
     float prev = std::numeric_limits<float>::quiet_NaN();
@@ -81,10 +83,17 @@ void raycast(const TsdGrid& grid, const Pose2& world_from_sensor, const BeamGeom
       if (tsd <= 0.0f && prev > 0.0f) {  // Algorithm 4, line 8
         const float t_hit = refine_crossing(grid, o, dir, prev_t, prev, t, tsd);
         const Eigen::Vector2f p = o + t_hit * dir;
-        if (const auto n = grid.normal(p); n && n->dot(dir) < 0.0f) {
+        const bool too_close =
+            !model.points.empty() && (p - model.points.back()).squaredNorm() < min_spacing2;
+        if (const auto n = too_close ? std::nullopt : grid.normal(p); n && n->dot(dir) < 0.0f) {
           model.points.push_back(p);
           model.normals.push_back(*n);
           model.beams.push_back(i);
+          // The rays up to min_point_spacing beside this hit would only be dropped as too close.
+          const float lateral = t_hit * beams.angle_increment;
+          if (lateral > 0.0f && options.min_point_spacing > lateral) {
+            next = static_cast<int>(std::ceil(options.min_point_spacing / lateral));
+          }
         }
         break;
       }

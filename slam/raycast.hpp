@@ -27,6 +27,9 @@ struct Model {
 struct RaycastOptions {
   float min_range = 0.0f;         // m (appendix A: min_range 0)
   float free_step_factor = 0.5f;  // step tsd * rho * factor in free space (at least one cell)
+  // A surface point closer than this to the previously kept one (beam order) is dropped: near
+  // the sensor neighbouring rays hit the same cells, and a denser model only slows registration.
+  float min_point_spacing = 0.025f;  // m (one cell)
 };
 
 // Fills `model` (cleared first) with the surfaces seen from world_from_sensor.

@@ -39,15 +39,6 @@ TsdGrid::TsdGrid(const TsdGridOptions& options)
   if (band > 0.0f) sigma_ = std::log(100.0f) / (band * band);
 }
 
-const TsdCell* TsdGrid::cell(int ix, int iy) const {
-  if (!inside(ix, iy)) return nullptr;
-  const auto& tile = tiles_[static_cast<std::size_t>((iy >> options_.tile_exp) * tiles_per_side_ +
-                                                     (ix >> options_.tile_exp))];
-  if (!tile) return nullptr;
-  return &tile[static_cast<std::size_t>(((iy & tile_mask_) << options_.tile_exp) +
-                                        (ix & tile_mask_))];
-}
-
 TsdCell* TsdGrid::mutable_cell(int ix, int iy) {
   if (!inside(ix, iy)) return nullptr;
   auto& tile = tiles_[static_cast<std::size_t>((iy >> options_.tile_exp) * tiles_per_side_ +

@@ -66,7 +66,15 @@ class TsdGrid {
             float beam_increment = 0.0f);
 
   // Cell access; nullptr outside the map or in a partition never touched.
-  const TsdCell* cell(int ix, int iy) const;
+  const TsdCell* cell(int ix, int iy) const {
+    if (!inside(ix, iy)) return nullptr;
+    const TsdCell* tile =
+        tiles_[static_cast<std::size_t>((iy >> options_.tile_exp) * tiles_per_side_ +
+                                        (ix >> options_.tile_exp))]
+            .get();
+    if (tile == nullptr) return nullptr;
+    return &tile[((iy & tile_mask_) << options_.tile_exp) + (ix & tile_mask_)];
+  }
   TsdCell* mutable_cell(int ix, int iy);  // allocates the partition; nullptr outside the map
   bool inside(int ix, int iy) const { return ix >= 0 && iy >= 0 && ix < side_ && iy < side_; }
 

@@ -39,6 +39,7 @@ TsdSlam2d::TsdSlam2d(const TsdSlam2dOptions& options, const BeamGeometry& beams,
   model_.normals.reserve(m);
   model_.beams.reserve(m);
   scan_.reserve(static_cast<std::size_t>(beams.count));
+  registration_scan_.reserve(static_cast<std::size_t>(beams.count));
 }
 
 ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
@@ -54,11 +55,16 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
     return r;
   }
   auto t0 = Clock::now();
-  raycast(map_, r.prediction, model_beams_, options_.raycast, model_);  // Algorithm 4
-  r.raycast_us = micros_since(t0);
+  r.model_reused = model_valid_for(r.prediction);
+  if (!r.model_reused) {
+    raycast(map_, r.prediction, model_beams_, options_.raycast, model_);  // Algorithm 4
+    model_pose_ = r.prediction;
+    model_stale_ = false;
+    r.raycast_us = micros_since(t0);
+  }
 
   t0 = Clock::now();
-  const RegistrationResult reg = registration_.align(scan, model_, map_, r.prediction);
+  const RegistrationResult reg = registration_.align(thin(scan), model_, map_, r.prediction);
   r.registration_us = micros_since(t0);
   r.iterations = reg.total_iterations;
   r.residual = reg.rms;
@@ -68,7 +74,10 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
   r.accepted = reg.valid && plausible(r.prediction, reg.pose);
   const Pose2 previous = pose_;
   pose_ = r.accepted ? reg.pose : r.prediction;
-  if (!r.accepted) ++rejected_;
+  if (!r.accepted) {
+    ++rejected_;
+    model_stale_ = true;  // lost: the next model is raycast at the next prediction
+  }
   velocity_ = r.accepted ? between(previous, pose_) : Pose2{};  // lost: stop extrapolating
 
   if (r.accepted && moved_enough()) {  // Algorithm 3, lines 6-8
@@ -76,6 +85,7 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
     map_.push(scan, pose_, beams_.angle_increment);  // Algorithm 6
     r.push_us = micros_since(t0);
     last_push_ = pose_;
+    model_stale_ = true;
     r.pushed = true;
   }
   r.pose = pose_;
@@ -98,6 +108,26 @@ bool TsdSlam2d::moved_enough() const {
   const Pose2 m = between(last_push_, pose_);
   return std::hypot(m.x, m.y) >= options_.push_min_translation ||
          std::abs(m.yaw) >= options_.push_min_rotation;
+}
+
+bool TsdSlam2d::model_valid_for(const Pose2& prediction) const {
+  if (model_stale_) return false;
+  const Pose2 m = between(model_pose_, prediction);
+  return std::hypot(m.x, m.y) < options_.model_refresh_translation &&
+         std::abs(m.yaw) < options_.model_refresh_rotation;
+}
+
+std::span<const Eigen::Vector2f> TsdSlam2d::thin(std::span<const Eigen::Vector2f> points) {
+  const float spacing = options_.registration_point_spacing;
+  if (!(spacing > 0.0f)) return points;
+  registration_scan_.clear();
+  const float s2 = spacing * spacing;
+  for (const auto& p : points) {
+    if (registration_scan_.empty() || (p - registration_scan_.back()).squaredNorm() >= s2) {
+      registration_scan_.push_back(p);
+    }
+  }
+  return registration_scan_;
 }
 
 std::span<const Eigen::Vector2f> TsdSlam2d::in_range(std::span<const Eigen::Vector2f> points) {

@@ -25,6 +25,14 @@ struct TsdSlam2dOptions {
   // (the prediction may be off) with `model_oversampling` rays per beam.
   float model_angle_margin = 0.35f;  // rad (20 deg)
   int model_oversampling = 1;
+  // The model is in the world frame, so it stays valid while the sensor moves a little: it is
+  // raycast again only after the map changed (a push) or when the prediction is this far from
+  // the pose of the last raycast.
+  float model_refresh_translation = 0.10f;  // m
+  float model_refresh_rotation = 0.05f;     // rad (~3 deg)
+  // Registration uses scan points at least this far from the previously used one (beam order,
+  // sensor frame), so that near surfaces do not outweigh far ones; push uses every point.
+  float registration_point_spacing = 0.015f;  // m; 0: all points
   float min_range = 0.0f;   // m (appendix A: min_range); shorter points are ignored
   float max_range = 30.0f;  // m (appendix A: max_range); longer points are ignored
   // Plausibility limits of the thesis (appendix A: reg_trs_max 1.0 m, reg_sin_rot_max 0.5),
@@ -45,8 +53,9 @@ struct ScanResult {
   bool accepted = false;  // registration passed the residual checks and the limits
   bool pushed = false;
   bool coarse_used = false;
-  int iterations = 0;     // ICP iterations, all runs
-  float residual = 0.0f;  // m: point-to-line RMS over inliers
+  bool model_reused = false;  // no raycast: the previous scan's model was still valid
+  int iterations = 0;         // ICP iterations, all runs
+  float residual = 0.0f;      // m: point-to-line RMS over inliers
   float inlier_fraction = 0.0f;
   std::int64_t raycast_us = 0;
   std::int64_t registration_us = 0;
@@ -72,6 +81,8 @@ class TsdSlam2d {
   Pose2 predict() const;
   bool plausible(const Pose2& prediction, const Pose2& estimate) const;
   bool moved_enough() const;
+  bool model_valid_for(const Pose2& prediction) const;
+  std::span<const Eigen::Vector2f> thin(std::span<const Eigen::Vector2f> points);
   std::span<const Eigen::Vector2f> in_range(std::span<const Eigen::Vector2f> points);
 
   TsdSlam2dOptions options_;
@@ -80,7 +91,10 @@ class TsdSlam2d {
   TsdGrid map_;
   Registration registration_;
   Model model_;
-  std::vector<Eigen::Vector2f> scan_;  // range-filtered copy of the input
+  std::vector<Eigen::Vector2f> scan_;               // range-filtered copy of the input
+  std::vector<Eigen::Vector2f> registration_scan_;  // thinned scan_ for registration
+  Pose2 model_pose_;                                // world <- sensor at the last raycast
+  bool model_stale_ = true;                         // the map changed since the last raycast
   Pose2 pose_;
   Pose2 velocity_;  // last motion, previous sensor frame
   Pose2 last_push_;

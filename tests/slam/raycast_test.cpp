@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "tests/slam/synthetic_room.hpp"
@@ -16,7 +17,9 @@ TEST(Raycast, FindsTheWallDistanceAndNormal) {
   const Pose2 pose{0.0, 0.0, 0.0};
   grid.push(testing::scan(walls, pose, beams), pose, beams.angle_increment);
   Model model;
-  raycast(grid, pose, beams, {}, model);
+  RaycastOptions every_beam;
+  every_beam.min_point_spacing = 0.0f;
+  raycast(grid, pose, beams, every_beam, model);
   EXPECT_GT(model.points.size(), 1000U);  // of 1081 beams; misses only at corners
   ASSERT_EQ(model.points.size(), model.normals.size());
   ASSERT_EQ(model.points.size(), model.beams.size());
@@ -47,7 +50,9 @@ TEST(Raycast, FromAnotherPoseSeesTheSameWalls) {
   }
   const Pose2 view{0.2, -0.4, 0.6};
   Model model;
-  raycast(grid, view, beams, {}, model);
+  RaycastOptions every_beam;
+  every_beam.min_point_spacing = 0.0f;
+  raycast(grid, view, beams, every_beam, model);
   EXPECT_GT(model.points.size(), 950U);
   int far_off = 0;
   for (std::size_t k = 0; k < model.points.size(); ++k) {
@@ -57,6 +62,45 @@ TEST(Raycast, FromAnotherPoseSeesTheSameWalls) {
     if (std::abs(r - truth) > 0.03) ++far_off;
   }
   EXPECT_LT(far_off, 20);
+}
+
+// Default options: neighbouring points at least min_point_spacing apart, none lost elsewhere.
+TEST(Raycast, ThinnedModelKeepsSpacingAndAccuracy) {
+  const auto walls = testing::room();
+  const BeamGeometry beams;
+  TsdGrid grid;
+  const Pose2 pose{0.0, 0.0, 0.0};
+  grid.push(testing::scan(walls, pose, beams), pose, beams.angle_increment);
+  const RaycastOptions options;
+  ASSERT_GT(options.min_point_spacing, 0.0f);
+  Model model;
+  raycast(grid, pose, beams, options, model);
+  ASSERT_EQ(model.points.size(), model.normals.size());
+  ASSERT_EQ(model.points.size(), model.beams.size());
+  // The room's visible outline is about 25 m: at most one point per spacing.
+  EXPECT_GT(model.points.size(), 400U);
+  EXPECT_LT(model.points.size(), 1000U);
+  float largest_gap = 0.0f;
+  for (std::size_t k = 1; k < model.points.size(); ++k) {
+    const float gap = (model.points[k] - model.points[k - 1]).norm();
+    EXPECT_GE(gap, options.min_point_spacing - 1e-4f) << "point " << k;
+    largest_gap = std::max(largest_gap, gap);
+  }
+  for (std::size_t k = 0; k < model.points.size(); ++k) {
+    const double a = beams.angle(model.beams[k]);
+    const double truth = testing::trace(walls, {0, 0}, {std::cos(a), std::sin(a)});
+    EXPECT_LT(std::abs(model.points[k].norm() - truth), 0.1) << "beam " << model.beams[k];
+  }
+  // Holes only where the every-beam model has them (the outline jumps behind an obstacle).
+  RaycastOptions every_beam;
+  every_beam.min_point_spacing = 0.0f;
+  Model full;
+  raycast(grid, pose, beams, every_beam, full);
+  float largest_full_gap = 0.0f;
+  for (std::size_t k = 1; k < full.points.size(); ++k) {
+    largest_full_gap = std::max(largest_full_gap, (full.points[k] - full.points[k - 1]).norm());
+  }
+  EXPECT_LT(largest_gap, largest_full_gap + 0.05f);
 }
 
 TEST(Raycast, EmptyGridGivesAnEmptyModel) {

@@ -35,6 +35,31 @@ TEST(TsdSlam2d, TracksASmoothTrajectory) {
   EXPECT_GT(pushes, 30);
 }
 
+// The model is raycast again only after a push (the map changed) or a large predicted move.
+TEST(TsdSlam2d, ReusesTheModelUntilTheMapChanges) {
+  const auto walls = testing::room();
+  const BeamGeometry beams;
+  TsdSlam2d slam(TsdSlam2dOptions{}, beams);
+  slam.process(testing::scan(walls, {}, beams));
+  // Still: nothing pushed after the first scan, so the second scan's model serves the rest.
+  const ScanResult second = slam.process(testing::scan(walls, {}, beams));
+  EXPECT_FALSE(second.model_reused);
+  EXPECT_FALSE(second.pushed);
+  for (int k = 0; k < 3; ++k) {
+    const ScanResult r = slam.process(testing::scan(walls, {}, beams));
+    EXPECT_TRUE(r.model_reused) << "scan " << k;
+    EXPECT_EQ(r.raycast_us, 0);
+    EXPECT_TRUE(r.accepted);
+  }
+  // A push marks the model stale: the scan after it raycasts.
+  const ScanResult moved = slam.process(testing::scan(walls, {0.06, 0.0, 0.0}, beams));
+  EXPECT_TRUE(moved.accepted);
+  EXPECT_TRUE(moved.pushed);
+  const ScanResult after = slam.process(testing::scan(walls, {0.06, 0.0, 0.0}, beams));
+  EXPECT_FALSE(after.model_reused);
+  EXPECT_NEAR(after.pose.x, 0.06, 0.005);
+}
+
 TEST(TsdSlam2d, ImplausibleJumpIsRejectedAndCounted) {
   const auto walls = testing::room();
   const BeamGeometry beams;

@@ -1,7 +1,8 @@
 // Per-scan cost of the 2D TSD-SLAM parts (raycast, registration, push) on 1081-beam synthetic
 // scans of a 10 m x 7 m room, the robot moving 2 cm and 0.6 deg per scan (0.8 m/s, 24 deg/s at
-// 40 Hz). Reports median and p99 per part in microseconds as counters; target: the whole
-// per-scan path under 2.5 ms median.
+// 40 Hz). Reports median and p99 per part in microseconds as counters, the share of scans that
+// reused the previous model (no raycast) and heap allocations per scan after warm-up; target: the
+// whole per-scan path under 2.5 ms median, no allocation per scan.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "slam/tsd_slam2d.hpp"
+#include "tools/bench/allocation_counter.hpp"
 
 namespace {
 
@@ -71,6 +73,7 @@ void BM_TsdSlam2dPerScan(benchmark::State& state) {
   const BeamGeometry beams;
   const auto scans = loop_scans(beams, 400);
   std::vector<double> raycast, registration, push, total;
+  double reused = 0.0, allocations = 0.0, new_tiles = 0.0, timed = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     refmap::slam::TsdSlam2d slam(refmap::slam::TsdSlam2dOptions{}, beams);
@@ -79,18 +82,35 @@ void BM_TsdSlam2dPerScan(benchmark::State& state) {
     registration.clear();
     push.clear();
     total.clear();
+    raycast.reserve(scans.size());
+    registration.reserve(scans.size());
+    push.reserve(scans.size());
+    total.reserve(scans.size());
     state.ResumeTiming();
+    const std::size_t allocations_before = refmap::bench::g_allocations.load();
+    const std::size_t tiles_before = slam.map().allocated_tiles();
     for (std::size_t k = 20; k < scans.size(); ++k) {
       const auto r = slam.process(scans[k]);
-      raycast.push_back(static_cast<double>(r.raycast_us));
+      if (r.model_reused) {
+        reused += 1.0;
+      } else {
+        raycast.push_back(static_cast<double>(r.raycast_us));
+      }
       registration.push_back(static_cast<double>(r.registration_us));
       if (r.pushed) push.push_back(static_cast<double>(r.push_us));
       total.push_back(static_cast<double>(r.raycast_us + r.registration_us + r.push_us));
       benchmark::DoNotOptimize(r);
+      timed += 1.0;
     }
+    allocations += static_cast<double>(refmap::bench::g_allocations.load() - allocations_before);
+    new_tiles += static_cast<double>(slam.map().allocated_tiles() - tiles_before);
     state.counters["rejected"] = static_cast<double>(slam.rejected());
   }
-  state.counters["raycast_med_us"] = percentile(raycast, 0.5);
+  state.counters["model_reused"] = timed > 0.0 ? reused / timed : 0.0;
+  state.counters["allocs_per_scan"] = timed > 0.0 ? allocations / timed : 0.0;
+  // Of which the first touch of a map partition (one allocation each, by design).
+  state.counters["new_tiles_per_scan"] = timed > 0.0 ? new_tiles / timed : 0.0;
+  state.counters["raycast_med_us"] = percentile(raycast, 0.5);  // scans that raycast
   state.counters["raycast_p99_us"] = percentile(raycast, 0.99);
   state.counters["register_med_us"] = percentile(registration, 0.5);
   state.counters["register_p99_us"] = percentile(registration, 0.99);
