@@ -1,5 +1,6 @@
 // TSD-SLAM front end for a 2D scanner (thesis section 4.4, Algorithm 3): per scan,
-// predict -> raycast the model at the prediction -> register -> accept/reject -> push when
+// predict -> raycast the model at the prediction (only after a push or a large predicted move;
+// otherwise the previous world-frame model is reused) -> register -> accept/reject -> push when
 // moved enough -> publish the pose. Single-threaded; no allocation per scan after warm-up
 // (except the first touch of a map partition).
 #pragma once
