@@ -1,11 +1,13 @@
-// Coarse search for large motions before ICP: scores a window of poses around a prediction
-// by how close the rotated and shifted scan points fall to surfaces of the TSD grid
-// (score 1 - |tsd| of the point's cell, 0 where unknown), an exhaustive correlative search
-// in the spirit of Olson (2009) on the TSD band instead of a likelihood field.
+// Coarse search for large motions before ICP: a multi-resolution correlative scan matcher
+// (Olson 2009, "Real-time correlative scan matching"; branch and bound over max-pooled grids as
+// in Hess et al. 2016, "Real-time loop closure in 2D LIDAR SLAM", section V). It finds the pose
+// in a window around a prediction that maximises the mean score of the scan points on a field
+// of the TSD grid, score max(0, 1 - |d| / field_width) with d = tsd * rho (a tent around every
+// surface, 0 in free or unknown space). The search is exact on its lattice (translation step =
+// match cell, rotation step `step_rotation`); ICP refines the result.
 #pragma once
 
 #include <Eigen/Core>
-#include <array>
 #include <span>
 #include <vector>
 
@@ -15,35 +17,57 @@
 namespace refmap::slam {
 
 struct CorrelativeSearchOptions {
-  float window_translation = 1.2f;  // m, each axis, around the prediction
-  float window_rotation = 0.7f;     // rad (40 deg), around the prediction
-  float step_translation = 0.10f;   // m
-  float step_rotation = 0.035f;     // rad (2 deg)
-  int max_points = 120;             // scan points used (every k-th)
-  // Score penalty tie_break * (dt^2 / 1 m^2 + dyaw^2 / 0.25 rad^2): among equal matches (a
-  // corridor) the one nearer the prediction wins.
-  float tie_break = 0.03f;
+  float window_translation = 1.5f;  // m, each axis, around the prediction
+  float window_rotation = 0.785f;   // rad (45 deg), around the prediction
+  float resolution = 0.05f;         // m: match cell, a whole number of TSD cells (rounded)
+  float step_rotation = 0.0087f;    // rad (0.5 deg)
+  float max_range = 15.0f;          // m: farther points are not used (bounds the field)
+  int max_points = 180;             // scan points used (every k-th)
+  int levels = 7;                   // the finest grid and 6 max-pooled ones (2^6 cells wide)
+  float field_width = 0.25f;        // m: the score falls to 0 this far from a surface (<= rho;
+                                    // narrower tents, 0.10-0.15 m, lost the Intel log)
+  float min_score = 0.05f;          // mean score below which nothing is found
+  // Motion prior subtracted from the mean score: prior_translation * dt^2 (m) +
+  // prior_rotation * dyaw^2 (rad) from the prediction; among near-equal matches (a corridor, a
+  // symmetric room) the one nearer the prediction wins.
+  float prior_translation = 0.03f;  // 1 / m^2
+  float prior_rotation = 0.12f;     // 1 / rad^2
 };
 
 struct SearchCandidate {
   Pose2 pose;          // world <- sensor
   float score = 0.0f;  // mean over the used points, [0, 1]
+  bool found = false;
 };
 
 class CorrelativeSearch {
  public:
-  static constexpr int kCandidates = 4;
-
   explicit CorrelativeSearch(const CorrelativeSearchOptions& options = {});
 
-  // The best poses, best first, mutually apart by more than a step; unused entries score 0.
-  std::array<SearchCandidate, kCandidates> search(const TsdGrid& grid,
-                                                  std::span<const Eigen::Vector2f> points,
-                                                  const Pose2& prediction);
+  // The best pose of the window around `prediction` (points in the sensor frame).
+  SearchCandidate search(const TsdGrid& grid, std::span<const Eigen::Vector2f> points,
+                         const Pose2& prediction);
 
  private:
+  struct Node {
+    int rotation, x, y;  // rotation index, cell offset of the node's corner
+    float score;         // sum over the points (an upper bound above level 0)
+  };
+
+  void build_field(const TsdGrid& grid, const Eigen::Vector2f& corner_cells, float cells_wide);
+  float score(int level, const Node& n) const;  // prior included
+  float prior(int level, const Node& n) const;
+  Node descend(std::vector<Node>& nodes, int level, float floor);
+
   CorrelativeSearchOptions options_;
-  std::vector<Eigen::Vector2f> rotated_;  // grid coordinates of the points for one rotation
+  // levels_[h][y * nx_ + x]: max of the finest field over cells [x, x + 2^h) x [y, y + 2^h).
+  std::vector<std::vector<float>> levels_;
+  int nx_ = 0, ny_ = 0;
+  int window_cells_ = 0;  // translation offsets -w .. w cells
+  int points_per_rotation_ = 0;
+  int rotations_ = 0;  // rotation indices 0 .. 2 * rotations_, the prediction's at rotations_
+  float res_ = 0.05f;  // m: match cell of the current search
+  std::vector<Eigen::Array2i> cells_;  // per rotation, the points' cells at offset 0
 };
 
 }  // namespace refmap::slam

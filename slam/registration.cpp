@@ -8,10 +8,19 @@ namespace refmap::slam {
 
 namespace {
 
-float fit_score(const RegistrationResult& r, const Pose2& prediction, float tie_break) {
+// Inlier fraction less the coarse search's motion prior relative to the prediction: among
+// near-equal fits (a corridor, a symmetric room) the pose nearer the prediction wins.
+float fit_score(const RegistrationResult& r, const Pose2& prediction,
+                const CorrelativeSearchOptions& search) {
   const Pose2 d = between(prediction, r.pose);
-  return r.inlier_fraction -
-         tie_break * static_cast<float>(d.x * d.x + d.y * d.y + 4.0 * d.yaw * d.yaw);
+  return r.inlier_fraction - static_cast<float>(search.prior_translation * (d.x * d.x + d.y * d.y) +
+                                                search.prior_rotation * d.yaw * d.yaw);
+}
+
+// How far an ICP run moved from its start (m + rad): what the plausibility limits judge.
+double refinement(const RegistrationResult& r) {
+  const Pose2 d = between(r.start, r.pose);
+  return std::hypot(d.x, d.y) + std::abs(d.yaw);
 }
 
 }  // namespace
@@ -24,6 +33,7 @@ RegistrationResult Registration::icp(std::span<const Eigen::Vector2f> points, co
   const IcpOptions& o = options_.icp;
   RegistrationResult r;
   r.pose = start;
+  r.start = start;
   float kernel = o.kernel_start;
   for (int it = 0; it < o.max_iterations; ++it) {
     const float c = static_cast<float>(std::cos(r.pose.yaw));
@@ -91,18 +101,22 @@ RegistrationResult Registration::align(std::span<const Eigen::Vector2f> points, 
                       (options_.coarse == CoarseSearchMode::kOnPoorFit &&
                        (!best.valid || best.inlier_fraction < options_.good_fit));
   if (!search) return best;
-  int total = best.total_iterations;
-  for (const auto& candidate : search_.search(grid, points, prediction)) {
-    if (candidate.score <= 0.0f) continue;
-    RegistrationResult r = icp(points, model, candidate.pose);
-    total += r.total_iterations;
-    r.coarse_used = true;
-    if (fit_score(r, prediction, options_.tie_break) >
-        fit_score(best, prediction, options_.tie_break)) {
-      best = r;
-    }
-  }
-  best.total_iterations = total;
+  const SearchCandidate candidate = search_.search(grid, points, prediction);
+  if (!candidate.found) return best;
+  RegistrationResult r = icp(points, model, candidate.pose);
+  r.coarse_used = true;
+  r.coarse_score = candidate.score;
+  r.total_iterations += best.total_iterations;
+  // Both runs reaching the same pose: the one that moved less from its start wins (the limits
+  // apply to that refinement); otherwise the better fit, ties going to the nearer pose.
+  const Pose2 d = between(best.pose, r.pose);
+  const bool same =
+      std::hypot(d.x, d.y) < options_.same_translation && std::abs(d.yaw) < options_.same_rotation;
+  const bool take = same ? refinement(r) < refinement(best)
+                         : fit_score(r, prediction, options_.search) >
+                               fit_score(best, prediction, options_.search);
+  if (take) return r;
+  best.total_iterations = r.total_iterations;
   return best;
 }
 

@@ -1,7 +1,8 @@
 // Scan-to-model registration (thesis Algorithm 3, line 4): point-to-line ICP against the
 // raycast model with a Geman-McClure kernel, stopped when the update is tiny; when the fit
-// from the prediction is poor (or always, for sparse logs) a correlative coarse search over
-// the TSD grid proposes start poses and the best-fitting ICP result wins.
+// from the prediction is poor (or always, for sparse logs) a branch-and-bound correlative
+// search over the TSD grid (scan-to-map) proposes a start pose, ICP refines it, and the better
+// of the two ICP runs wins (inlier fraction less the search's motion prior).
 #pragma once
 
 #include <Eigen/Core>
@@ -37,17 +38,22 @@ struct RegistrationOptions {
                                       // is taken without a coarse search (kOnPoorFit)
   float min_inlier_fraction = 0.25f;  // residual check: below this, the match is rejected
   int min_correspondences = 20;
-  // Among candidates, the fit score is inlier_fraction - tie_break * (dt^2 / 1 m^2 +
-  // dyaw^2 / 0.25 rad^2) relative to the prediction: equal fits go to the nearer pose.
-  float tie_break = 0.03f;
+  // Among the ICP runs (from the prediction, from the coarse pose) the fit score is
+  // inlier_fraction less the search's motion prior: equal fits go to the nearer pose.
+  // Runs from the prediction and from the coarse pose closer than this reached the same pose.
+  float same_translation = 0.05f;  // m
+  float same_rotation = 0.02f;     // rad
 };
 
 struct RegistrationResult {
   Pose2 pose;              // world <- sensor
+  Pose2 start;             // world <- sensor: where the chosen ICP run started (prediction or
+                           // coarse-search pose); the plausibility limits apply to start -> pose
   bool valid = false;      // passed the residual checks
   bool converged = false;  // the last update was below the thresholds
   bool coarse_used = false;
-  int iterations = 0;  // ICP iterations of the chosen run (all runs: total_iterations)
+  float coarse_score = 0.0f;  // mean coarse-search score of the start, when coarse_used
+  int iterations = 0;         // ICP iterations of the chosen run (all runs: total_iterations)
   int total_iterations = 0;
   int correspondences = 0;
   float inlier_fraction = 0.0f;  // inliers / scan points

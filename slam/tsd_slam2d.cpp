@@ -71,7 +71,10 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
   r.inlier_fraction = reg.inlier_fraction;
   r.coarse_used = reg.coarse_used;
 
-  r.accepted = reg.valid && plausible(r.prediction, reg.pose);
+  // Thesis limits on the ICP refinement from its start (the prediction, or the coarse-search
+  // pose that replaced it): a large genuine motion found by the search is legal, a runaway ICP
+  // is not.
+  r.accepted = reg.valid && plausible(reg.start, reg.pose);
   const Pose2 previous = pose_;
   pose_ = r.accepted ? reg.pose : r.prediction;
   if (!r.accepted) {
@@ -97,8 +100,8 @@ Pose2 TsdSlam2d::predict() const {
   return pose_ * Pose2{k * velocity_.x, k * velocity_.y, k * velocity_.yaw};
 }
 
-bool TsdSlam2d::plausible(const Pose2& prediction, const Pose2& estimate) const {
-  const Pose2 correction = between(prediction, estimate);
+bool TsdSlam2d::plausible(const Pose2& start, const Pose2& estimate) const {
+  const Pose2 correction = between(start, estimate);
   return std::hypot(correction.x, correction.y) <= options_.max_correction_translation &&
          std::abs(std::sin(correction.yaw)) <= options_.max_correction_sin_rotation &&
          std::cos(correction.yaw) > 0.0;

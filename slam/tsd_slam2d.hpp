@@ -37,8 +37,8 @@ struct TsdSlam2dOptions {
   float min_range = 0.0f;   // m (appendix A: min_range); shorter points are ignored
   float max_range = 30.0f;  // m (appendix A: max_range); longer points are ignored
   // Plausibility limits of the thesis (appendix A: reg_trs_max 1.0 m, reg_sin_rot_max 0.5),
-  // applied to the registration's correction relative to the motion-model prediction: with a
-  // motion model the correction, not the motion, measures how surprising the match is.
+  // applied to the ICP refinement relative to its start pose: the motion-model prediction, or
+  // the coarse-search pose when the search replaced it (the search window bounds the rest).
   float max_correction_translation = 1.0f;  // m
   float max_correction_sin_rotation = 0.5f;
   // Constant-velocity motion model: prediction = pose * (damping * last motion).
@@ -80,7 +80,7 @@ class TsdSlam2d {
 
  private:
   Pose2 predict() const;
-  bool plausible(const Pose2& prediction, const Pose2& estimate) const;
+  bool plausible(const Pose2& start, const Pose2& estimate) const;
   bool moved_enough() const;
   bool model_valid_for(const Pose2& prediction) const;
   std::span<const Eigen::Vector2f> thin(std::span<const Eigen::Vector2f> points);

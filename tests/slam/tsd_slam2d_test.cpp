@@ -64,7 +64,11 @@ TEST(TsdSlam2d, ImplausibleJumpIsRejectedAndCounted) {
   const auto walls = testing::room();
   const BeamGeometry beams;
   TsdSlam2dOptions o;
-  o.max_correction_translation = 0.2f;  // the jump below is found, then judged implausible
+  // The limits judge the ICP refinement from where it started (thesis appendix A, applied as in
+  // tsd_slam2d.hpp). Without the coarse search the ICP starts at the prediction, so matching the
+  // jump below means a 0.67 m refinement: implausible against a 0.2 m limit.
+  o.max_correction_translation = 0.2f;
+  o.registration.coarse = CoarseSearchMode::kNever;
   TsdSlam2d slam(o, beams);
   slam.process(testing::scan(walls, {}, beams));
   slam.process(testing::scan(walls, {0.02, 0.0, 0.0}, beams));
@@ -82,11 +86,30 @@ TEST(TsdSlam2d, SinRotationLimit) {
   const BeamGeometry beams;
   TsdSlam2dOptions o;
   o.max_correction_sin_rotation = 0.1f;  // about 5.7 deg
+  o.registration.coarse = CoarseSearchMode::kNever;  // the ICP starts at the prediction
   TsdSlam2d slam(o, beams);
   slam.process(testing::scan(walls, {}, beams));
   EXPECT_TRUE(slam.process(testing::scan(walls, {0.0, 0.0, 0.05}, beams)).accepted);
   EXPECT_FALSE(slam.process(testing::scan(walls, {0.0, 0.0, 0.45}, beams)).accepted);
   EXPECT_EQ(slam.rejected(), 1);
+}
+
+TEST(TsdSlam2d, ALargeGenuineMotionFoundByTheCoarseSearchIsAccepted) {
+  // The same 0.67 m jump with the coarse search: the ICP refines the coarse pose by little, so
+  // the thesis' limits hold although the motion exceeds them (sparse logs move ~1 m a scan).
+  const auto walls = testing::room();
+  const BeamGeometry beams;
+  TsdSlam2dOptions o;
+  o.max_correction_translation = 0.2f;
+  o.registration.coarse = CoarseSearchMode::kAlways;
+  TsdSlam2d slam(o, beams);
+  slam.process(testing::scan(walls, {}, beams));
+  slam.process(testing::scan(walls, {0.02, 0.0, 0.0}, beams));
+  const ScanResult jump = slam.process(testing::scan(walls, {0.6, 0.3, 0.0}, beams));
+  EXPECT_TRUE(jump.accepted);
+  EXPECT_NEAR(jump.pose.x, 0.6, 0.03);
+  EXPECT_NEAR(jump.pose.y, 0.3, 0.03);
+  EXPECT_EQ(slam.rejected(), 0);
 }
 
 TEST(TsdSlam2d, RangeFilterDropsPointsOutsideLimits) {

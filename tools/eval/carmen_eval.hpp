@@ -24,9 +24,12 @@ struct CarmenEvalReport {
   double mean_scan_us = 0.0;
 };
 
-// Options used for CARMEN logs: the SLAM defaults (thesis limits included) plus a coarse search
-// on every scan, a model raycast 40 deg wider than the 180 deg scan at 0.5 deg, and a damped
-// constant-velocity prediction (the logs keep one scan per ~0.5 m / 18 deg).
+// Options used for CARMEN logs: the SLAM defaults (thesis limits included, applied to the ICP
+// refinement from its start) plus the branch-and-bound coarse search (+-1.5 m, +-45 deg, 5 cm /
+// 0.5 deg lattice) on every scan, a model raycast 40 deg wider than the 180 deg scan at
+// 0.5 deg, and a half-damped constant-velocity prediction (the logs keep one scan per ~0.5 m /
+// 18 deg). Cell size: the 2.5 cm default (5 cm lost the Intel log). The damping is sensitive on
+// the Intel log: 0.5 passes, 0.4 and 0.6 do not.
 slam::TsdSlam2dOptions carmen_slam_options();
 
 // Ranges >= no_return_range (m) are "no return" and dropped.
