@@ -59,6 +59,12 @@ slam2d:                        # TSD-SLAM, thesis section 4.4 (appendix A.7.3)
   good_fit: 0.6                # refmap: inlier fraction that skips the coarse search
   min_inlier_fraction: 0.25    # refmap: below this a registration is rejected
   min_correspondences: 20      # refmap
+  coarse_window_translation_m: 1.5  # refmap: correlative search window around the prediction, each axis
+  coarse_window_rotation_rad: 0.785 # refmap: 45 deg
+  model_refresh_translation_m: 0.1  # refmap: raycast the model again after this predicted move (or a push)
+  model_refresh_rotation_rad: 0.05  # refmap: ~3 deg
+  registration_point_spacing_m: 0.015 # refmap: scan points registered at least this far apart (0: all)
+  model_point_spacing_m: 0.025  # refmap: model points at least one cell apart
 
 pipeline:
   filters: true                # refmap: false maps echo 1 unfiltered (the baseline, --filters off)
