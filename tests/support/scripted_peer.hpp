@@ -42,6 +42,8 @@
 #include "drivers/scip/reply.hpp"
 #include "drivers/scip/reply_encoder.hpp"
 
+#include "drivers/scip/client.hpp"
+
 namespace refmap::testing {
 
 // What one connection does. Scan numbers count from 0 within the connection.
@@ -471,5 +473,24 @@ class ScriptedPeer {
   int scans_sent_ = 0;
   std::uint64_t generation_ = 0;  // bumped on every recorded change
 };
+
+// Client options for tests against a ScriptedPeer: short timeouts and backoff so reconnects,
+// stalls and retries happen within a test's time.
+inline scip::ClientOptions fast_client_options(const ScriptedPeer& peer) {
+  using namespace std::chrono_literals;
+  scip::ClientOptions o;
+  o.host = "127.0.0.1";
+  o.port = peer.port();
+  o.connect_timeout = 500ms;
+  o.reply_timeout = 500ms;
+  o.stall_timeout = 300ms;
+  o.backoff_initial = 10ms;
+  o.backoff_max = 80ms;
+  o.drain_time = 10ms;
+  o.time_sync_queries = 4;
+  o.time_sync_timeout = 300ms;
+  o.time_sync_retry = 20ms;
+  return o;
+}
 
 }  // namespace refmap::testing

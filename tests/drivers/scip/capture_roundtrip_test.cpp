@@ -81,18 +81,7 @@ TEST(CaptureRoundTrip, ReplayOfARecordedSessionGivesTheLiveScans) {
                               ConnectionScript{}};
   ScriptedPeer peer(peer_options);
 
-  ClientOptions o;
-  o.host = "127.0.0.1";
-  o.port = peer.port();
-  o.connect_timeout = 500ms;
-  o.reply_timeout = 500ms;
-  o.stall_timeout = 300ms;
-  o.backoff_initial = 10ms;
-  o.backoff_max = 80ms;
-  o.drain_time = 10ms;
-  o.time_sync_queries = 4;
-  o.time_sync_timeout = 300ms;
-  o.time_sync_retry = 20ms;
+  const ClientOptions o = testing::fast_client_options(peer);
 
   CopyingSink live;
   {
