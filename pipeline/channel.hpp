@@ -60,6 +60,14 @@ class Channel {
     }
   }
 
+  // Consumer side: an item if one is waiting, never sleeps.
+  std::optional<T> try_pop() {
+    T item;
+    if (!queue_.pop(item)) return std::nullopt;
+    signal(space_);
+    return item;
+  }
+
   // Consumer side, live mode: like pop_wait() but first drops the oldest items beyond
   // `backlog` waiting ones, handing each dropped item to `release` (e.g. back to its pool).
   template <typename Release>

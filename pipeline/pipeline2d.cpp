@@ -1,6 +1,9 @@
 #include "pipeline/pipeline2d.hpp"
 
+#include <algorithm>
 #include <chrono>
+
+#include "slam/tsd_edit.hpp"
 
 namespace refmap::pipeline {
 namespace {
@@ -21,7 +24,8 @@ Pipeline2d::Pipeline2d(const Pipeline2dOptions& options, ScanObserver* observer)
       raw_pool_(pool_size(options)),
       masked_pool_(pool_size(options)),
       to_prefilter_(options.queue_capacity),
-      to_slam_(options.queue_capacity) {
+      to_slam_(options.queue_capacity),
+      edits_(64) {
   points_.reserve(kMaxScanPoints);
   trajectory_.reserve(1 << 16);  // ~27 min at 40 Hz before the first (amortised) growth
   prefilter_thread_ = std::thread([this] { run_prefilter(); });
@@ -99,6 +103,7 @@ void Pipeline2d::run_slam() {
       beams.max_range = options_.slam.max_range;
       slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams);
     }
+    apply_edits();
     points_.clear();
     for (const ScanPoint& p : scan->mapping_points()) points_.emplace_back(p.x_m, p.y_m);
     const slam::ScanResult result = slam_->process(points_);
@@ -117,7 +122,24 @@ void Pipeline2d::run_slam() {
       publish_snapshot();
     }
   }
+  apply_edits();
   if (slam_) publish_snapshot();
+}
+
+bool Pipeline2d::submit_edit(const MapEdit& edit) { return edits_.push(edit); }
+
+void Pipeline2d::apply_edits() {
+  if (!slam_) return;  // no map yet: edits wait for the first scan
+  while (const auto edit = edits_.try_pop()) {
+    if (edit->kind == MapEdit::Kind::ForceSurface) {
+      slam::force_surface(slam_->map(), edit->a, edit->b, edit->side_normal);
+    } else {
+      const int n = std::clamp(edit->polygon_size, 0, MapEdit::kMaxPolygon);
+      slam::clear_region(slam_->map(), std::span<const Eigen::Vector2f>(edit->polygon.data(), static_cast<std::size_t>(n)));
+    }
+    slam_->invalidate_model();
+    edits_applied_.fetch_add(1, std::memory_order_relaxed);
+  }
 }
 
 void Pipeline2d::publish_snapshot() {
@@ -153,6 +175,8 @@ PipelineStats Pipeline2d::stats() const {
   s.registration = registration_latency_.summary();
   s.push = push_latency_.summary();
   s.rejected_registrations = rejected_.load(std::memory_order_relaxed);
+  s.map_edits = edits_applied_.load(std::memory_order_relaxed);
+  s.map_edits_refused = edits_.refused();
   return s;
 }
 

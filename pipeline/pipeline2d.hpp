@@ -11,6 +11,7 @@
 // (Post-Filter, Loop-Closure: issue 6); map edits will enter through the SLAM stage.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -52,6 +53,17 @@ struct TrajectoryEntry {
   bool accepted = false;
 };
 
+// A change to the map from outside the SLAM stage (the Post-Filter's map update, issue 6),
+// applied by the SLAM thread between two scans, in the order submitted. World frame, metres.
+struct MapEdit {
+  enum class Kind : std::uint8_t { ForceSurface, ClearRegion };
+  static constexpr int kMaxPolygon = 8;
+  Kind kind = Kind::ForceSurface;
+  Eigen::Vector2f a{0, 0}, b{0, 0}, side_normal{0, 0};  // ForceSurface: segment a -> b
+  std::array<Eigen::Vector2f, kMaxPolygon> polygon{};  // ClearRegion: the region's corners
+  int polygon_size = 0;
+};
+
 // Immutable; published by the SLAM stage, swapped atomically, read by anyone.
 struct MapSnapshot {
   std::uint64_t scans = 0;
@@ -80,6 +92,8 @@ struct PipelineStats {
   StageStats prefilter, slam;
   LatencySummary raycast, registration, push;
   std::uint64_t rejected_registrations = 0;
+  std::uint64_t map_edits = 0;          // applied by the SLAM stage
+  std::uint64_t map_edits_refused = 0;  // the edit queue was full
   std::uint64_t dropped_total() const {
     return dropped_no_buffer + refused + prefilter.dropped + slam.dropped;
   }
@@ -96,6 +110,9 @@ class Pipeline2d : public scip::ScanSink {
   void on_device(const scip::DeviceInfo& device) override;
   void on_scan(const scip::TimedScan& scan) override;
 
+  // Any one thread (e.g. the Post-Filter's). False if the edit queue is full (counted).
+  bool submit_edit(const MapEdit& edit);
+
   // Closes the input, lets the stages drain, joins them. Idempotent.
   void finish();
 
@@ -110,6 +127,7 @@ class Pipeline2d : public scip::ScanSink {
   void run_prefilter();
   void run_slam();
   void publish_snapshot();
+  void apply_edits();
   template <typename T>
   std::optional<T*> take(Channel<T*>& channel, BufferPool<T>& pool);
 
@@ -122,6 +140,7 @@ class Pipeline2d : public scip::ScanSink {
   BufferPool<MaskedScan> masked_pool_;
   Channel<LaserScan*> to_prefilter_;
   Channel<MaskedScan*> to_slam_;
+  Channel<MapEdit> edits_;
 
   // SLAM stage state (SLAM thread only until finish()).
   std::unique_ptr<slam::TsdSlam2d> slam_;
@@ -130,7 +149,7 @@ class Pipeline2d : public scip::ScanSink {
 
   std::atomic<std::shared_ptr<const MapSnapshot>> snapshot_;
   std::atomic<std::uint64_t> scans_in_{0}, dropped_no_buffer_{0}, prefiltered_{0}, slammed_{0},
-      rejected_{0};
+      rejected_{0}, edits_applied_{0};
   LatencyHistogram prefilter_latency_, slam_latency_, raycast_latency_, registration_latency_,
       push_latency_;
   std::atomic<bool> finished_{false};

@@ -73,6 +73,8 @@ class TsdSlam2d {
   const Pose2& pose() const { return pose_; }
   const TsdGrid& map() const { return map_; }
   TsdGrid& map() { return map_; }  // for the map-editing interface (slam/tsd_edit.hpp)
+  // After an edit through map(): the next scan raycasts a fresh model.
+  void invalidate_model() { model_stale_ = true; }
   const Model& model() const { return model_; }
   std::int64_t scans() const { return scans_; }
   std::int64_t rejected() const { return rejected_; }

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <cmath>
+#include <thread>
 #include <filesystem>
 #include <vector>
 
@@ -88,6 +91,56 @@ TEST(Pipeline2d, LiveOverloadDropsTheOldestAndCountsEveryScan) {
   for (std::size_t i = 1; i < r.trajectory.size(); ++i) {
     EXPECT_GT(r.trajectory[i].sequence, r.trajectory[i - 1].sequence);
   }
+}
+
+TEST(Pipeline2d, MapEditsReachTheSlamStageBetweenScans) {
+  const auto scans = office_scans(80);
+  Pipeline2dOptions options;
+  Pipeline2d pipe(options);
+  auto feed = [&](std::size_t from, std::size_t to) {
+    for (std::size_t k = from; k < to; ++k) {
+      pipe.on_scan(scip::TimedScan{scans[k], static_cast<std::int64_t>(k) * 25'000'000,
+                                   static_cast<std::uint64_t>(k) * 25, scans[k].timestamp_ms});
+    }
+  };
+  feed(0, 40);
+  // Wait until the SLAM stage has mapped them, so the edits come after every scan.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (pipe.stats().slam.processed < 40 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_EQ(pipe.stats().slam.processed, 40u);
+  // Clear a 20 x 20 m square around the start: the whole room seen so far becomes unknown...
+  MapEdit clear;
+  clear.kind = MapEdit::Kind::ClearRegion;
+  clear.polygon = {Eigen::Vector2f(-10, -10), Eigen::Vector2f(10, -10), Eigen::Vector2f(10, 10),
+                   Eigen::Vector2f(-10, 10)};
+  clear.polygon_size = 4;
+  ASSERT_TRUE(pipe.submit_edit(clear));
+  // ... and force one surface in: a wall 2 m ahead of the start, seen from the start.
+  MapEdit wall;
+  wall.kind = MapEdit::Kind::ForceSurface;
+  wall.a = {2.0f, -0.5f};
+  wall.b = {2.0f, 0.5f};
+  wall.side_normal = {-1.0f, 0.0f};
+  ASSERT_TRUE(pipe.submit_edit(wall));
+  pipe.finish();  // edits submitted after the last scan are applied when the stage drains
+  EXPECT_EQ(pipe.stats().map_edits, 2u);
+  const auto grid = pipe.occupancy();
+  ASSERT_TRUE(grid);
+  // Only the forced wall is left: every occupied cell lies on it.
+  int occupied = 0;
+  for (int y = 0; y < grid->height; ++y) {
+    for (int x = 0; x < grid->width; ++x) {
+      if (grid->at(x, y) != slam::Occupancy::kOccupied) continue;
+      ++occupied;
+      const float wx = grid->origin.x() + (x + 0.5f) * grid->resolution;
+      const float wy = grid->origin.y() + (y + 0.5f) * grid->resolution;
+      EXPECT_NEAR(wx, 2.0f, 0.05f);
+      EXPECT_LE(std::abs(wy), 0.55f);
+    }
+  }
+  EXPECT_GT(occupied, 10);
 }
 
 TEST(Pipeline2d, FiltersOffMapsTheFirstEchoOnly) {
