@@ -1,21 +1,18 @@
 // refmap-capture: records a scanner's wire traffic (handshake and scans) to a capture file
 // (drivers/scip/capture.hpp) until SIGINT/SIGTERM or for --duration seconds.
-#include <signal.h>
-#include <unistd.h>
 
 #include <boost/program_options.hpp>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <iostream>
 #include <optional>
 #include <string>
 #include <thread>
 
+#include "daemon/stop_signal.hpp"
 #include "drivers/scip/capture.hpp"
 #include "drivers/scip/client.hpp"
 
@@ -99,13 +96,8 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  // Signals are taken synchronously by this thread (sigtimedwait): block them before any
-  // other thread starts so they all inherit the mask.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // Blocks SIGINT/SIGTERM before any other thread starts, so only wait() below takes them.
+  refmap::daemon::StopSignal stop_signal;
 
   std::optional<CaptureWriter> writer;
   try {
@@ -123,28 +115,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   spdlog::info("recording {}:{} ({}) to {}", options.host, options.port, command, output);
-  std::atomic<bool> returned{false};
   std::thread runner([&] {
     client->run();
-    returned = true;
-    kill(getpid(), SIGTERM);  // wake the waiting main thread (a finite request completed)
+    stop_signal.raise();  // a finite request completed, or the scanner closed the link
   });
-
-  const auto until = std::chrono::steady_clock::now() +
-                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                         std::chrono::duration<double>(duration_s));
-  for (;;) {
-    timespec wait{1, 0};
-    if (duration_s > 0) {
-      const auto left = until - std::chrono::steady_clock::now();
-      if (left <= std::chrono::steady_clock::duration::zero()) break;
-      const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
-      wait = timespec{static_cast<std::time_t>(std::min<long long>(ns / 1'000'000'000, 1)),
-                      ns >= 1'000'000'000 ? 0 : static_cast<long>(ns)};
-    }
-    const int sig = sigtimedwait(&signals, nullptr, &wait);
-    if (sig > 0 || returned) break;
-  }
+  stop_signal.wait(duration_s);
   client->stop();
   runner.join();
   writer->close();
