@@ -8,6 +8,26 @@
 namespace refmap::pipeline {
 namespace {
 
+std::int64_t steady_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+// Marks a stage busy for the watchdog while it works on one scan.
+class BusyMark {
+ public:
+  explicit BusyMark(std::atomic<std::int64_t>& since) : since_(since) {
+    since_.store(steady_now_ns(), std::memory_order_relaxed);
+  }
+  ~BusyMark() { since_.store(0, std::memory_order_relaxed); }
+  BusyMark(const BusyMark&) = delete;
+  BusyMark& operator=(const BusyMark&) = delete;
+
+ private:
+  std::atomic<std::int64_t>& since_;
+};
+
 double elapsed_us(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - since).count();
 }
@@ -18,16 +38,28 @@ std::size_t pool_size(const Pipeline2dOptions& o) { return o.queue_capacity + 3;
 
 }  // namespace
 
-Pipeline2d::Pipeline2d(const Pipeline2dOptions& options, ScanObserver* observer)
+Pipeline2d::Pipeline2d(const Pipeline2dOptions& options, ScanObserver* observer,
+                       std::shared_ptr<const SlamState> resume)
     : options_(options),
       observer_(observer),
       raw_pool_(pool_size(options)),
       masked_pool_(pool_size(options)),
       to_prefilter_(options.queue_capacity),
       to_slam_(options.queue_capacity),
-      edits_(64) {
+      edits_(64),
+      resume_(std::move(resume)) {
   points_.reserve(kMaxScanPoints);
-  trajectory_.reserve(1 << 16);  // ~27 min at 40 Hz before the first (amortised) growth
+  if (resume_) {
+    for (const TrajectoryEntry& e : resume_->trajectory) trajectory_.append(e);
+    resumed_scans_ = resume_->scans;
+    // Serve the resumed map before the first new scan arrives.
+    auto snap = std::make_shared<MapSnapshot>();
+    snap->version = ++snapshots_;
+    snap->scans = resumed_scans_;
+    snap->pose = resume_->pose;
+    snap->grid = slam::to_occupancy(resume_->grid);
+    snapshot_.store(std::move(snap));
+  }
   prefilter_thread_ = std::thread([this] { run_prefilter(); });
   slam_thread_ = std::thread([this] { run_slam(); });
 }
@@ -69,6 +101,7 @@ void Pipeline2d::run_prefilter() {
   const bool live = options_.overload == OverloadPolicy::DropOldest;
   while (const auto next = take(to_prefilter_, raw_pool_)) {
     LaserScan* scan = *next;
+    const BusyMark busy(prefilter_busy_since_);
     MaskedScan* masked = masked_pool_.acquire();
     if (!masked) {
       dropped_no_buffer_.fetch_add(1, std::memory_order_relaxed);
@@ -93,6 +126,7 @@ void Pipeline2d::run_prefilter() {
 void Pipeline2d::run_slam() {
   while (const auto next = take(to_slam_, masked_pool_)) {
     MaskedScan* scan = *next;
+    const BusyMark busy(slam_busy_since_);
     const auto start = std::chrono::steady_clock::now();
     if (!slam_) {
       // The beam layout is known with the first scan (one allocation, not per scan).
@@ -102,6 +136,10 @@ void Pipeline2d::run_slam() {
       beams.count = scan->beam_count;
       beams.max_range = options_.slam.max_range;
       slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams);
+      if (resume_ && !slam_->restore(resume_->grid, resume_->pose)) {
+        resume_.reset();  // geometry differs from the configuration: start afresh (the
+                          // daemon checks this before resuming; see daemon/checkpoint.hpp)
+      }
     }
     apply_edits();
     points_.clear();
@@ -112,8 +150,8 @@ void Pipeline2d::run_slam() {
     registration_latency_.record(static_cast<double>(result.registration_us));
     if (result.pushed) push_latency_.record(static_cast<double>(result.push_us));
     if (!result.accepted) rejected_.fetch_add(1, std::memory_order_relaxed);
-    trajectory_.push_back({scan->sequence, scan->host_time_ns, scan->sensor_time_ms, result.pose,
-                           result.accepted});
+    trajectory_.append({scan->sequence, scan->host_time_ns, scan->sensor_time_ms, result.pose,
+                        result.accepted});
     if (observer_) observer_->on_scan(*scan, result);
     masked_pool_.release(scan);
     const auto done = slammed_.fetch_add(1, std::memory_order_relaxed) + 1;
@@ -121,6 +159,7 @@ void Pipeline2d::run_slam() {
         done % static_cast<std::uint64_t>(options_.snapshot_every_scans) == 0) {
       publish_snapshot();
     }
+    if (state_requested_.exchange(false, std::memory_order_acq_rel)) state_.store(make_state());
   }
   apply_edits();
   if (slam_) publish_snapshot();
@@ -142,9 +181,34 @@ void Pipeline2d::apply_edits() {
   }
 }
 
+std::shared_ptr<SlamState> Pipeline2d::make_state() const {
+  if (!slam_) return nullptr;
+  auto state = std::make_shared<SlamState>(SlamState{
+      resumed_scans_ + slammed_.load(std::memory_order_relaxed), slam_->pose(), slam_->map(), {}});
+  trajectory_.copy_to(state->trajectory);
+  return state;
+}
+
+std::shared_ptr<const SlamState> Pipeline2d::final_state() const {
+  if (!finished_.load(std::memory_order_acquire)) return nullptr;
+  if (!slam_) return resume_;  // nothing processed: the resumed state is still the state
+  return make_state();
+}
+
+std::chrono::nanoseconds Pipeline2d::stalled_for() const {
+  const std::int64_t now = steady_now_ns();
+  std::int64_t longest = 0;
+  for (const auto* since : {&prefilter_busy_since_, &slam_busy_since_}) {
+    const std::int64_t t = since->load(std::memory_order_relaxed);
+    if (t != 0) longest = std::max(longest, now - t);
+  }
+  return std::chrono::nanoseconds(longest);
+}
+
 void Pipeline2d::publish_snapshot() {
   auto snap = std::make_shared<MapSnapshot>();
-  snap->scans = slammed_.load(std::memory_order_relaxed);
+  snap->version = ++snapshots_;
+  snap->scans = resumed_scans_ + slammed_.load(std::memory_order_relaxed);
   snap->pose = slam_->pose();
   snap->grid = slam::to_occupancy(slam_->map());
   snapshot_.store(std::move(snap));

@@ -13,6 +13,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -27,6 +28,7 @@
 #include "pipeline/masked_scan.hpp"
 #include "pipeline/prefilter2d.hpp"
 #include "pipeline/scan_conversion.hpp"
+#include "pipeline/trajectory_log.hpp"
 #include "slam/occupancy_export.hpp"
 #include "slam/tsd_slam2d.hpp"
 
@@ -44,15 +46,6 @@ struct Pipeline2dOptions {
   int snapshot_every_scans = 40;   // publish a map snapshot this often (0: at the end only)
 };
 
-// One pose per processed scan (world <- sensor at the scan's first beam).
-struct TrajectoryEntry {
-  std::uint64_t sequence = 0;
-  std::int64_t host_time_ns = 0;
-  std::uint64_t sensor_time_ms = 0;
-  slam::Pose2 pose;
-  bool accepted = false;
-};
-
 // A change to the map from outside the SLAM stage (the Post-Filter's map update, issue 6),
 // applied by the SLAM thread between two scans, in the order submitted. World frame, metres.
 struct MapEdit {
@@ -66,9 +59,18 @@ struct MapEdit {
 
 // Immutable; published by the SLAM stage, swapped atomically, read by anyone.
 struct MapSnapshot {
-  std::uint64_t scans = 0;
+  std::uint64_t version = 0;  // 1, 2, ... per publication
+  std::uint64_t scans = 0;    // processed when it was taken
   slam::Pose2 pose;
   slam::OccupancyGrid grid;
+};
+
+// The SLAM stage's whole state: what a checkpoint stores and a resume starts from.
+struct SlamState {
+  std::uint64_t scans = 0;  // processed scans, resumed runs included
+  slam::Pose2 pose;
+  slam::TsdGrid grid;
+  std::vector<TrajectoryEntry> trajectory;
 };
 
 // Called on the SLAM thread for every processed scan; must not block.
@@ -101,7 +103,9 @@ struct PipelineStats {
 
 class Pipeline2d : public scip::ScanSink {
  public:
-  explicit Pipeline2d(const Pipeline2dOptions& options, ScanObserver* observer = nullptr);
+  // `resume`: continue from a checkpointed state (its map, pose and trajectory).
+  explicit Pipeline2d(const Pipeline2dOptions& options, ScanObserver* observer = nullptr,
+                      std::shared_ptr<const SlamState> resume = nullptr);
   ~Pipeline2d() override;
   Pipeline2d(const Pipeline2d&) = delete;
   Pipeline2d& operator=(const Pipeline2d&) = delete;
@@ -119,14 +123,30 @@ class Pipeline2d : public scip::ScanSink {
   PipelineStats stats() const;
   std::shared_ptr<const MapSnapshot> snapshot() const { return snapshot_.load(); }
 
-  // After finish() only (the SLAM thread owns them while running).
-  const std::vector<TrajectoryEntry>& trajectory() const { return trajectory_; }
+  // Any thread, while running: the poses so far.
+  const TrajectoryLog& trajectory_log() const { return trajectory_; }
+  std::vector<TrajectoryEntry> trajectory() const { return trajectory_.copy(); }
+
+  // Heartbeat for the service watchdog: how long the busiest stage has been working on its
+  // current scan (zero when every stage is waiting for input). A wedged stage makes it grow
+  // without bound; an idle pipeline (no scanner) stays at zero.
+  std::chrono::nanoseconds stalled_for() const;
+
+  // Checkpoints. request_state() asks the SLAM stage to publish a copy of its state after the
+  // scan it is on (or the next one); state() is the newest published copy (nullptr before).
+  // After finish(), final_state() reads the stage's state directly.
+  void request_state() { state_requested_.store(true, std::memory_order_release); }
+  std::shared_ptr<const SlamState> state() const { return state_.load(); }
+  std::shared_ptr<const SlamState> final_state() const;
+
+  // After finish() only (the SLAM thread owns the map while running).
   std::optional<slam::OccupancyGrid> occupancy() const;
 
  private:
   void run_prefilter();
   void run_slam();
   void publish_snapshot();
+  std::shared_ptr<SlamState> make_state() const;
   void apply_edits();
   template <typename T>
   std::optional<T*> take(Channel<T*>& channel, BufferPool<T>& pool);
@@ -144,10 +164,17 @@ class Pipeline2d : public scip::ScanSink {
 
   // SLAM stage state (SLAM thread only until finish()).
   std::unique_ptr<slam::TsdSlam2d> slam_;
+  std::shared_ptr<const SlamState> resume_;
+  std::uint64_t resumed_scans_ = 0;
+  std::uint64_t snapshots_ = 0;
   std::vector<Eigen::Vector2f> points_;
-  std::vector<TrajectoryEntry> trajectory_;
+  TrajectoryLog trajectory_;
 
   std::atomic<std::shared_ptr<const MapSnapshot>> snapshot_;
+  std::atomic<std::shared_ptr<const SlamState>> state_;
+  std::atomic<bool> state_requested_{false};
+  // steady_clock ns since epoch when the stage took its current scan; 0 while it waits.
+  std::atomic<std::int64_t> prefilter_busy_since_{0}, slam_busy_since_{0};
   std::atomic<std::uint64_t> scans_in_{0}, dropped_no_buffer_{0}, prefiltered_{0}, slammed_{0},
       rejected_{0}, edits_applied_{0};
   LatencyHistogram prefilter_latency_, slam_latency_, raycast_latency_, registration_latency_,

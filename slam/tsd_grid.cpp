@@ -39,6 +39,37 @@ TsdGrid::TsdGrid(const TsdGridOptions& options)
   if (band > 0.0f) sigma_ = std::log(100.0f) / (band * band);
 }
 
+TsdGrid::TsdGrid(const TsdGrid& other)
+    : options_(other.options_),
+      side_(other.side_),
+      tile_side_(other.tile_side_),
+      tiles_per_side_(other.tiles_per_side_),
+      tile_mask_(other.tile_mask_),
+      cell_size_(other.cell_size_),
+      inv_cell_(other.inv_cell_),
+      rho_(other.rho_),
+      sigma_(other.sigma_),
+      origin_(other.origin_),
+      tiles_(other.tiles_.size()),
+      allocated_(other.allocated_) {
+  const auto cells = static_cast<std::size_t>(tile_side_ * tile_side_);
+  for (std::size_t i = 0; i < tiles_.size(); ++i) {
+    if (!other.tiles_[i]) continue;
+    tiles_[i] = std::make_unique<TsdCell[]>(cells);
+    std::copy_n(other.tiles_[i].get(), cells, tiles_[i].get());
+  }
+}
+
+TsdGrid& TsdGrid::operator=(const TsdGrid& other) {
+  if (this != &other) *this = TsdGrid(other);
+  return *this;
+}
+
+TsdCell* TsdGrid::mutable_tile(int tx, int ty) {
+  if (tx < 0 || ty < 0 || tx >= tiles_per_side_ || ty >= tiles_per_side_) return nullptr;
+  return mutable_cell(tx << options_.tile_exp, ty << options_.tile_exp);
+}
+
 TsdCell* TsdGrid::mutable_cell(int ix, int iy) {
   if (!inside(ix, iy)) return nullptr;
   auto& tile = tiles_[static_cast<std::size_t>((iy >> options_.tile_exp) * tiles_per_side_ +

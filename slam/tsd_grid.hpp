@@ -54,6 +54,11 @@ struct CellBox {
 class TsdGrid {
  public:
   explicit TsdGrid(const TsdGridOptions& options = {});
+  // Deep copies (checkpoints, snapshots); moves are cheap.
+  TsdGrid(const TsdGrid& other);
+  TsdGrid& operator=(const TsdGrid& other);
+  TsdGrid(TsdGrid&&) noexcept = default;
+  TsdGrid& operator=(TsdGrid&&) noexcept = default;
 
   // Algorithm 6 (PUSH), by walking each beam: cells within rho of the end point get
   // min(d / rho, 1) with d = range - |sensor - cell| (eq. 4.33), weighted by eq. 4.34 times a
@@ -101,6 +106,15 @@ class TsdGrid {
   const Eigen::Vector2f& origin() const { return origin_; }
   const TsdGridOptions& options() const { return options_; }
   std::size_t allocated_tiles() const { return allocated_; }
+
+  // Partitions by tile index (tx, ty in [0, tiles_per_side)), tile_side^2 cells row-major:
+  // for serialisation. tile() is nullptr for a partition never touched; mutable_tile()
+  // allocates it.
+  int tiles_per_side() const { return tiles_per_side_; }
+  const TsdCell* tile(int tx, int ty) const {
+    return tiles_[static_cast<std::size_t>(ty * tiles_per_side_ + tx)].get();
+  }
+  TsdCell* mutable_tile(int tx, int ty);
 
  private:
   void integrate_beam(const Eigen::Vector2f& o, const Eigen::Vector2f& dir, float range,

@@ -95,6 +95,19 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
   return r;
 }
 
+bool TsdSlam2d::restore(TsdGrid map, const Pose2& pose) {
+  if (map.side() != map_.side() || map.cell_size() != map_.cell_size() ||
+      map.truncation() != map_.truncation()) {
+    return false;
+  }
+  map_ = std::move(map);
+  pose_ = pose;
+  last_push_ = pose;
+  velocity_ = Pose2{};
+  model_stale_ = true;
+  return true;
+}
+
 Pose2 TsdSlam2d::predict() const {
   const double k = options_.motion_damping;
   return pose_ * Pose2{k * velocity_.x, k * velocity_.y, k * velocity_.yaw};

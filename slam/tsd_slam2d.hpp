@@ -76,6 +76,10 @@ class TsdSlam2d {
   // After an edit through map(): the next scan raycasts a fresh model.
   void invalidate_model() { model_stale_ = true; }
   const Model& model() const { return model_; }
+  // Resume from a checkpoint: continue on `map` from `pose` (no motion prior). False, and
+  // nothing changed, when the map's geometry (side, cell size, truncation) differs from the
+  // configured one.
+  bool restore(TsdGrid map, const Pose2& pose);
   std::int64_t scans() const { return scans_; }
   std::int64_t rejected() const { return rejected_; }
   const TsdSlam2dOptions& options() const { return options_; }
