@@ -41,3 +41,8 @@ add_subdirectory(tools)
 if(REFMAP_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+
+# Unit, configuration and scenes for `cmake --install` (docs/service.md).
+if(EXISTS ${PROJECT_SOURCE_DIR}/cmake/RefmapInstall.cmake)
+  include(cmake/RefmapInstall.cmake)
+endif()

@@ -8,7 +8,7 @@ packages=(
   clang libclang-rt-14-dev            # libFuzzer + sanitizers for the parser fuzz target
   libboost-dev libboost-program-options-dev
   libeigen3-dev libyaml-cpp-dev libspdlog-dev nlohmann-json3-dev libsystemd-dev
-  zlib1g-dev
+  zlib1g-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

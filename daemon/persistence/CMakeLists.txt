@@ -1,0 +1,1 @@
+# refmap_persistence: see the headers in this folder (issue 5).

@@ -1,0 +1,1 @@
+# refmap-pull (issue 5)
