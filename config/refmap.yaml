@@ -4,6 +4,10 @@
 # A file may leave keys out (they keep these values); `refmapd --print-config` shows the result.
 # Install as /etc/refmap/refmap.yaml, or pass --config FILE; --set KEY=VALUE overrides one key.
 
+mode: scanner                  # refmap: scanner (live UTM-30LX-EW) | replay (replay.file) | sim (spawn refmap-sim)
+state_dir: ""                  # refmap: checkpoints and recordings go here ("": none; the unit passes --state-dir)
+record: false                  # refmap: record the live session (capture format) in state_dir/recordings
+
 scanner:
   host: 192.168.0.10           # UTM-30LX-EW factory address (not in appendix A)
   port: 10940                  # UTM-30LX-EW factory port (not in appendix A)
@@ -73,5 +77,43 @@ pipeline:
   live_backlog: 2              # refmap: scans allowed to wait before dropping (drop)
   snapshot_every_scans: 40     # refmap: map snapshot period (0: at the end only)
 
+replay:                        # mode replay
+  file: ""                     # capture file (docs/capture-format.md) or plain SCIP byte file
+  paced: true                  # at the recorded times (false: as fast as the pipeline goes)
+  speed: 1                     # paced: recorded seconds per host second
+  loop: false                  # start again at the end
+
+sim:                           # mode sim: refmapd runs refmap-sim and streams from it
+  scene: corridor-glass        # a bundled scene (office-mirror, corridor-glass, drive-by) or a scene file
+  speed: 1                     # scene seconds per host second
+  loop: true                   # repeat the trajectory
+  binary: ""                   # refmap-sim to run ("": next to refmapd, then PATH)
+
+http:                          # live map server, docs/api.md
+  enabled: true
+  address: 127.0.0.1           # loopback only; 0.0.0.0 to serve the robot's network
+  port: 8080                   # 0: any free port
+  token: ""                    # bearer token required by POST endpoints ("": none)
+  max_header_bytes: 8192       # larger request headers: 431
+  max_body_bytes: 65536        # larger request bodies: 413
+  max_connections: 64          # more at once: 503
+  rate_limit_per_s: 50         # requests per second per client address (token bucket): 429 beyond
+  rate_burst: 100              # bucket size
+  live_map_rate_hz: 1          # WebSocket map updates at most this often
+  live_queue_frames: 64        # frames waiting per WebSocket client before frames are dropped
+  live_drop_limit: 256         # frames dropped before a slow client is disconnected
+
+checkpoint:                    # in state_dir (docs/persistence.md)
+  interval_s: 60               # 0: on shutdown only
+  resume: false                # start from the last checkpoint
+
+recording:                     # with record: true
+  max_file_bytes: 268435456    # rotate to a new capture file past this size (256 MiB)
+  max_files: 8                 # keep at most this many (oldest deleted)
+
+watchdog:
+  stall_limit_s: 5             # a pipeline stage busy this long on one scan is wedged: no WATCHDOG=1
+
 logging:
+  target: auto                 # auto (journal under systemd, else terminal) | journal | terminal
   level: info                  # refmap: trace | debug | info | warn | error | critical | off

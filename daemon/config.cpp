@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <fstream>
+#include <algorithm>
 #include <set>
 #include <sstream>
 
@@ -172,6 +173,11 @@ std::string dump_config(const Config& config) {
   std::string out, group;
   for (const ConfigKey& key : detail::config_registry()) {
     const auto dot = key.key.find('.');
+    if (dot == std::string_view::npos) {  // a top-level key
+      group.clear();
+      out += std::string(key.key) + ": " + key.get(config) + "\n";
+      continue;
+    }
     const std::string_view this_group = key.key.substr(0, dot);
     if (this_group != group) {
       group = this_group;
@@ -180,6 +186,34 @@ std::string dump_config(const Config& config) {
     out += "  " + std::string(key.key.substr(dot + 1)) + ": " + key.get(config) + "\n";
   }
   return out;
+}
+
+bool reloadable_key(std::string_view dotted_key) {
+  // What the running daemon can apply without restarting a stage (daemon/service.cpp).
+  static constexpr std::string_view kReloadable[] = {"logging.level", "checkpoint.interval_s",
+                                                     "watchdog.stall_limit_s"};
+  return std::find(std::begin(kReloadable), std::end(kReloadable), dotted_key) !=
+         std::end(kReloadable);
+}
+
+std::vector<std::string> changed_keys(const Config& before, const Config& after) {
+  std::vector<std::string> keys;
+  for (const ConfigKey& key : detail::config_registry()) {
+    if (key.get(before) != key.get(after)) keys.emplace_back(key.key);
+  }
+  return keys;
+}
+
+const char* to_string(Mode mode) {
+  switch (mode) {
+    case Mode::Scanner:
+      return "scanner";
+    case Mode::Replay:
+      return "replay";
+    case Mode::Sim:
+      return "sim";
+  }
+  return "?";
 }
 
 std::vector<std::string> config_keys() {

@@ -24,7 +24,59 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Where the scans come from (key `mode`).
+enum class Mode : std::uint8_t { Scanner, Replay, Sim };
+
+struct ReplayConfig {  // replay.*
+  std::string file;    // capture (docs/capture-format.md) or plain SCIP byte file
+  bool paced = true;   // at the recorded times; false: as fast as the pipeline takes them
+  double speed = 1.0;  // paced: recorded seconds per host second
+  bool loop = false;   // start again at the end
+};
+
+struct SimConfig {                      // sim.*: refmapd spawns refmap-sim and streams from it
+  std::string scene = "corridor-glass";  // a bundled scene's name, or a scene file
+  double speed = 1.0;                    // scene seconds per host second
+  bool loop = true;                      // repeat the trajectory
+  std::string binary;                    // refmap-sim to run; empty: next to refmapd, then PATH
+};
+
+struct HttpConfig {  // http.*: the live map server (docs/api.md)
+  bool enabled = true;
+  std::string address = "127.0.0.1";  // loopback only unless configured
+  std::uint16_t port = 8080;          // 0: any free port (logged, and in the status)
+  std::string token;                  // bearer token for POST endpoints; empty: none required
+  std::uint32_t max_header_bytes = 8192;
+  std::uint32_t max_body_bytes = 65536;
+  std::uint32_t max_connections = 64;
+  double rate_limit_per_s = 50.0;  // requests per client address, token bucket
+  double rate_burst = 100.0;
+  double live_map_rate_hz = 1.0;  // WebSocket map updates
+  std::uint32_t live_queue_frames = 64;
+  std::uint32_t live_drop_limit = 256;
+};
+
+struct CheckpointConfig {   // checkpoint.*, in state_dir
+  double interval_s = 60.0;  // 0: on shutdown only
+  bool resume = false;       // start from the last checkpoint
+};
+
+struct RecordingConfig {  // recording.*, with `record: true`, in state_dir/recordings
+  std::uint64_t max_file_bytes = 256ull << 20;
+  std::uint32_t max_files = 8;
+};
+
 struct Config {
+  Mode mode = Mode::Scanner;  // mode
+  std::string state_dir;      // state_dir: checkpoints, recordings; empty: none kept
+  bool record = false;        // record: capture the live session (issue 2 format), rotated
+  ReplayConfig replay;
+  SimConfig sim;
+  HttpConfig http;
+  CheckpointConfig checkpoint;
+  RecordingConfig recording;
+  std::string log_target = "auto";  // logging.target: auto | journal | terminal
+  double watchdog_stall_s = 5.0;    // watchdog.stall_limit_s: a stage busy this long = wedged
   scip::ClientOptions scanner;           // scanner.*
   pipeline::Pipeline2dOptions pipeline;  // prefilter2d.*, slam2d.*, pipeline.* (not .overload)
   // pipeline.overload: nullopt ("auto") = DropOldest live, Backpressure on replay. Resolved
@@ -57,5 +109,12 @@ Config startup_config(const std::optional<std::filesystem::path>& file,
 std::string dump_config(const Config& config);
 // Every dotted key, in file order.
 std::vector<std::string> config_keys();
+
+// Keys SIGHUP applies to a running refmapd; every other changed key needs a restart.
+bool reloadable_key(std::string_view dotted_key);
+// The keys whose values differ between two configurations, in file order.
+std::vector<std::string> changed_keys(const Config& before, const Config& after);
+
+const char* to_string(Mode mode);
 
 }  // namespace refmap::daemon

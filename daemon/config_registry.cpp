@@ -180,6 +180,35 @@ ConfigKey host(std::string_view key) {
           [](const Config& c) { return c.scanner.host; }};
 }
 
+// Free text; `check` returns what is wrong with a value, or nullopt.
+template <typename Field>
+ConfigKey text(std::string_view key, Field field, std::string_view type,
+               std::function<Problem(std::string_view)> check = nullptr) {
+  return {key, type, true,
+          [field, check](Config& c, std::string_view value) -> Problem {
+            if (std::any_of(value.begin(), value.end(),
+                            [](unsigned char ch) { return std::iscntrl(ch); })) {
+              return "must not contain control characters";
+            }
+            if (check) {
+              if (auto problem = check(value)) return problem;
+            }
+            field(c) = std::string(value);
+            return std::nullopt;
+          },
+          [field](const Config& c) {
+            const std::string& v = field(c);
+            return v.empty() ? std::string("\"\"") : v;
+          }};
+}
+
+Problem no_blanks(std::string_view value) {
+  if (std::any_of(value.begin(), value.end(), [](unsigned char ch) { return std::isspace(ch); })) {
+    return "must not contain spaces";
+  }
+  return std::nullopt;
+}
+
 ConfigKey measurement_request(std::string_view key) {
   return {key, "a SCIP measurement request", true,
           [](Config& c, std::string_view text) -> Problem {
@@ -201,6 +230,11 @@ std::vector<ConfigKey> make_registry() {
   constexpr double kPi = 3.14159265358979;
   // Ranges keep values physically meaningful for a UTM-30LX-EW (60 m) and bound memory.
   return {
+      choice("mode", REFMAP_FIELD(mode),
+             {{"scanner", Mode::Scanner}, {"replay", Mode::Replay}, {"sim", Mode::Sim}}),
+      text("state_dir", REFMAP_FIELD(state_dir), "a directory"),
+      boolean("record", REFMAP_FIELD(record)),
+
       host("scanner.host"),
       integer("scanner.port", REFMAP_FIELD(scanner.port), Bounds{1, 65535}),
       measurement_request("scanner.command"),
@@ -302,6 +336,48 @@ std::vector<ConfigKey> make_registry() {
       integer("pipeline.snapshot_every_scans", REFMAP_FIELD(pipeline.snapshot_every_scans),
               Bounds{0, 1e6}),
 
+      text("replay.file", REFMAP_FIELD(replay.file), "a capture file"),
+      boolean("replay.paced", REFMAP_FIELD(replay.paced)),
+      real("replay.speed", REFMAP_FIELD(replay.speed), positive(1000)),
+      boolean("replay.loop", REFMAP_FIELD(replay.loop)),
+
+      text("sim.scene", REFMAP_FIELD(sim.scene), "a scene name or file",
+           [](std::string_view v) -> Problem {
+             if (v.empty()) return "must name a bundled scene or a scene file";
+             return std::nullopt;
+           }),
+      real("sim.speed", REFMAP_FIELD(sim.speed), positive(100)),
+      boolean("sim.loop", REFMAP_FIELD(sim.loop)),
+      text("sim.binary", REFMAP_FIELD(sim.binary), "a program path"),
+
+      boolean("http.enabled", REFMAP_FIELD(http.enabled)),
+      text("http.address", REFMAP_FIELD(http.address), "an IP address",
+           [](std::string_view v) -> Problem {
+             if (v.empty()) return "must be an IP address such as 127.0.0.1";
+             return no_blanks(v);
+           }),
+      integer("http.port", REFMAP_FIELD(http.port), Bounds{0, 65535}),
+      text("http.token", REFMAP_FIELD(http.token), "a token", no_blanks),
+      integer("http.max_header_bytes", REFMAP_FIELD(http.max_header_bytes), Bounds{1024, 1 << 20}),
+      integer("http.max_body_bytes", REFMAP_FIELD(http.max_body_bytes), Bounds{0, 64 << 20}),
+      integer("http.max_connections", REFMAP_FIELD(http.max_connections), Bounds{1, 10000}),
+      real("http.rate_limit_per_s", REFMAP_FIELD(http.rate_limit_per_s), positive(1e6)),
+      real("http.rate_burst", REFMAP_FIELD(http.rate_burst), Bounds{1, 1e6}),
+      real("http.live_map_rate_hz", REFMAP_FIELD(http.live_map_rate_hz), positive(50)),
+      integer("http.live_queue_frames", REFMAP_FIELD(http.live_queue_frames), Bounds{1, 100000}),
+      integer("http.live_drop_limit", REFMAP_FIELD(http.live_drop_limit), Bounds{1, 1e9}),
+
+      real("checkpoint.interval_s", REFMAP_FIELD(checkpoint.interval_s), Bounds{0, 86400}),
+      boolean("checkpoint.resume", REFMAP_FIELD(checkpoint.resume)),
+
+      integer("recording.max_file_bytes", REFMAP_FIELD(recording.max_file_bytes),
+              Bounds{1 << 16, 1e12}),
+      integer("recording.max_files", REFMAP_FIELD(recording.max_files), Bounds{1, 100000}),
+
+      real("watchdog.stall_limit_s", REFMAP_FIELD(watchdog_stall_s), positive(3600)),
+
+      choice("logging.target", REFMAP_FIELD(log_target),
+             {{"auto", "auto"}, {"journal", "journal"}, {"terminal", "terminal"}}),
       choice("logging.level", REFMAP_FIELD(log_level),
              {{"trace", "trace"},
               {"debug", "debug"},
