@@ -4,13 +4,27 @@ add_subdirectory(http)         # live map server (Boost.Beast): refmap_http
 add_subdirectory(systemd)      # sd_notify, watchdog, journal logging: refmap_systemd
 add_subdirectory(persistence)  # checkpoints, session recording: refmap_persistence
 
+# The default scene of mode sim, compiled in (daemon/sim_process.cpp).
+set(REFMAP_EMBEDDED_SCENE corridor-glass)
+set(scene_file ${PROJECT_SOURCE_DIR}/config/scenes/${REFMAP_EMBEDDED_SCENE}.yaml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${scene_file})
+file(READ ${scene_file} REFMAP_EMBEDDED_SCENE_YAML)
+configure_file(${PROJECT_SOURCE_DIR}/cmake/embedded_scene.hpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/daemon/embedded_scene.hpp @ONLY)
+
 # refmap_daemon: configuration, wiring of sources, pipeline and outputs; refmapd is a thin front
 # end over it.
-add_library(refmap_daemon STATIC config.cpp config_registry.cpp run_outputs.cpp stop_signal.cpp)
-target_include_directories(refmap_daemon PUBLIC ${PROJECT_SOURCE_DIR})
+add_library(refmap_daemon STATIC config.cpp config_registry.cpp run_outputs.cpp stop_signal.cpp
+                                 sim_process.cpp scan_source.cpp service.cpp)
+target_include_directories(refmap_daemon PUBLIC ${PROJECT_SOURCE_DIR}
+                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_definitions(refmap_daemon PRIVATE
+  REFMAP_SCENES_INSTALL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/refmap/scenes"
+  REFMAP_SCENES_SOURCE_DIR="${PROJECT_SOURCE_DIR}/config/scenes")
 target_link_libraries(refmap_daemon PUBLIC refmap_pipeline refmap_drivers nlohmann_json::nlohmann_json
-                      PRIVATE yaml-cpp)
+                      PRIVATE refmap_http refmap_systemd refmap_persistence yaml-cpp spdlog::spdlog)
 refmap_strict(refmap_daemon)
 
 refmap_executable(refmapd SOURCES refmapd_main.cpp
-                  LIBS refmap_daemon Boost::program_options spdlog::spdlog)
+                  LIBS refmap_daemon refmap_systemd Boost::program_options spdlog::spdlog)
+add_dependencies(refmapd refmap-sim)  # mode sim runs the refmap-sim beside it

@@ -188,6 +188,12 @@ std::string dump_config(const Config& config) {
   return out;
 }
 
+std::string config_value(const Config& config, std::string_view dotted_key) {
+  const ConfigKey* key = detail::find_key(dotted_key);
+  if (!key) throw ConfigError("unknown key '" + std::string(dotted_key) + "'");
+  return key->get(config);
+}
+
 bool reloadable_key(std::string_view dotted_key) {
   // What the running daemon can apply without restarting a stage (daemon/service.cpp).
   static constexpr std::string_view kReloadable[] = {"logging.level", "checkpoint.interval_s",

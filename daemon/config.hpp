@@ -29,7 +29,7 @@ enum class Mode : std::uint8_t { Scanner, Replay, Sim };
 
 struct ReplayConfig {  // replay.*
   std::string file;    // capture (docs/capture-format.md) or plain SCIP byte file
-  bool paced = true;   // at the recorded times; false: as fast as the pipeline takes them
+  bool paced = false;  // true: at the recorded times; false: as fast as the pipeline takes them (lossless)
   double speed = 1.0;  // paced: recorded seconds per host second
   bool loop = false;   // start again at the end
 };
@@ -109,6 +109,10 @@ Config startup_config(const std::optional<std::filesystem::path>& file,
 std::string dump_config(const Config& config);
 // Every dotted key, in file order.
 std::vector<std::string> config_keys();
+
+// One key's value in its text form (as the file would have it); throws ConfigError for an
+// unknown key.
+std::string config_value(const Config& config, std::string_view dotted_key);
 
 // Keys SIGHUP applies to a running refmapd; every other changed key needs a restart.
 bool reloadable_key(std::string_view dotted_key);

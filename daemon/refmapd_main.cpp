@@ -1,23 +1,18 @@
-// refmapd, batch form (issue 4): runs the 2D pipeline on a live scanner (e.g. refmap-sim) or a
-// capture, and writes map, trajectory and run statistics when it stops (end of replay,
-// --duration, --stop-on-disconnect, SIGINT/SIGTERM). See docs/refmapd.md.
-#include <csignal>
-#include <cstdio>
+// refmapd: the mapping daemon. Parses the command line into a Config (file, --set, then the
+// dedicated flags), configures logging and runs the Service. See docs/refmapd.md.
 #include <iostream>
 #include <optional>
+#include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <boost/program_options.hpp>
 #include <spdlog/spdlog.h>
 
 #include "daemon/config.hpp"
-#include "daemon/run_outputs.hpp"
+#include "daemon/service.hpp"
 #include "daemon/stop_signal.hpp"
-#include "drivers/scip/client.hpp"
-#include "drivers/scip/replay_source.hpp"
-#include "pipeline/pipeline2d.hpp"
+#include "daemon/systemd/logging.hpp"
 
 namespace po = boost::program_options;
 using namespace refmap;
@@ -29,13 +24,17 @@ struct Endpoint {
   std::uint16_t port = 0;
 };
 
-std::optional<Endpoint> parse_endpoint(const std::string& text) {
+// HOST:PORT; `allow_zero` for listen addresses (port 0: any). [v6]:port for IPv6 literals.
+std::optional<Endpoint> parse_endpoint(const std::string& text, bool allow_zero) {
   const auto colon = text.rfind(':');
   if (colon == std::string::npos || colon == 0) return std::nullopt;
+  std::string host = text.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
   try {
-    const int port = std::stoi(text.substr(colon + 1));
-    if (port <= 0 || port > 65535) return std::nullopt;
-    return Endpoint{text.substr(0, colon), static_cast<std::uint16_t>(port)};
+    std::size_t used = 0;
+    const int port = std::stoi(text.substr(colon + 1), &used);
+    if (used != text.size() - colon - 1 || port < (allow_zero ? 0 : 1) || port > 65535) return std::nullopt;
+    return Endpoint{host, static_cast<std::uint16_t>(port)};
   } catch (const std::exception&) {
     return std::nullopt;
   }
@@ -46,44 +45,88 @@ int fail(const std::string& message) {
   return 2;
 }
 
-// The configuration file and --set, then the dedicated flags on top (they override the file).
-daemon::Config configure(const po::variables_map& vm, const std::string& scanner,
-                         const std::string& filters, const std::string& overload,
-                         const std::string& command) {
-  std::optional<std::filesystem::path> file;
-  if (vm.count("config")) file = vm["config"].as<std::string>();
-  const auto sets = vm.count("set") ? vm["set"].as<std::vector<std::string>>()
-                                    : std::vector<std::string>{};
-  daemon::Config config = daemon::startup_config(file, sets);
-  if (!scanner.empty()) {
-    const auto endpoint = parse_endpoint(scanner);
-    if (!endpoint) throw daemon::ConfigError("--scanner must be HOST:PORT, not '" + scanner + "'");
-    daemon::apply_override(config, "scanner.host", endpoint->host, "--scanner");
-    daemon::apply_override(config, "scanner.port", std::to_string(endpoint->port), "--scanner");
-  }
-  if (!filters.empty()) {
-    if (filters != "on" && filters != "off") {
-      throw daemon::ConfigError("--filters must be on or off, not '" + filters + "'");
+// The dedicated flags, applied over the file and --set (also again on SIGHUP).
+struct Flags {
+  std::string mode, scanner, replay, http, filters, overload, command, scene, state_dir;
+  bool live = false, paced = false, loop = false;
+  std::optional<double> speed;
+
+  void apply(daemon::Config& config) const {
+    using daemon::apply_override;
+    int sources = 0;
+    if (!scanner.empty() || live) {
+      ++sources;
+      apply_override(config, "mode", "scanner", !scanner.empty() ? "--scanner" : "--live");
     }
-    daemon::apply_override(config, "pipeline.filters", filters == "on" ? "true" : "false",
-                           "--filters");
+    if (!replay.empty()) {
+      ++sources;
+      apply_override(config, "mode", "replay", "--replay");
+      apply_override(config, "replay.file", replay, "--replay");
+    }
+    if (sources > 1) throw daemon::ConfigError("give one of --scanner (or --live) and --replay");
+    if (!mode.empty()) {
+      if (sources > 0 && mode != daemon::config_value(config, "mode")) {
+        throw daemon::ConfigError("--mode " + mode + " contradicts the source flag given");
+      }
+      apply_override(config, "mode", mode, "--mode");
+    }
+    if (!scanner.empty()) {
+      const auto endpoint = parse_endpoint(scanner, false);
+      if (!endpoint) throw daemon::ConfigError("--scanner must be HOST:PORT, not '" + scanner + "'");
+      apply_override(config, "scanner.host", endpoint->host, "--scanner");
+      apply_override(config, "scanner.port", std::to_string(endpoint->port), "--scanner");
+    }
+    if (!http.empty()) {
+      if (http == "off") {
+        apply_override(config, "http.enabled", "false", "--http");
+      } else {
+        const auto endpoint = parse_endpoint(http, true);
+        if (!endpoint) throw daemon::ConfigError("--http must be ADDR:PORT or off, not '" + http + "'");
+        apply_override(config, "http.enabled", "true", "--http");
+        apply_override(config, "http.address", endpoint->host, "--http");
+        apply_override(config, "http.port", std::to_string(endpoint->port), "--http");
+      }
+    }
+    if (!filters.empty()) {
+      if (filters != "on" && filters != "off") {
+        throw daemon::ConfigError("--filters must be on or off, not '" + filters + "'");
+      }
+      apply_override(config, "pipeline.filters", filters == "on" ? "true" : "false", "--filters");
+    }
+    if (!overload.empty()) apply_override(config, "pipeline.overload", overload, "--overload");
+    if (!command.empty()) apply_override(config, "scanner.command", command, "--command");
+    if (!scene.empty()) apply_override(config, "sim.scene", scene, "--scene");
+    if (!state_dir.empty()) apply_override(config, "state_dir", state_dir, "--state-dir");
+    if (paced) apply_override(config, "replay.paced", "true", "--paced");
+    if (loop) {
+      apply_override(config, "replay.loop", "true", "--loop");
+      apply_override(config, "sim.loop", "true", "--loop");
+    }
+    if (speed) {
+      std::ostringstream text;
+      text << *speed;
+      apply_override(config, "replay.speed", text.str(), "--speed");
+      apply_override(config, "sim.speed", text.str(), "--speed");
+    }
   }
-  if (!overload.empty()) {
-    daemon::apply_override(config, "pipeline.overload", overload, "--overload");
-  }
-  if (!command.empty()) daemon::apply_override(config, "scanner.command", command, "--command");
-  return config;
-}
+};
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  daemon::StopSignal stop_signal;  // blocks SIGINT/SIGTERM in every thread started after it
+  // First: blocks SIGINT/SIGTERM/SIGHUP in every thread started after it.
+  daemon::StopSignal signals(/*reload_on_hup=*/true);
 
-  std::string scanner, replay, output_dir = ".", filters, overload, command;
-  double duration = 0.0, speed = 1.0;
-  bool stop_on_disconnect = false, paced = false, live_from_config = false, print_config = false;
-  po::options_description desc("refmapd (batch runner)");
+  Flags flags;
+  daemon::RunOptions run;
+  std::string output_dir;
+  double speed = 0.0;
+  bool print_config = false;
+  po::options_description desc(
+      "refmapd: laser mapping daemon (docs/refmapd.md)\n"
+      "  refmapd --mode sim                      map refmap-sim's corridor-glass scene\n"
+      "  refmapd --config FILE                   as configured (the systemd unit)\n"
+      "  refmapd --replay CAPTURE --output-dir D a batch run over a capture\n\nOptions");
   desc.add_options()("help,h", "this help")(
       "config", po::value<std::string>(),
       "configuration file (default: /etc/refmap/refmap.yaml if it exists, else built-in "
@@ -92,21 +135,30 @@ int main(int argc, char** argv) {
       "KEY=VALUE: override one configuration key, e.g. prefilter2d.ransac_threshold_m=0.05 "
       "(repeatable)")(
       "print-config", po::bool_switch(&print_config), "print the effective configuration and exit")(
-      "scanner", po::value(&scanner), "live scanner HOST:PORT (e.g. refmap-sim)")(
-      "live", po::bool_switch(&live_from_config),
+      "mode", po::value(&flags.mode), "scanner | replay | sim (key mode)")(
+      "http", po::value(&flags.http),
+      "ADDR:PORT of the live map server (port 0: any), or off (keys http.*)")(
+      "state-dir", po::value(&flags.state_dir), "checkpoints and recordings (key state_dir)")(
+      "scanner", po::value(&flags.scanner), "live scanner HOST:PORT (implies --mode scanner)")(
+      "live", po::bool_switch(&flags.live),
       "live scanner at scanner.host:scanner.port of the configuration")(
-      "replay", po::value(&replay), "capture file (or plain SCIP byte file) to replay")(
-      "output-dir", po::value(&output_dir), "where map.pgm, map.yaml, trajectory.json, run.json go")(
-      "duration", po::value(&duration), "stop after this many seconds (0: until the source ends)")(
-      "filters", po::value(&filters), "on: Pre-Filter; off: echo 1 unfiltered (baseline)")(
-      "stop-on-disconnect", po::bool_switch(&stop_on_disconnect),
+      "replay", po::value(&flags.replay), "capture file (or plain SCIP byte file) to replay")(
+      "scene", po::value(&flags.scene), "mode sim: a bundled scene name or a scene file")(
+      "output-dir", po::value(&output_dir),
+      "at the end, write map.pgm, map.yaml, trajectory.json, run.json here")(
+      "duration", po::value(&run.duration_s), "stop after this many seconds (0: until the source ends)")(
+      "keep-serving", po::bool_switch(&run.keep_serving),
+      "when the source ends, keep serving the map until SIGINT/SIGTERM")(
+      "filters", po::value(&flags.filters), "on: Pre-Filter; off: echo 1 unfiltered (baseline)")(
+      "stop-on-disconnect", po::bool_switch(&run.stop_on_disconnect),
       "end the run when the scanner closes the connection")(
-      "command", po::value(&command), "measurement request (default NE0000108001000)")(
-      "overload", po::value(&overload),
+      "command", po::value(&flags.command), "measurement request (default NE0000108001000)")(
+      "overload", po::value(&flags.overload),
       "drop: a stage that falls behind drops the oldest scans (live default); wait: "
       "backpressure, lossless (replay default)")(
-      "paced", po::bool_switch(&paced), "replay at the recorded times (default: as fast as possible)")(
-      "speed", po::value(&speed), "paced replay speed factor");
+      "paced", po::bool_switch(&flags.paced), "replay at the recorded times (default: as fast as possible)")(
+      "loop", po::bool_switch(&flags.loop), "replay / sim: start again at the end")(
+      "speed", po::value(&speed), "paced replay / sim speed factor");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, desc), vm);
@@ -118,9 +170,18 @@ int main(int argc, char** argv) {
     std::cout << desc << "\n";
     return 0;
   }
+  if (vm.count("speed")) flags.speed = speed;
+  if (run.duration_s < 0) return fail("--duration must be >= 0");
+  if (vm.count("config")) run.config_file = vm["config"].as<std::string>();
+  if (vm.count("set")) run.assignments = vm["set"].as<std::vector<std::string>>();
+  run.apply_flags = [flags](daemon::Config& c) { flags.apply(c); };
+  run.output_dir = output_dir;
+  for (int i = 1; i < argc; ++i) run.flags_summary += (i > 1 ? " " : "") + std::string(argv[i]);
+
   daemon::Config config;
   try {
-    config = configure(vm, scanner, filters, overload, command);
+    config = daemon::startup_config(run.config_file, run.assignments);
+    run.apply_flags(config);
   } catch (const daemon::ConfigError& e) {
     return fail(e.what());
   }
@@ -128,62 +189,11 @@ int main(int argc, char** argv) {
     std::cout << daemon::dump_config(config);
     return 0;
   }
-  spdlog::set_level(spdlog::level::from_str(config.log_level));
-  const bool live = !scanner.empty() || live_from_config;
-  if (live == !replay.empty()) return fail("give exactly one of --scanner (or --live) or --replay");
-  if (duration < 0) return fail("--duration must be >= 0");
-
-  pipeline::Pipeline2dOptions options = config.pipeline;
-  options.overload = config.overload.value_or(live ? pipeline::OverloadPolicy::DropOldest
-                                                   : pipeline::OverloadPolicy::Backpressure);
-  filters = options.filters ? "on" : "off";
-  const std::string endpoint = config.scanner.host + ":" + std::to_string(config.scanner.port);
-
-  nlohmann::json info = {{"source", live ? "scanner" : "replay"},
-                         {"input", live ? endpoint : replay},
-                         {"filters", filters},
-                         {"overload", options.overload == pipeline::OverloadPolicy::DropOldest ? "drop" : "wait"}};
-  pipeline::Pipeline2d pipe(options);
-
-  std::function<void()> stop_source;
-  std::thread source_thread;
-  if (live) {
-    scip::ClientOptions client_options = config.scanner;
-    client_options.stop_on_disconnect = stop_on_disconnect;
-    auto client = std::make_shared<scip::Client>(client_options, pipe);
-    stop_source = [client] { client->stop(); };
-    source_thread = std::thread([client, &stop_signal] {
-      client->run();
-      stop_signal.raise();
-    });
-    spdlog::info("refmapd: streaming from {} (filters {})", endpoint, filters);
-  } else {
-    if (!std::filesystem::exists(replay)) return fail("no such capture: " + replay);
-    scip::ReplayOptions replay_options;
-    replay_options.paced = paced;
-    replay_options.speed = speed;
-    auto source = std::make_shared<scip::ReplaySource>(replay, replay_options, pipe);
-    stop_source = [source] { source->stop(); };
-    source_thread = std::thread([source, &stop_signal, &info] {
-      const scip::ReplayReport report = source->run();
-      info["replay"] = {{"scans", report.scans}, {"parse_errors", report.parse_errors},
-                        {"complete", report.complete()}, {"message", report.end_message}};
-      if (!report.complete() && !report.stopped) spdlog::warn("refmapd: replay: {}", report.end_message);
-      stop_signal.raise();
-    });
-    spdlog::info("refmapd: replaying {} (filters {})", replay, filters);
+  if (const std::string error = systemd::configure_logging(config.log_level, config.log_target);
+      !error.empty()) {
+    return fail(error);
   }
 
-  const auto reason = stop_signal.wait(duration);
-  spdlog::info("refmapd: stopping ({})", reason);
-  stop_source();
-  source_thread.join();
-  pipe.finish();
-  info["stop_reason"] = reason;
-  const std::string error = daemon::write_run_outputs(output_dir, pipe, info);
-  if (!error.empty()) return fail(error);
-  const auto stats = pipe.stats();
-  spdlog::info("refmapd: {} scans processed, {} dropped, {} rejected registrations; outputs in {}",
-               stats.slam.processed, stats.dropped_total(), stats.rejected_registrations, output_dir);
-  return 0;
+  daemon::Service service(std::move(config), std::move(run));
+  return service.run(signals);
 }

@@ -130,12 +130,11 @@ void Pipeline2d::run_slam() {
     const auto start = std::chrono::steady_clock::now();
     if (!slam_) {
       // The beam layout is known with the first scan (one allocation, not per scan).
-      slam::BeamGeometry beams;
-      beams.angle_min = scan->angle_min_rad;
-      beams.angle_increment = scan->angle_increment_rad;
-      beams.count = scan->beam_count;
-      beams.max_range = options_.slam.max_range;
-      slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams);
+      beams_.angle_min = scan->angle_min_rad;
+      beams_.angle_increment = scan->angle_increment_rad;
+      beams_.count = scan->beam_count;
+      beams_.max_range = options_.slam.max_range;
+      slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
       if (resume_ && !slam_->restore(resume_->grid, resume_->pose)) {
         resume_.reset();  // geometry differs from the configuration: start afresh (the
                           // daemon checks this before resuming; see daemon/checkpoint.hpp)
@@ -170,7 +169,11 @@ bool Pipeline2d::submit_edit(const MapEdit& edit) { return edits_.push(edit); }
 void Pipeline2d::apply_edits() {
   if (!slam_) return;  // no map yet: edits wait for the first scan
   while (const auto edit = edits_.try_pop()) {
-    if (edit->kind == MapEdit::Kind::ForceSurface) {
+    if (edit->kind == MapEdit::Kind::Reset) {
+      // A command, not the per-scan path: a fresh map is allocated here.
+      slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
+      resets_.fetch_add(1, std::memory_order_relaxed);
+    } else if (edit->kind == MapEdit::Kind::ForceSurface) {
       slam::force_surface(slam_->map(), edit->a, edit->b, edit->side_normal);
     } else {
       const int n = std::clamp(edit->polygon_size, 0, MapEdit::kMaxPolygon);
@@ -241,6 +244,7 @@ PipelineStats Pipeline2d::stats() const {
   s.rejected_registrations = rejected_.load(std::memory_order_relaxed);
   s.map_edits = edits_applied_.load(std::memory_order_relaxed);
   s.map_edits_refused = edits_.refused();
+  s.map_resets = resets_.load(std::memory_order_relaxed);
   return s;
 }
 

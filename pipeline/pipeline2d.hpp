@@ -49,7 +49,8 @@ struct Pipeline2dOptions {
 // A change to the map from outside the SLAM stage (the Post-Filter's map update, issue 6),
 // applied by the SLAM thread between two scans, in the order submitted. World frame, metres.
 struct MapEdit {
-  enum class Kind : std::uint8_t { ForceSurface, ClearRegion };
+  // Reset: forget the map and start a new one at the current sensor position as origin.
+  enum class Kind : std::uint8_t { ForceSurface, ClearRegion, Reset };
   static constexpr int kMaxPolygon = 8;
   Kind kind = Kind::ForceSurface;
   Eigen::Vector2f a{0, 0}, b{0, 0}, side_normal{0, 0};  // ForceSurface: segment a -> b
@@ -96,6 +97,7 @@ struct PipelineStats {
   std::uint64_t rejected_registrations = 0;
   std::uint64_t map_edits = 0;          // applied by the SLAM stage
   std::uint64_t map_edits_refused = 0;  // the edit queue was full
+  std::uint64_t map_resets = 0;
   std::uint64_t dropped_total() const {
     return dropped_no_buffer + refused + prefilter.dropped + slam.dropped;
   }
@@ -164,6 +166,7 @@ class Pipeline2d : public scip::ScanSink {
 
   // SLAM stage state (SLAM thread only until finish()).
   std::unique_ptr<slam::TsdSlam2d> slam_;
+  slam::BeamGeometry beams_;
   std::shared_ptr<const SlamState> resume_;
   std::uint64_t resumed_scans_ = 0;
   std::uint64_t snapshots_ = 0;
@@ -176,7 +179,7 @@ class Pipeline2d : public scip::ScanSink {
   // steady_clock ns since epoch when the stage took its current scan; 0 while it waits.
   std::atomic<std::int64_t> prefilter_busy_since_{0}, slam_busy_since_{0};
   std::atomic<std::uint64_t> scans_in_{0}, dropped_no_buffer_{0}, prefiltered_{0}, slammed_{0},
-      rejected_{0}, edits_applied_{0};
+      rejected_{0}, edits_applied_{0}, resets_{0};
   LatencyHistogram prefilter_latency_, slam_latency_, raycast_latency_, registration_latency_,
       push_latency_;
   std::atomic<bool> finished_{false};

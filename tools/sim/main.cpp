@@ -3,6 +3,7 @@
 #include <boost/asio/signal_set.hpp>
 #include <boost/program_options.hpp>
 #include <csignal>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -36,11 +37,22 @@ bool parse_listen(const std::string& text, refmap::sim::ServerConfig& config) {
 
 }  // namespace
 
+// Written to a temporary name and renamed, so a reader never sees a partial number.
+static bool write_port_file(const std::string& path, unsigned port) {
+  const std::string temp = path + ".tmp";
+  {
+    std::ofstream out(temp, std::ios::trunc);
+    if (!(out << port << '\n')) return false;
+  }
+  return std::rename(temp.c_str(), path.c_str()) == 0;
+}
+
 int main(int argc, char** argv) {
   refmap::sim::ServerConfig config;
   refmap::sim::FaultConfig& f = config.faults;
   std::string scene_file, listen = "127.0.0.1:10940", truth_file, clock = "scene";
   bool once = false, loop = false, quiet = false;
+  std::string port_file;
   std::optional<std::uint64_t> seed;
   po::options_description options("refmap-sim: a simulated Hokuyo UTM-30LX-EW (SCIP 2.0 over TCP)");
   options.add_options()("help,h", "show this help")("scene", po::value(&scene_file)->required(),
@@ -65,7 +77,10 @@ int main(int argc, char** argv) {
       "refuse-seconds", po::value(&f.refuse_seconds)->default_value(0.0),
       "reset connections for the first T seconds")(
       "tm0-fail-seconds", po::value(&f.tm0_fail_seconds)->default_value(0.0),
-      "TM0 answers status 10 for T seconds after a connection")("quiet,q", po::bool_switch(&quiet),
+      "TM0 answers status 10 for T seconds after a connection")(
+      "port-file", po::value(&port_file),
+      "once listening, write the bound port to this file (atomically; for --listen ...:0)")(
+      "quiet,q", po::bool_switch(&quiet),
                                                                 "no event log on stderr");
   try {
     po::variables_map vm;
@@ -122,6 +137,10 @@ int main(int argc, char** argv) {
     signals.async_wait([&](const boost::system::error_code& ec, int) {
       if (!ec) io.stop();
     });
+    if (!port_file.empty() && !write_port_file(port_file, server.port())) {
+      std::cerr << "refmap-sim: cannot write --port-file " << port_file << '\n';
+      return 1;
+    }
     if (!quiet)
       std::cerr << "refmap-sim: serving " << scene_file << " on " << config.address << ':'
                 << server.port() << " (speed " << config.speed << ")\n";

@@ -1,0 +1,416 @@
+#include "daemon/service.hpp"
+
+#include <sstream>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "daemon/http/api_server.hpp"
+#include "daemon/run_outputs.hpp"
+#include "daemon/scan_source.hpp"
+#include "daemon/systemd/heartbeat_watchdog.hpp"
+#include "daemon/systemd/logging.hpp"
+#include "daemon/systemd/service_notifier.hpp"
+
+namespace refmap::daemon {
+namespace fs = std::filesystem;
+
+namespace {
+
+http::HttpOptions to_http_options(const HttpConfig& c) {
+  http::HttpOptions o;
+  o.address = c.address;
+  o.port = c.port;
+  o.token = c.token;
+  o.max_header_bytes = c.max_header_bytes;
+  o.max_body_bytes = c.max_body_bytes;
+  o.max_connections = static_cast<int>(c.max_connections);
+  o.rate_limit_per_s = c.rate_limit_per_s;
+  o.rate_limit_burst = c.rate_burst;
+  o.live_map_rate_hz = c.live_map_rate_hz;
+  o.live_queue_frames = static_cast<int>(c.live_queue_frames);
+  o.live_drop_limit = static_cast<int>(c.live_drop_limit);
+  return o;
+}
+
+systemd::WatchdogOptions watchdog_options(const Config& c) {
+  systemd::WatchdogOptions o;
+  o.stall_limit = std::chrono::milliseconds(static_cast<std::int64_t>(c.watchdog_stall_s * 1000.0));
+  return o;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// Where mode sim keeps the port file and, if needed, the built-in scene.
+fs::path scratch_directory(const Config& c) {
+  if (!c.state_dir.empty()) return fs::path(c.state_dir) / "sim";
+  std::error_code ec;
+  fs::path tmp = fs::temp_directory_path(ec);
+  if (ec) tmp = "/tmp";
+  return tmp / ("refmapd-" + std::to_string(::getpid()));
+}
+
+void prometheus(std::ostringstream& out, const char* name, const char* type, const char* help,
+                double value, const std::string& labels = {}) {
+  out << "# HELP " << name << ' ' << help << "\n# TYPE " << name << ' ' << type << '\n'
+      << name << labels << ' ' << value << '\n';
+}
+
+void prometheus_latency(std::ostringstream& out, const pipeline::PipelineStats& s) {
+  out << "# HELP refmap_stage_latency_seconds Per-scan latency of each pipeline stage.\n"
+         "# TYPE refmap_stage_latency_seconds summary\n";
+  const std::pair<const char*, const pipeline::LatencySummary*> stages[] = {
+      {"prefilter", &s.prefilter.latency}, {"slam", &s.slam.latency}, {"raycast", &s.raycast},
+      {"registration", &s.registration},   {"push", &s.push}};
+  for (const auto& [stage, l] : stages) {
+    const std::string base = std::string("refmap_stage_latency_seconds{stage=\"") + stage + "\"";
+    out << base << ",quantile=\"0.5\"} " << l->median_us * 1e-6 << '\n'
+        << base << ",quantile=\"0.99\"} " << l->p99_us * 1e-6 << '\n'
+        << "refmap_stage_latency_seconds_sum{stage=\"" << stage << "\"} "
+        << l->mean_us * 1e-6 * static_cast<double>(l->count) << '\n'
+        << "refmap_stage_latency_seconds_count{stage=\"" << stage << "\"} " << l->count << '\n';
+  }
+}
+
+}  // namespace
+
+struct Service::Parts {
+  LiveFeed feed{16};
+  std::unique_ptr<pipeline::Pipeline2d> pipe;
+  std::unique_ptr<ScanSource> source;
+  ReplayScanSource* replay = nullptr;  // when mode replay
+  std::thread source_thread;
+  std::atomic<bool> source_ended{false};
+  std::unique_ptr<http::ApiServer> server;
+  systemd::ServiceNotifier notifier;
+  std::unique_ptr<systemd::HeartbeatWatchdog> watchdog;
+  std::string scene;  // mode sim
+};
+
+Service::Service(Config config, RunOptions run)
+    : config_(std::move(config)), run_(std::move(run)), started_(std::chrono::steady_clock::now()) {}
+
+Service::~Service() = default;
+
+int Service::run(StopSignal& signals) {
+  parts_ = std::make_unique<Parts>();
+  Parts& p = *parts_;
+  const bool live = config_.mode != Mode::Replay;
+
+  pipeline::Pipeline2dOptions options = config_.pipeline;
+  options.overload = config_.overload.value_or(live ? pipeline::OverloadPolicy::DropOldest
+                                                    : pipeline::OverloadPolicy::Backpressure);
+  p.pipe = std::make_unique<pipeline::Pipeline2d>(options, &p.feed);
+
+  try {
+    scip::ClientOptions client = config_.scanner;
+    client.stop_on_disconnect = run_.stop_on_disconnect;
+    switch (config_.mode) {
+      case Mode::Scanner:
+        p.source = std::make_unique<ScannerSource>(client, *p.pipe);
+        break;
+      case Mode::Replay: {
+        if (config_.replay.file.empty()) throw SimError("mode replay needs replay.file (--replay FILE)");
+        if (!fs::exists(config_.replay.file)) throw SimError("no such capture: " + config_.replay.file);
+        scip::ReplayOptions replay;
+        replay.paced = config_.replay.paced;
+        replay.speed = config_.replay.speed;
+        replay.loop = config_.replay.loop;
+        auto source = std::make_unique<ReplayScanSource>(config_.replay.file, replay, *p.pipe);
+        p.replay = source.get();
+        p.source = std::move(source);
+        break;
+      }
+      case Mode::Sim: {
+        SimLaunch launch;
+        launch.work_dir = scratch_directory(config_);
+        launch.binary = find_sim_binary(config_.sim.binary);
+        launch.scene = resolve_scene(config_.sim.scene, launch.work_dir);
+        launch.speed = config_.sim.speed;
+        launch.loop = config_.sim.loop;
+        p.scene = launch.scene.string();
+        p.source = std::make_unique<SimSource>(launch, client, *p.pipe);
+        spdlog::info("refmapd: refmap-sim serves {} on {}", p.scene, p.source->input());
+        break;
+      }
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("refmapd: {}", e.what());
+    return 1;
+  }
+
+  if (config_.http.enabled) {
+    p.server = std::make_unique<http::ApiServer>(to_http_options(config_.http), *this, &p.feed,
+                                                 &p.pipe->trajectory_log());
+    if (const std::string error = p.server->start(); !error.empty()) {
+      spdlog::error("refmapd: http: {}", error);
+      return 1;
+    }
+    const std::string base = "http://" + config_.http.address + ":" + std::to_string(p.server->port());
+    spdlog::info("refmapd: serving {}/api/v1/map.png, {}/api/v1/status, live: ws://{}:{}/api/v1/live",
+                 base, base, config_.http.address, p.server->port());
+  }
+
+  running_ = true;
+  p.source_thread = std::thread([this, &p, &signals] {
+    p.source->run();
+    p.source_ended = true;
+    if (!run_.keep_serving) signals.raise();
+  });
+  spdlog::info("refmapd: mode {}: {} (filters {})", to_string(config_.mode), p.source->input(),
+               options.filters ? "on" : "off");
+
+  p.watchdog = std::make_unique<systemd::HeartbeatWatchdog>(
+      p.notifier, watchdog_options(config_), [&p] { return p.pipe->stalled_for(); },
+      [this] { return status_line(); });
+  p.watchdog->start();
+
+  rate_time_ = std::chrono::steady_clock::now();
+  bool ready = false;
+  std::string reason;
+  for (;;) {
+    const StopSignal::Event event = signals.wait_event(0.25);
+    sample_rate();
+    if (!ready) {
+      const std::string link = p.source->link();
+      if (link == "streaming" || link == "replaying" || link == "ended") {
+        p.notifier.ready();
+        ready = true;
+      }
+    }
+    if (event.kind == StopSignal::Event::Kind::Stop) {
+      if (event.reason == "source ended" && run_.keep_serving) continue;
+      reason = event.reason;
+      break;
+    }
+    if (event.kind == StopSignal::Event::Kind::Reload) reload();
+    if (run_.duration_s > 0 && seconds_since(started_) >= run_.duration_s) {
+      reason = "duration";
+      break;
+    }
+  }
+
+  spdlog::info("refmapd: stopping ({})", reason);
+  p.notifier.stopping();
+  p.source->stop();
+  p.source_thread.join();
+  p.pipe->finish();
+  running_ = false;
+
+  int code = 0;
+  if (!run_.output_dir.empty()) {
+    nlohmann::json info = {{"source", to_string(config_.mode)},
+                           {"input", p.source->input()},
+                           {"filters", options.filters ? "on" : "off"},
+                           {"overload", options.overload == pipeline::OverloadPolicy::DropOldest ? "drop" : "wait"},
+                           {"stop_reason", reason},
+                           {"command_line", run_.flags_summary}};
+    if (p.replay) {
+      const scip::ReplayReport& r = p.replay->report();
+      info["replay"] = {{"scans", r.scans}, {"parse_errors", r.parse_errors},
+                        {"complete", r.complete()}, {"message", r.end_message}};
+      if (!r.complete() && !r.stopped) spdlog::warn("refmapd: replay: {}", r.end_message);
+    }
+    if (const std::string error = write_run_outputs(run_.output_dir, *p.pipe, info); !error.empty()) {
+      spdlog::error("refmapd: {}", error);
+      code = 1;
+    }
+  }
+  const auto stats = p.pipe->stats();
+  spdlog::info("refmapd: {} scans processed, {} dropped, {} rejected registrations{}",
+               stats.slam.processed, stats.dropped_total(), stats.rejected_registrations,
+               run_.output_dir.empty() ? "" : "; outputs in " + run_.output_dir.string());
+  if (p.server) p.server->stop();
+  p.watchdog->stop();
+  return code;
+}
+
+void Service::sample_rate() {
+  const auto now = std::chrono::steady_clock::now();
+  const double dt = std::chrono::duration<double>(now - rate_time_).count();
+  if (dt < 1.0) return;
+  const std::uint64_t scans = parts_->pipe->stats().scans_in;
+  scan_rate_hz_.store(static_cast<double>(scans - rate_scans_) / dt, std::memory_order_relaxed);
+  rate_scans_ = scans;
+  rate_time_ = now;
+}
+
+std::string Service::status_line() const {
+  const Parts& p = *parts_;
+  const auto s = p.pipe->stats();
+  std::ostringstream out;
+  out.precision(3);
+  out << to_string(config_.mode) << ' ' << p.source->input() << ": " << p.source->link() << ", "
+      << scan_rate_hz_.load() << " scans/s, " << s.slam.processed << " processed, "
+      << s.dropped_total() << " dropped";
+  if (const auto snap = p.pipe->snapshot()) out << ", map v" << snap->version;
+  return out.str();
+}
+
+nlohmann::json Service::status() const {
+  const Parts& p = *parts_;
+  const auto s = p.pipe->stats();
+  const SourceCounters c = p.source->counters();
+  nlohmann::json j = {
+      {"mode", to_string(config_.mode)},
+      {"uptime_s", seconds_since(started_)},
+      {"running", running_.load()},
+      {"source",
+       {{"input", p.source->input()},
+        {"link", p.source->link()},
+        {"ended", p.source_ended.load()},
+        {"scan_rate_hz", scan_rate_hz_.load()}}},
+      {"counters",
+       {{"scans_received", c.scans},
+        {"scans_in", s.scans_in},
+        {"scans_processed", s.slam.processed},
+        {"dropped", s.dropped_total()},
+        {"check_errors", c.check_errors},
+        {"parse_errors", c.parse_errors},
+        {"resyncs", c.resyncs},
+        {"reconnects", c.reconnects},
+        {"stalls", c.stalls},
+        {"connect_failures", c.connect_failures},
+        {"handshake_failures", c.handshake_failures},
+        {"sensor_dropped_scans", c.dropped_scans},
+        {"error_status", c.error_status},
+        {"bytes", c.bytes},
+        {"rejected_registrations", s.rejected_registrations},
+        {"live_feed_dropped", p.feed.dropped()},
+        {"map_edits", s.map_edits},
+        {"map_resets", s.map_resets},
+        {"reloads", reloads_.load()}}},
+      {"clock",
+       {{"synchronised", c.time_synchronised},
+        {"offset_ms", c.clock_offset_ms},
+        {"drift_ppm", c.drift_ppm}}},
+      {"queues", {{"prefilter", s.prefilter.queue_depth}, {"slam", s.slam.queue_depth}}},
+      {"latency",
+       {{"prefilter", latency_to_json(s.prefilter.latency)},
+        {"slam", latency_to_json(s.slam.latency)},
+        {"raycast", latency_to_json(s.raycast)},
+        {"registration", latency_to_json(s.registration)},
+        {"push", latency_to_json(s.push)}}},
+      {"objects", 0},
+  };
+  if (!p.scene.empty()) j["source"]["scene"] = p.scene;
+  const auto& log = p.pipe->trajectory_log();
+  if (const std::size_t n = log.size(); n > 0) {
+    const pipeline::TrajectoryEntry& e = log.at(n - 1);
+    j["pose"] = {{"x", e.pose.x}, {"y", e.pose.y}, {"yaw", e.pose.yaw},
+                 {"sequence", e.sequence}, {"accepted", e.accepted}};
+  } else {
+    j["pose"] = nullptr;
+  }
+  if (const auto snap = p.pipe->snapshot()) {
+    j["map"] = {{"version", snap->version}, {"scans", snap->scans}, {"width", snap->grid.width},
+                {"height", snap->grid.height}, {"resolution", snap->grid.resolution}};
+  } else {
+    j["map"] = nullptr;
+  }
+  if (p.server) j["http"] = {{"port", p.server->port()}};
+  if (p.watchdog) {
+    j["watchdog"] = {{"pings", p.watchdog->pings()}, {"stalled", p.watchdog->stalled()},
+                     {"stalls", p.watchdog->stalls()}};
+  }
+  return j;
+}
+
+std::shared_ptr<const pipeline::MapSnapshot> Service::map() const { return parts_->pipe->snapshot(); }
+
+nlohmann::json Service::objects() const {
+  // Filled by the Post-Filter (issue 6).
+  return {{"version", objects_version()}, {"objects", nlohmann::json::array()}};
+}
+
+std::string Service::metrics() const {
+  const Parts& p = *parts_;
+  const auto s = p.pipe->stats();
+  const SourceCounters c = p.source->counters();
+  std::ostringstream out;
+  out.precision(9);
+  prometheus(out, "refmap_uptime_seconds", "gauge", "Seconds since refmapd started.", seconds_since(started_));
+  prometheus(out, "refmap_link_up", "gauge", "1 while the scanner streams or the replay runs.",
+             p.source->link() == "streaming" || p.source->link() == "replaying" ? 1.0 : 0.0);
+  prometheus(out, "refmap_scan_rate_hz", "gauge", "Scans per second reaching the pipeline.", scan_rate_hz_.load());
+  prometheus(out, "refmap_scans_received_total", "counter", "Scans decoded by the driver.", static_cast<double>(c.scans));
+  prometheus(out, "refmap_scans_processed_total", "counter", "Scans through the SLAM stage.", static_cast<double>(s.slam.processed));
+  prometheus(out, "refmap_scans_dropped_total", "counter", "Scans dropped under overload.", static_cast<double>(s.dropped_total()));
+  prometheus(out, "refmap_check_errors_total", "counter", "SCIP lines with a bad check character.", static_cast<double>(c.check_errors));
+  prometheus(out, "refmap_parse_errors_total", "counter", "SCIP parse errors (any kind).", static_cast<double>(c.parse_errors));
+  prometheus(out, "refmap_reconnects_total", "counter", "Scanner connections after the first.", static_cast<double>(c.reconnects));
+  prometheus(out, "refmap_stalls_total", "counter", "Scanner streams that stalled.", static_cast<double>(c.stalls));
+  prometheus(out, "refmap_connect_failures_total", "counter", "Failed connection attempts.", static_cast<double>(c.connect_failures));
+  prometheus(out, "refmap_rejected_registrations_total", "counter", "Scans whose registration was rejected.", static_cast<double>(s.rejected_registrations));
+  prometheus(out, "refmap_clock_offset_seconds", "gauge", "Host minus sensor clock.", c.clock_offset_ms * 1e-3);
+  prometheus(out, "refmap_queue_depth", "gauge", "Scans waiting in front of the Pre-Filter.", static_cast<double>(s.prefilter.queue_depth), "{stage=\"prefilter\"}");
+  if (const auto snap = p.pipe->snapshot()) {
+    prometheus(out, "refmap_map_version", "gauge", "Map snapshots published.", static_cast<double>(snap->version));
+  }
+  prometheus_latency(out, s);
+  return out.str();
+}
+
+CommandReply Service::command(std::string_view name, const nlohmann::json& /*body*/) {
+  Parts& p = *parts_;
+  if (name == "reset") {
+    pipeline::MapEdit edit;
+    edit.kind = pipeline::MapEdit::Kind::Reset;
+    if (!p.pipe->submit_edit(edit)) {
+      return {503, {{"error", "busy"}, {"reason", "the map edit queue is full; try again"}}};
+    }
+    spdlog::info("refmapd: map reset requested over HTTP");
+    return {202, {{"accepted", "reset"}, {"reason", "a new map starts with the next scan"}}};
+  }
+  if (name == "save") {
+    return {409, {{"error", "no_state_dir"}, {"reason", "checkpoints need state_dir (--state-dir)"}}};
+  }
+  if (name == "postfilter") {
+    return {501, {{"error", "not_implemented"},
+                  {"reason", "the Post-Filter (issue 6) is not part of this build yet"}}};
+  }
+  return {404, {{"error", "unknown_command"}, {"reason", "no command '" + std::string(name) + "'"}}};
+}
+
+void Service::reload() {
+  Parts& p = *parts_;
+  p.notifier.reloading();
+  Config fresh;
+  try {
+    fresh = startup_config(run_.config_file, run_.assignments);
+    if (run_.apply_flags) run_.apply_flags(fresh);
+  } catch (const ConfigError& e) {
+    spdlog::error("refmapd: reload: {} (the running configuration stays)", e.what());
+    p.notifier.ready();
+    return;
+  }
+  std::vector<std::string> applied, restart;
+  for (const std::string& key : changed_keys(config_, fresh)) {
+    (reloadable_key(key) ? applied : restart).push_back(key);
+  }
+  for (const std::string& key : applied) {
+    apply_override(config_, key, config_value(fresh, key), "reload");
+    if (key == "logging.level") {
+      if (const auto level = systemd::parse_log_level(config_.log_level)) spdlog::set_level(*level);
+    } else if (key == "watchdog.stall_limit_s") {
+      p.watchdog->stop();
+      p.watchdog = std::make_unique<systemd::HeartbeatWatchdog>(
+          p.notifier, watchdog_options(config_), [&p] { return p.pipe->stalled_for(); },
+          [this] { return status_line(); });
+      p.watchdog->start();
+    }
+  }
+  reloads_.fetch_add(1, std::memory_order_relaxed);
+  const auto join = [](const std::vector<std::string>& keys) {
+    std::string out;
+    for (const std::string& k : keys) out += (out.empty() ? "" : ", ") + k;
+    return out.empty() ? std::string("none") : out;
+  };
+  spdlog::info("refmapd: reload: applied {}; need a restart (unchanged until then): {}", join(applied),
+               join(restart));
+  p.notifier.ready();
+}
+
+}  // namespace refmap::daemon

@@ -1,0 +1,77 @@
+// The running daemon: one source (scanner, replay or refmap-sim), the 2D pipeline, the live
+// map server, checkpoints and recordings, and the service manager's notifications, wired
+// together from a Config. refmapd's main() parses the command line and calls run().
+//
+// Threads: the source's (driver), the pipeline's stages, the server's, the watchdog's, the
+// checkpointer's, and the main thread, which supervises (stop, reload, scan rate, duration).
+// The server reads this object through ApiBackend: atomics and published snapshots only.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "daemon/api_backend.hpp"
+#include "daemon/config.hpp"
+#include "daemon/live_feed.hpp"
+#include "daemon/stop_signal.hpp"
+
+namespace refmap::daemon {
+
+class ScanSource;
+
+// What the command line adds to the configuration.
+struct RunOptions {
+  // For SIGHUP: the file and --set assignments the configuration came from.
+  std::optional<std::filesystem::path> config_file;
+  std::vector<std::string> assignments;
+  std::function<void(Config&)> apply_flags;  // the dedicated flags, re-applied on reload
+  std::filesystem::path output_dir;  // map, trajectory and run.json at the end; empty: none
+  double duration_s = 0.0;           // 0: until the source ends or a signal
+  bool stop_on_disconnect = false;   // scanner: end the run when the peer closes
+  bool keep_serving = false;         // after the source ends, serve until a signal
+  std::string flags_summary;         // for run.json: how refmapd was started
+};
+
+class Service final : public ApiBackend {
+ public:
+  Service(Config config, RunOptions run);
+  ~Service() override;
+  Service(const Service&) = delete;
+  Service& operator=(const Service&) = delete;
+
+  // Starts everything, waits for the end, shuts down in order; returns the exit code. Errors
+  // at start-up (no scene, port in use, damaged configuration) are logged and give 1.
+  int run(StopSignal& signals);
+
+  // ApiBackend (the server thread).
+  nlohmann::json status() const override;
+  std::shared_ptr<const pipeline::MapSnapshot> map() const override;
+  nlohmann::json objects() const override;
+  std::uint64_t objects_version() const override { return 0; }
+  std::string metrics() const override;
+  CommandReply command(std::string_view name, const nlohmann::json& body) override;
+
+ private:
+  struct Parts;  // everything that exists while running
+  void reload();
+  void sample_rate();
+  std::string status_line() const;
+
+  Config config_;
+  RunOptions run_;
+  std::chrono::steady_clock::time_point started_;
+  std::unique_ptr<Parts> parts_;
+  std::atomic<bool> running_{false};
+  std::atomic<double> scan_rate_hz_{0.0};
+  std::uint64_t rate_scans_ = 0;
+  std::chrono::steady_clock::time_point rate_time_;
+  std::atomic<std::uint64_t> reloads_{0};
+};
+
+}  // namespace refmap::daemon
