@@ -1,33 +1,36 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs the main job on the bundled default (no hardware).
+# Installs what is missing, builds, and runs the main job on the bundled default (no hardware):
+# refmapd in mode sim. refmapd starts refmap-sim on the corridor-glass scene (a simulated
+# UTM-30LX-EW on loopback, driven through a corridor with a glass facade and a lab with a
+# mirror), maps it live through the real SCIP client and 2D pipeline, and serves the map.
 #
-# Now (issues 2-4): refmap-sim serves the corridor-glass scene (a UTM-30LX-EW on 127.0.0.1), refmapd
-# maps it live through the real SCIP client and 2D pipeline (Pre-Filter, TSD-SLAM), and refmap-eval
-# scores the map against the simulator's ground truth. Issue 5 turns this into `refmapd --mode sim`.
+#   ./run.sh [--duration S] [--scene NAME] [--speed X] [--http ADDR:PORT]   (Ctrl-C stops)
 #
-#   ./run.sh [SCENE] [SPEED]     e.g. ./run.sh office-mirror 2   (default: corridor-glass, 4x)
+# Other arguments go to refmapd as they are (refmapd --help). A scored batch run of a scene:
+# scripts/evaluate-scene.sh.
 set -euo pipefail
 cd "$(dirname "$0")"
-scene=${1:-corridor-glass}
-speed=${2:-4}
+http=127.0.0.1:8080
+args=()
+while (($#)); do
+  case $1 in
+    --http) http=$2; shift 2 ;;
+    *) args+=("$1"); shift ;;
+  esac
+done
 ./scripts/install-deps.sh
 ./scripts/build.sh
-bin=build/bin
-port=${REFMAP_SIM_PORT:-10940}
-out=${REFMAP_RUN_DIR:-build/run/$scene}
+out=build/run/sim
 mkdir -p "$out"
+base="http://$http/api/v1"
+cat <<MSG
 
-echo "run.sh: refmap-sim serves config/scenes/$scene.yaml on 127.0.0.1:$port at ${speed}x real time"
-"$bin/refmap-sim" --scene "config/scenes/$scene.yaml" --listen "127.0.0.1:$port" --speed "$speed" \
-  --once --truth "$out/truth.json" -q &
-sim=$!
-trap 'kill $sim 2>/dev/null || true' EXIT
-sleep 0.5
-echo "run.sh: refmapd maps it live until the trajectory ends (Ctrl-C stops early and still writes the map)"
-"$bin/refmapd" --scanner "127.0.0.1:$port" --stop-on-disconnect --output-dir "$out"
-wait "$sim" 2>/dev/null || true
-echo
-echo "run.sh: the map against the ground truth:"
-"$bin/refmap-eval" --truth "$out/truth.json" --run "$out"
-echo
-echo "run.sh: outputs in $out: map.pgm + map.yaml (ROS map_server), trajectory.json, run.json"
+run.sh: refmapd maps the corridor-glass scene from refmap-sim; open while it runs:
+  map (PNG, refresh to watch it grow)  $base/map.png
+  status (JSON)                        $base/status
+  live updates (WebSocket)             ws://$http/api/v1/live    e.g. build/bin/refmap-pull --url http://$http live --map-out map.png
+  map for ROS map_server               $base/map.pgm  $base/map.yaml
+Ctrl-C stops; the final map, trajectory and run statistics go to $out/.
+
+MSG
+exec build/bin/refmapd --mode sim --http "$http" --output-dir "$out" "${args[@]}"

@@ -31,7 +31,7 @@ bool executable(const fs::path& p) {
 
 std::vector<fs::path> scene_search_path() {
   std::vector<fs::path> dirs;
-  if (const char* env = std::getenv("REFMAP_SCENES_DIR"); env && *env) dirs.emplace_back(env);
+  if (const char* env = std::getenv("REFMAP_SCENES_DIR"); env && *env) return {fs::path(env)};
   if (const fs::path own = own_directory(); !own.empty()) {
     dirs.push_back(own.parent_path() / "share" / "refmap" / "scenes");
   }

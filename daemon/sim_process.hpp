@@ -18,8 +18,8 @@ class SimError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Where bundled scenes are looked for, in order: $REFMAP_SCENES_DIR, <refmapd's dir>/../share/
-// refmap/scenes, the installed data directory, the source tree's config/scenes.
+// Where bundled scenes are looked for, in order: <refmapd's dir>/../share/refmap/scenes, the
+// installed data directory, the source tree's config/scenes; $REFMAP_SCENES_DIR replaces them.
 std::vector<std::filesystem::path> scene_search_path();
 
 // `name_or_file`: an existing file, or a bundled scene's name ("corridor-glass"). The default

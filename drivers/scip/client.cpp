@@ -337,7 +337,12 @@ struct Client::Impl final : ReplySink {
     for (auto until = Clock::now() + options.drain_time; Clock::now() < until;) {
       std::size_t n = 0;
       if (!co_await read_chunk(until - Clock::now(), n) && !timed_out) {
-        co_return stopping ? SessionEnd::Stopped : SessionEnd::Closed;
+        if (stopping) co_return SessionEnd::Stopped;
+        // Closed or reset before a single reply: the session never started (a sensor that
+        // refuses clients, another client holding it).
+        ++counters.handshake_failures;
+        spdlog::warn("scip {}: connection closed before the handshake", name);
+        co_return SessionEnd::Closed;
       }
     }
     parser.reset();
