@@ -79,7 +79,7 @@ pipeline:
 
 replay:                        # mode replay
   file: ""                     # capture file (docs/capture-format.md) or plain SCIP byte file
-  paced: true                  # at the recorded times (false: as fast as the pipeline goes)
+  paced: false                 # true: at the recorded times; false: as fast as the pipeline goes (lossless)
   speed: 1                     # paced: recorded seconds per host second
   loop: false                  # start again at the end
 

@@ -6,6 +6,9 @@
 #include <spdlog/spdlog.h>
 
 #include "daemon/http/api_server.hpp"
+#include "daemon/persistence/checkpoint_store.hpp"
+#include "daemon/persistence/checkpointer.hpp"
+#include "daemon/persistence/session_recorder.hpp"
 #include "daemon/run_outputs.hpp"
 #include "daemon/scan_source.hpp"
 #include "daemon/systemd/heartbeat_watchdog.hpp"
@@ -16,6 +19,43 @@ namespace refmap::daemon {
 namespace fs = std::filesystem;
 
 namespace {
+
+persistence::CheckpointOptions checkpoint_options(const Config& c) {
+  persistence::CheckpointOptions o;
+  o.directory = c.state_dir;
+  o.interval_s = c.checkpoint.interval_s;
+  o.resume = c.checkpoint.resume;
+  return o;
+}
+
+// checkpoint.resume: the last checkpoint in state_dir, or nullptr to start afresh. A damaged or
+// incompatible checkpoint has been set aside (and is reported); an unreadable one stops start-up.
+std::shared_ptr<const pipeline::SlamState> load_resume_state(const Config& c) {
+  if (!c.checkpoint.resume) return nullptr;
+  if (c.state_dir.empty()) throw SimError("checkpoint.resume needs state_dir (--state-dir)");
+  persistence::CheckpointStore store(c.state_dir);
+  persistence::LoadResult r = store.load(c.pipeline.slam.grid);
+  switch (r.status) {
+    case persistence::LoadStatus::Loaded:
+      spdlog::info("refmapd: resuming from {}{}: {} scans, {} poses", store.path().string(),
+                   r.from_previous ? " (previous generation: the newest was damaged)" : "",
+                   r.checkpoint->state.scans, r.checkpoint->state.trajectory.size());
+      return std::make_shared<pipeline::SlamState>(std::move(r.checkpoint->state));
+    case persistence::LoadStatus::None:
+      spdlog::info("refmapd: no checkpoint in {}: starting a new map", c.state_dir);
+      return nullptr;
+    case persistence::LoadStatus::Damaged:
+    case persistence::LoadStatus::Incompatible:
+      spdlog::warn("refmapd: checkpoint {} ({}); set aside, starting a new map",
+                   std::string(persistence::to_string(r.status)),
+                   r.error ? r.error->message : std::string("?"));
+      return nullptr;
+    case persistence::LoadStatus::Unreadable:
+      break;
+  }
+  throw SimError("cannot read the checkpoint in " + c.state_dir + ": " +
+                 (r.error ? r.error->message : std::string("?")));
+}
 
 http::HttpOptions to_http_options(const HttpConfig& c) {
   http::HttpOptions o;
@@ -79,6 +119,8 @@ void prometheus_latency(std::ostringstream& out, const pipeline::PipelineStats& 
 struct Service::Parts {
   LiveFeed feed{16};
   std::unique_ptr<pipeline::Pipeline2d> pipe;
+  std::unique_ptr<persistence::Checkpointer> checkpointer;  // with state_dir
+  std::unique_ptr<persistence::SessionRecorder> recorder;   // with record: true; outlives source
   std::unique_ptr<ScanSource> source;
   ReplayScanSource* replay = nullptr;  // when mode replay
   std::thread source_thread;
@@ -102,14 +144,26 @@ int Service::run(StopSignal& signals) {
   pipeline::Pipeline2dOptions options = config_.pipeline;
   options.overload = config_.overload.value_or(live ? pipeline::OverloadPolicy::DropOldest
                                                     : pipeline::OverloadPolicy::Backpressure);
-  p.pipe = std::make_unique<pipeline::Pipeline2d>(options, &p.feed);
-
   try {
+    p.pipe = std::make_unique<pipeline::Pipeline2d>(options, &p.feed, load_resume_state(config_));
+    if (config_.record) {
+      if (config_.state_dir.empty()) throw SimError("record: true needs state_dir (--state-dir)");
+      if (config_.mode == Mode::Replay) {
+        spdlog::warn("refmapd: record: true has no effect in mode replay (the capture exists)");
+      } else {
+        persistence::RecordOptions record;
+        record.enabled = true;
+        record.max_file_bytes = config_.recording.max_file_bytes;
+        record.max_files = static_cast<int>(config_.recording.max_files);
+        p.recorder = std::make_unique<persistence::SessionRecorder>(
+            persistence::recordings_directory(config_.state_dir), record);
+      }
+    }
     scip::ClientOptions client = config_.scanner;
     client.stop_on_disconnect = run_.stop_on_disconnect;
     switch (config_.mode) {
       case Mode::Scanner:
-        p.source = std::make_unique<ScannerSource>(client, *p.pipe);
+        p.source = std::make_unique<ScannerSource>(client, *p.pipe, p.recorder.get());
         break;
       case Mode::Replay: {
         if (config_.replay.file.empty()) throw SimError("mode replay needs replay.file (--replay FILE)");
@@ -131,7 +185,7 @@ int Service::run(StopSignal& signals) {
         launch.speed = config_.sim.speed;
         launch.loop = config_.sim.loop;
         p.scene = launch.scene.string();
-        p.source = std::make_unique<SimSource>(launch, client, *p.pipe);
+        p.source = std::make_unique<SimSource>(launch, client, *p.pipe, p.recorder.get());
         spdlog::info("refmapd: refmap-sim serves {} on {}", p.scene, p.source->input());
         break;
       }
@@ -151,6 +205,13 @@ int Service::run(StopSignal& signals) {
     const std::string base = "http://" + config_.http.address + ":" + std::to_string(p.server->port());
     spdlog::info("refmapd: serving {}/api/v1/map.png, {}/api/v1/status, live: ws://{}:{}/api/v1/live",
                  base, base, config_.http.address, p.server->port());
+  }
+
+  if (!config_.state_dir.empty()) {
+    p.checkpointer = std::make_unique<persistence::Checkpointer>(
+        checkpoint_options(config_), [this] { return objects()["objects"]; },
+        nlohmann::json{{"mode", to_string(config_.mode)}});
+    p.checkpointer->start(*p.pipe);
   }
 
   running_ = true;
@@ -200,6 +261,11 @@ int Service::run(StopSignal& signals) {
   running_ = false;
 
   int code = 0;
+  if (p.checkpointer && !p.checkpointer->final(*p.pipe)) {
+    spdlog::error("refmapd: final checkpoint failed: {}", p.checkpointer->stats().last_error);
+    code = 1;
+  }
+  if (p.recorder) p.recorder->close();
   if (!run_.output_dir.empty()) {
     nlohmann::json info = {{"source", to_string(config_.mode)},
                            {"input", p.source->input()},
@@ -311,6 +377,18 @@ nlohmann::json Service::status() const {
     j["map"] = nullptr;
   }
   if (p.server) j["http"] = {{"port", p.server->port()}};
+  if (p.checkpointer) {
+    const persistence::CheckpointerStats cs = p.checkpointer->stats();
+    j["checkpoint"] = {{"directory", config_.state_dir}, {"written", cs.written}, {"failures", cs.failures},
+                       {"skipped", cs.skipped}, {"timeouts", cs.timeouts}, {"last_bytes", cs.last_bytes},
+                       {"last_duration_ms", cs.last_duration_ms}, {"last_unix_ns", cs.last_unix_ns},
+                       {"last_scans", cs.last_scans}, {"last_error", cs.last_error}};
+  }
+  if (p.recorder) {
+    const persistence::RecorderStats r = p.recorder->stats();
+    j["recording"] = {{"current", r.current.string()}, {"files_started", r.files_started},
+                      {"files_deleted", r.files_deleted}, {"bytes", r.bytes_written}, {"error", r.error}};
+  }
   if (p.watchdog) {
     j["watchdog"] = {{"pings", p.watchdog->pings()}, {"stalled", p.watchdog->stalled()},
                      {"stalls", p.watchdog->stalls()}};
@@ -349,6 +427,12 @@ std::string Service::metrics() const {
   if (const auto snap = p.pipe->snapshot()) {
     prometheus(out, "refmap_map_version", "gauge", "Map snapshots published.", static_cast<double>(snap->version));
   }
+  if (p.checkpointer) {
+    const persistence::CheckpointerStats cs = p.checkpointer->stats();
+    prometheus(out, "refmap_checkpoints_written_total", "counter", "Checkpoints written.", static_cast<double>(cs.written));
+    prometheus(out, "refmap_checkpoint_failures_total", "counter", "Checkpoint writes that failed.", static_cast<double>(cs.failures));
+    prometheus(out, "refmap_checkpoint_last_bytes", "gauge", "Size of the last checkpoint.", static_cast<double>(cs.last_bytes));
+  }
   prometheus_latency(out, s);
   return out.str();
 }
@@ -365,7 +449,11 @@ CommandReply Service::command(std::string_view name, const nlohmann::json& /*bod
     return {202, {{"accepted", "reset"}, {"reason", "a new map starts with the next scan"}}};
   }
   if (name == "save") {
-    return {409, {{"error", "no_state_dir"}, {"reason", "checkpoints need state_dir (--state-dir)"}}};
+    if (!p.checkpointer) {
+      return {409, {{"error", "no_state_dir"}, {"reason", "checkpoints need state_dir (--state-dir)"}}};
+    }
+    p.checkpointer->request_now();
+    return {202, {{"accepted", "save"}, {"reason", "a checkpoint is written after the next scan"}}};
   }
   if (name == "postfilter") {
     return {501, {{"error", "not_implemented"},
@@ -394,6 +482,13 @@ void Service::reload() {
     apply_override(config_, key, config_value(fresh, key), "reload");
     if (key == "logging.level") {
       if (const auto level = systemd::parse_log_level(config_.log_level)) spdlog::set_level(*level);
+    } else if (key == "checkpoint.interval_s" && p.checkpointer) {
+      // The checkpointer's period is fixed per thread: replace it (it waits for a write).
+      p.checkpointer->stop();
+      p.checkpointer = std::make_unique<persistence::Checkpointer>(
+          checkpoint_options(config_), [this] { return objects()["objects"]; },
+          nlohmann::json{{"mode", to_string(config_.mode)}});
+      p.checkpointer->start(*p.pipe);
     } else if (key == "watchdog.stall_limit_s") {
       p.watchdog->stop();
       p.watchdog = std::make_unique<systemd::HeartbeatWatchdog>(

@@ -137,7 +137,7 @@ void Pipeline2d::run_slam() {
       slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
       if (resume_ && !slam_->restore(resume_->grid, resume_->pose)) {
         resume_.reset();  // geometry differs from the configuration: start afresh (the
-                          // daemon checks this before resuming; see daemon/checkpoint.hpp)
+                          // daemon checks this before resuming; see daemon/persistence/checkpoint_store.hpp)
       }
     }
     apply_edits();

@@ -105,6 +105,7 @@ bool TsdSlam2d::restore(TsdGrid map, const Pose2& pose) {
   last_push_ = pose;
   velocity_ = Pose2{};
   model_stale_ = true;
+  scans_ = std::max<std::int64_t>(scans_, 1);  // the map is founded: register the next scan
   return true;
 }
 

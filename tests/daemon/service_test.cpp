@@ -25,6 +25,7 @@ using namespace std::chrono_literals;
 using refmap::testing::ChildProcess;
 using refmap::testing::free_tcp_port;
 using refmap::testing::http_get;
+using refmap::testing::http_request;
 using refmap::testing::HttpReply;
 using ::testing::HasSubstr;
 
@@ -394,6 +395,85 @@ TEST_F(ServiceTest, LoadOf50MapPullersAnd10LiveFollowersLeavesTheMapUnchanged) {
   EXPECT_EQ(loaded["stats"]["dropped"], 0);
   EXPECT_EQ(read_file(dir_ / "quiet/map.pgm"), read_file(dir_ / "loaded/map.pgm"));
   EXPECT_EQ(read_file(dir_ / "quiet/map.yaml"), read_file(dir_ / "loaded/map.yaml"));
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(ServiceTest, CheckpointsOnShutdownAndResumesFromThemAndSetsDamagedOnesAside) {
+  const fs::path state = dir_ / "state";
+  const unsigned short port = free_tcp_port();
+  const std::string http = "127.0.0.1:" + std::to_string(port);
+  std::uint64_t scans_before = 0;
+  {
+    auto first = start_refmapd({"--mode", "sim", "--speed", "4", "--http", http, "--state-dir", state.string()},
+                               "first.log");
+    const auto s = wait_status(port, [](const nlohmann::json& j) {
+      return !j["map"].is_null() && j["map"]["version"].get<int>() >= 3;
+    });
+    ASSERT_FALSE(s.is_null()) << first->log();
+    EXPECT_EQ(http_request(port, "POST", "/api/v1/save").status, 202);
+    const auto saved = wait_status(port, [](const nlohmann::json& j) {
+      return j["checkpoint"]["written"].get<int>() >= 1;
+    });
+    EXPECT_FALSE(saved.is_null()) << first->log();
+    first->signal(SIGTERM);
+    ASSERT_EQ(first->wait(30s).value_or(-1), 0) << first->log();
+  }
+  ASSERT_TRUE(fs::exists(state / "checkpoint.rfmc"));
+  {
+    auto second = start_refmapd({"--mode", "sim", "--speed", "4", "--http", http, "--state-dir", state.string(),
+                                 "--set", "checkpoint.resume=true"},
+                                "second.log");
+    ASSERT_TRUE(second->wait_for_log("resuming from", 30s)) << second->log();
+    // The resumed map is served at once, and the scan count continues from the checkpoint's.
+    const auto s = wait_status(port, [](const nlohmann::json& j) { return !j["map"].is_null(); });
+    ASSERT_FALSE(s.is_null());
+    scans_before = s["map"]["scans"].get<std::uint64_t>();
+    EXPECT_GT(scans_before, 100u);
+    second->signal(SIGTERM);
+    ASSERT_EQ(second->wait(30s).value_or(-1), 0) << second->log();
+  }
+  // Damage both generations: refmapd says so, sets them aside and starts a new map.
+  for (const fs::path& f : {state / "checkpoint.rfmc", state / "checkpoint.rfmc.prev"}) {
+    if (fs::exists(f)) fs::resize_file(f, fs::file_size(f) / 2);
+  }
+  auto third = start_refmapd({"--mode", "sim", "--http", http, "--state-dir", state.string(), "--set",
+                              "checkpoint.resume=true", "--duration", "3"},
+                             "third.log");
+  ASSERT_EQ(third->wait(60s).value_or(-1), 0) << third->log();
+  EXPECT_THAT(third->log(), HasSubstr("set aside, starting a new map"));
+  bool damaged_kept = false;
+  for (const auto& entry : fs::directory_iterator(state)) {
+    damaged_kept |= entry.path().filename().string().find("checkpoint.rfmc.damaged-") == 0;
+  }
+  EXPECT_TRUE(damaged_kept);
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(ServiceTest, RecordsTheLiveSessionAsACaptureThatReplaysToTheSameScanCount) {
+  const fs::path state = dir_ / "state";
+  auto live = start_refmapd({"--mode", "sim", "--speed", "2", "--http", "off", "--state-dir", state.string(),
+                             "--set", "record=true", "--duration", "4", "--output-dir", (dir_ / "live").string()},
+                            "live.log");
+  ASSERT_EQ(live->wait(60s).value_or(-1), 0) << live->log();
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(state / "recordings")) files.push_back(e.path());
+  ASSERT_EQ(files.size(), 1u);
+  auto replay = start_refmapd({"--replay", files[0].string(), "--http", "off", "--output-dir",
+                               (dir_ / "replay").string()},
+                              "replay.log");
+  ASSERT_EQ(replay->wait(60s).value_or(-1), 0) << replay->log();
+  const auto a = nlohmann::json::parse(read_file(dir_ / "live/run.json"));
+  const auto b = nlohmann::json::parse(read_file(dir_ / "replay/run.json"));
+  EXPECT_GT(a["stats"]["scans_in"].get<std::uint64_t>(), 50u);
+  EXPECT_EQ(a["stats"]["scans_in"], b["stats"]["scans_in"]);
+  EXPECT_EQ(b["replay"]["parse_errors"], 0);
+  EXPECT_EQ(b["replay"]["complete"], true);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@ endfunction()
 
 refmap_bench(scip_decode_bench scip_decode_bench.cpp refmap_scip_codec)
 refmap_bench(prefilter2d_bench prefilter2d_bench.cpp refmap_pipeline)
+refmap_bench(checkpoint_bench checkpoint_bench.cpp refmap_persistence)
 refmap_bench(sim_render_bench sim_render_bench.cpp refmap_sim)
 refmap_bench(slam2d_bench slam2d_bench.cpp refmap_slam)
 refmap_bench(pipeline2d_bench pipeline2d_bench.cpp refmap_pipeline refmap_drivers refmap_sim)

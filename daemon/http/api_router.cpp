@@ -1,0 +1,268 @@
+#include "daemon/http/api_router.hpp"
+
+#include <array>
+#include <boost/beast/http/field.hpp>
+#include <boost/beast/http/verb.hpp>
+#include <charconv>
+#include <exception>
+
+#include "daemon/http/api_json.hpp"
+
+namespace refmap::daemon::http {
+
+namespace bhttp = boost::beast::http;
+
+namespace {
+
+constexpr std::string_view kJson = "application/json";
+
+Response make_response(bhttp::status status, std::string_view content_type, std::string body,
+                       unsigned version) {
+  Response res{status, version};
+  res.set(bhttp::field::server, "refmapd");
+  res.set(bhttp::field::content_type, bsv(content_type));
+  res.body() = std::move(body);
+  res.prepare_payload();
+  return res;
+}
+
+Response json_response(const nlohmann::json& j, unsigned version) {
+  return make_response(bhttp::status::ok, kJson, dump(j), version);
+}
+
+struct Route {
+  std::string_view path;
+  bhttp::verb method;
+};
+
+constexpr std::array<Route, 12> kRoutes{{
+    {"/api/v1/status", bhttp::verb::get},
+    {"/api/v1/map.pgm", bhttp::verb::get},
+    {"/api/v1/map.yaml", bhttp::verb::get},
+    {"/api/v1/map.png", bhttp::verb::get},
+    {"/api/v1/trajectory", bhttp::verb::get},
+    {"/api/v1/scan", bhttp::verb::get},
+    {"/api/v1/objects", bhttp::verb::get},
+    {"/api/v1/live", bhttp::verb::get},
+    {"/api/v1/postfilter", bhttp::verb::post},
+    {"/api/v1/save", bhttp::verb::post},
+    {"/api/v1/reset", bhttp::verb::post},
+    {"/metrics", bhttp::verb::get},
+}};
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+// If-None-Match: a list of entity tags (weak ones compare too, RFC 9110 13.1.2), or "*".
+bool etag_matches(std::string_view if_none_match, std::string_view etag) {
+  while (!if_none_match.empty()) {
+    const std::size_t comma = if_none_match.find(',');
+    std::string_view tag = trim(if_none_match.substr(0, comma));
+    if (tag.starts_with("W/")) tag.remove_prefix(2);
+    if (tag == "*" || tag == etag) return true;
+    if (comma == std::string_view::npos) break;
+    if_none_match.remove_prefix(comma + 1);
+  }
+  return false;
+}
+
+// Compares without an early exit, so the time taken does not tell how much of the token matched.
+bool same_secret(std::string_view a, std::string_view b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    diff |= static_cast<unsigned char>(a[i] ^ (b.empty() ? 0 : b[i % b.size()]));
+  }
+  return diff == 0;
+}
+
+// The value of `key` in a query string "a=1&b=2"; nullopt when absent.
+std::optional<std::string_view> query_value(std::string_view query, std::string_view key) {
+  while (!query.empty()) {
+    const std::size_t amp = query.find('&');
+    const std::string_view pair = query.substr(0, amp);
+    const std::size_t eq = pair.find('=');
+    if (pair.substr(0, eq) == key) {
+      return eq == std::string_view::npos ? std::string_view{} : pair.substr(eq + 1);
+    }
+    if (amp == std::string_view::npos) break;
+    query.remove_prefix(amp + 1);
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+Response error_response(unsigned status, std::string_view code, std::string_view reason,
+                        unsigned version) {
+  return make_response(static_cast<bhttp::status>(status), kJson, error_body(code, reason),
+                       version);
+}
+
+void LatestScan::set(const LiveScanFrame& frame) {
+  *frame_ = frame;
+  ++generation_;
+}
+
+void LatestScan::encode() {
+  if (encoded_ == generation_) return;
+  nlohmann::json j = scan_json(*frame_);
+  body_ = dump(j);
+  j["type"] = "scan";
+  live_frame_ = std::make_shared<const std::string>(dump(j));
+  encoded_ = generation_;
+}
+
+const std::string& LatestScan::body() {
+  encode();
+  return body_;
+}
+
+const std::shared_ptr<const std::string>& LatestScan::live_frame() {
+  encode();
+  return live_frame_;
+}
+
+ApiRouter::ApiRouter(const HttpOptions& options, ApiBackend& backend,
+                     const pipeline::TrajectoryLog* trajectory, HttpCounters& counters)
+    : options_(options), backend_(backend), trajectory_(trajectory), counters_(counters) {}
+
+MapEncodings* ApiRouter::map() { return maps_.update(backend_.map()); }
+
+Response ApiRouter::handle(const Request& request) {
+  const std::string_view target = sv(request.target());
+  const std::size_t q = target.find('?');
+  const std::string_view path = target.substr(0, q);
+  const std::string_view query = q == std::string_view::npos ? "" : target.substr(q + 1);
+  try {
+    return dispatch(request, path, query);
+  } catch (const std::exception& e) {
+    return error_response(500, "internal", e.what(), request.version());
+  }
+}
+
+Response ApiRouter::dispatch(const Request& request, std::string_view path,
+                             std::string_view query) {
+  const unsigned v = request.version();
+  const auto route = std::find_if(kRoutes.begin(), kRoutes.end(),
+                                  [&](const Route& r) { return r.path == path; });
+  if (route == kRoutes.end()) {
+    counters_.count(Rejection::kNotFound);
+    return error_response(404, "not_found", "no such resource: " + std::string(path), v);
+  }
+  if (request.method() != route->method) {
+    counters_.count(Rejection::kMethodNotAllowed);
+    const std::string allowed(bhttp::to_string(route->method));
+    Response res = error_response(405, "method_not_allowed", path == kLivePath
+                                                                 ? "use a WebSocket GET"
+                                                                 : "allowed: " + allowed,
+                                  v);
+    res.set(bhttp::field::allow, allowed);
+    return res;
+  }
+  const std::string_view name = path.starts_with(kApiPrefix) ? path.substr(kApiPrefix.size()) : path;
+  if (name == "status") return json_response(backend_.status(), v);
+  if (name == "objects") return json_response(backend_.objects(), v);
+  if (name == "map.pgm" || name == "map.yaml" || name == "map.png") return serve_map(request, name);
+  if (name == "trajectory") return serve_trajectory(request, query);
+  if (name == "scan") {
+    if (scan_.empty()) return error_response(503, "no_scan", "no scan yet", v);
+    return make_response(bhttp::status::ok, kJson, scan_.body(), v);
+  }
+  if (name == "live") {
+    Response res = error_response(426, "upgrade_required",
+                                  "/api/v1/live is a WebSocket: send an Upgrade request", v);
+    res.set(bhttp::field::upgrade, "websocket");
+    return res;
+  }
+  if (name == "/metrics") {
+    std::string text = backend_.metrics();
+    if (!text.empty() && text.back() != '\n') text += '\n';
+    text += to_prometheus(counters_);
+    return make_response(bhttp::status::ok, "text/plain; version=0.0.4; charset=utf-8",
+                         std::move(text), v);
+  }
+  return serve_command(request, name);
+}
+
+Response ApiRouter::serve_map(const Request& request, std::string_view format) {
+  const unsigned v = request.version();
+  MapEncodings* m = map();
+  if (m == nullptr || m->empty()) return error_response(503, "no_map", "no map yet", v);
+  const std::string etag = m->etag();
+  const auto inm = request.find(bhttp::field::if_none_match);
+  if (inm != request.end() && etag_matches(sv(inm->value()), etag)) {
+    Response res{bhttp::status::not_modified, v};
+    res.set(bhttp::field::server, "refmapd");
+    res.set(bhttp::field::etag, etag);
+    res.set(bhttp::field::cache_control, "no-cache");
+    return res;
+  }
+  Response res = format == "map.pgm"    ? make_response(bhttp::status::ok, "image/x-portable-graymap",
+                                                        m->pgm(), v)
+                 : format == "map.yaml" ? make_response(bhttp::status::ok, "application/yaml",
+                                                        m->yaml(), v)
+                                        : make_response(bhttp::status::ok, "image/png", m->png(), v);
+  res.set(bhttp::field::etag, etag);
+  res.set(bhttp::field::cache_control, "no-cache");
+  res.set("X-Map-Version", std::to_string(m->snapshot().version));
+  return res;
+}
+
+Response ApiRouter::serve_trajectory(const Request& request, std::string_view query) {
+  const unsigned v = request.version();
+  if (trajectory_ == nullptr) {
+    return error_response(503, "no_trajectory", "this server has no trajectory log", v);
+  }
+  std::size_t since = 0;
+  if (const auto value = query_value(query, "since")) {
+    const auto [end, ec] = std::from_chars(value->data(), value->data() + value->size(), since);
+    if (ec != std::errc() || end != value->data() + value->size() || value->empty()) {
+      counters_.count(Rejection::kBadRequest);
+      return error_response(400, "bad_query", "since must be a non-negative integer", v);
+    }
+  }
+  return json_response(trajectory_json(*trajectory_, since), v);
+}
+
+std::optional<Response> ApiRouter::check_token(const Request& request) const {
+  if (options_.token.empty()) return std::nullopt;
+  const auto auth = request.find(bhttp::field::authorization);
+  const bool present = auth != request.end();
+  constexpr std::string_view kScheme = "Bearer ";
+  if (present) {
+    const std::string_view value = sv(auth->value());
+    if (value.size() > kScheme.size() && value.substr(0, kScheme.size()) == kScheme &&
+        same_secret(trim(value.substr(kScheme.size())), options_.token)) {
+      return std::nullopt;
+    }
+  }
+  counters_.count(Rejection::kUnauthorized);
+  Response res = error_response(
+      401, present ? "invalid_token" : "unauthorized",
+      present ? "the bearer token is wrong" : "this command needs Authorization: Bearer <token>",
+      request.version());
+  res.set(bhttp::field::www_authenticate,
+          present ? "Bearer realm=\"refmap\", error=\"invalid_token\"" : "Bearer realm=\"refmap\"");
+  return res;
+}
+
+Response ApiRouter::serve_command(const Request& request, std::string_view name) {
+  const unsigned v = request.version();
+  if (auto refused = check_token(request)) return std::move(*refused);
+  nlohmann::json body = nlohmann::json::object();
+  if (!trim(request.body()).empty()) {
+    body = nlohmann::json::parse(request.body(), nullptr, /*allow_exceptions=*/false);
+    if (body.is_discarded() || !body.is_object()) {
+      counters_.count(Rejection::kBadRequest);
+      return error_response(400, "bad_json", "the body must be empty or a JSON object", v);
+    }
+  }
+  CommandReply reply = backend_.command(name, body);
+  const int status = reply.http_status >= 200 && reply.http_status <= 599 ? reply.http_status : 500;
+  return make_response(static_cast<bhttp::status>(status), kJson, dump(reply.body), v);
+}
+
+}  // namespace refmap::daemon::http

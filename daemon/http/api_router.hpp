@@ -1,0 +1,81 @@
+// The HTTP endpoints of /api/v1 and /metrics (docs/api.md): request in, response out. No I/O;
+// the server thread owns it, so its caches need no locks. Rate limiting, connection limits,
+// parse errors and the WebSocket upgrade are the connection's business (api_server.cpp).
+#pragma once
+
+#include <boost/beast/http/message.hpp>
+#include <boost/beast/http/string_body.hpp>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "daemon/api_backend.hpp"
+#include "daemon/http/http_counters.hpp"
+#include "daemon/http/http_options.hpp"
+#include "daemon/http/map_encoding.hpp"
+#include "daemon/live_feed.hpp"
+#include "pipeline/trajectory_log.hpp"
+
+namespace refmap::daemon::http {
+
+using Request = boost::beast::http::request<boost::beast::http::string_body>;
+using Response = boost::beast::http::response<boost::beast::http::string_body>;
+
+// Beast 1.74 speaks boost::string_view.
+inline std::string_view sv(boost::beast::string_view s) { return {s.data(), s.size()}; }
+inline boost::beast::string_view bsv(std::string_view s) { return {s.data(), s.size()}; }
+
+inline constexpr std::string_view kApiPrefix = "/api/v1/";
+inline constexpr std::string_view kLivePath = "/api/v1/live";
+
+// A JSON error response: {"error": code, "reason": reason}.
+Response error_response(unsigned status, std::string_view code, std::string_view reason,
+                        unsigned version = 11);
+
+// The newest masked scan drained from the LiveFeed, and its JSON encoded once on demand.
+class LatestScan {
+ public:
+  LatestScan() : frame_(std::make_unique<LiveScanFrame>()) {}
+  void set(const LiveScanFrame& frame);  // copies into preallocated storage
+  bool empty() const { return generation_ == 0; }
+  std::uint64_t generation() const { return generation_; }  // grows with every set()
+  const std::string& body();                                 // GET /api/v1/scan
+  const std::shared_ptr<const std::string>& live_frame();    // {"type":"scan", ...}
+
+ private:
+  void encode();
+  std::unique_ptr<LiveScanFrame> frame_;
+  std::uint64_t generation_ = 0, encoded_ = 0;
+  std::string body_;
+  std::shared_ptr<const std::string> live_frame_;
+};
+
+class ApiRouter {
+ public:
+  ApiRouter(const HttpOptions& options, ApiBackend& backend,
+            const pipeline::TrajectoryLog* trajectory, HttpCounters& counters);
+
+  Response handle(const Request& request);
+
+  // The current map's encodings (nullptr before the first snapshot).
+  MapEncodings* map();
+  LatestScan& scan() { return scan_; }
+  ApiBackend& backend() { return backend_; }
+
+ private:
+  Response dispatch(const Request& request, std::string_view path, std::string_view query);
+  Response serve_map(const Request& request, std::string_view format);
+  Response serve_trajectory(const Request& request, std::string_view query);
+  Response serve_command(const Request& request, std::string_view name);
+  std::optional<Response> check_token(const Request& request) const;
+
+  const HttpOptions& options_;
+  ApiBackend& backend_;
+  const pipeline::TrajectoryLog* trajectory_;
+  HttpCounters& counters_;
+  MapCache maps_;
+  LatestScan scan_;
+};
+
+}  // namespace refmap::daemon::http

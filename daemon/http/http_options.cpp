@@ -1,0 +1,48 @@
+#include "daemon/http/http_options.hpp"
+
+#include <boost/asio/ip/address.hpp>
+#include <sstream>
+
+namespace refmap::daemon::http {
+
+namespace {
+
+template <typename T>
+std::string out_of_range(const char* field, T value, const char* allowed) {
+  std::ostringstream s;
+  s << field << " = " << value << ": " << allowed;
+  return s.str();
+}
+
+}  // namespace
+
+std::string HttpOptions::validate() const {
+  boost::system::error_code ec;
+  boost::asio::ip::make_address(address, ec);
+  if (ec) return "address = " + address + ": must be an IPv4 or IPv6 address";
+  if (max_header_bytes < 512 || max_header_bytes > (1u << 20))
+    return out_of_range("max_header_bytes", max_header_bytes, "must be in [512, 1048576]");
+  if (max_body_bytes > (64ull << 20))
+    return out_of_range("max_body_bytes", max_body_bytes, "must be in [0, 67108864]");
+  if (max_connections < 1 || max_connections > 100000)
+    return out_of_range("max_connections", max_connections, "must be in [1, 100000]");
+  if (!(rate_limit_per_s >= 0.0 && rate_limit_per_s <= 1e6))
+    return out_of_range("rate_limit_per_s", rate_limit_per_s, "must be in [0, 1e6] (0: off)");
+  if (!(rate_limit_burst >= 1.0 && rate_limit_burst <= 1e6))
+    return out_of_range("rate_limit_burst", rate_limit_burst, "must be in [1, 1e6]");
+  if (!(idle_timeout_s > 0.0 && idle_timeout_s <= 3600.0))
+    return out_of_range("idle_timeout_s", idle_timeout_s, "must be in (0, 3600]");
+  if (!(live_map_rate_hz > 0.0 && live_map_rate_hz <= 100.0))
+    return out_of_range("live_map_rate_hz", live_map_rate_hz, "must be in (0, 100]");
+  if (!(live_scan_rate_hz > 0.0 && live_scan_rate_hz <= 100.0))
+    return out_of_range("live_scan_rate_hz", live_scan_rate_hz, "must be in (0, 100]");
+  if (live_queue_frames < 1 || live_queue_frames > 65536)
+    return out_of_range("live_queue_frames", live_queue_frames, "must be in [1, 65536]");
+  if (live_drop_limit < 1 || live_drop_limit > 1000000)
+    return out_of_range("live_drop_limit", live_drop_limit, "must be in [1, 1000000]");
+  if (!(feed_poll_hz > 0.0 && feed_poll_hz <= 1000.0))
+    return out_of_range("feed_poll_hz", feed_poll_hz, "must be in (0, 1000]");
+  return {};
+}
+
+}  // namespace refmap::daemon::http

@@ -1,0 +1,32 @@
+// Options of the live map server (docs/api.md). Plain values with defaults; the daemon's
+// configuration fills them in. validate() names the first bad field and its allowed range.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace refmap::daemon::http {
+
+struct HttpOptions {
+  std::string address = "127.0.0.1";  // listen address (IPv4 or IPv6 literal)
+  std::uint16_t port = 8080;           // 0: any free port (ApiServer::port() tells which)
+  std::string token;                   // bearer token for POST commands; empty: none required
+
+  std::uint32_t max_header_bytes = 8192;  // request line + headers, beyond: 431   [512, 1 MiB]
+  std::uint64_t max_body_bytes = 65536;   // request body, beyond: 413             [0, 64 MiB]
+  int max_connections = 64;  // open HTTP + WebSocket connections, beyond: 503  [1, 100000]
+  double rate_limit_per_s = 50.0;  // requests per second per client IP (token bucket refill), 0: off
+  double rate_limit_burst = 100.0;  // bucket size (requests)                      [1, 1e6]
+  double idle_timeout_s = 30.0;     // keep-alive / half-closed connections are closed after  (0, 3600]
+
+  double live_map_rate_hz = 1.0;   // WebSocket "map" frames at most this often   (0, 100]
+  double live_scan_rate_hz = 10.0;  // WebSocket "scan" frames per client at most  (0, 100]
+  int live_queue_frames = 64;      // frames waiting per WebSocket client          [1, 65536]
+  int live_drop_limit = 256;  // frames dropped without catching up, beyond: close 1008  [1, 1e6]
+  double feed_poll_hz = 25.0;  // the server drains the live feed and trajectory this often (0, 1000]
+
+  // Empty when every field is in range, else "<field> = <value>: <allowed>".
+  std::string validate() const;
+};
+
+}  // namespace refmap::daemon::http

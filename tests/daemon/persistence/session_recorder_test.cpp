@@ -1,0 +1,210 @@
+// Record a live client session (scripted peer over loopback TCP, with a reconnect) through
+// SessionRecorder with a small rotation size; replay every file on its own and get, in
+// order, the scans the live client decoded.
+#include "daemon/persistence/session_recorder.hpp"
+
+#include <gtest/gtest.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <fstream>
+#include <functional>
+#include <mutex>
+#include <thread>
+
+#include "drivers/scip/capture.hpp"
+#include "drivers/scip/replay_source.hpp"
+#include "tests/daemon/persistence/persistence_support.hpp"
+#include "tests/support/scripted_peer.hpp"
+
+namespace refmap::persistence {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using refmap::testing::ConnectionScript;
+using refmap::testing::PeerOptions;
+using refmap::testing::ScriptedPeer;
+using testing::ScratchDir;
+
+struct Copy {
+  scip::Scan scan;
+  std::uint32_t raw_stamp_ms;
+};
+
+class CopyingSink : public scip::ScanSink {
+ public:
+  void on_scan(const scip::TimedScan& t) override {
+    std::lock_guard lock(mutex_);
+    scans_.push_back({t.scan, t.raw_stamp_ms});
+  }
+  void on_device(const scip::DeviceInfo& d) override {
+    std::lock_guard lock(mutex_);
+    devices_.push_back(d);
+  }
+  std::vector<Copy> scans() const {
+    std::lock_guard lock(mutex_);
+    return scans_;
+  }
+  std::size_t count() const {
+    std::lock_guard lock(mutex_);
+    return scans_.size();
+  }
+  std::size_t devices() const {
+    std::lock_guard lock(mutex_);
+    return devices_.size();
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<Copy> scans_;
+  std::vector<scip::DeviceInfo> devices_;
+};
+
+bool eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout = 60s) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > until) return false;
+    std::this_thread::sleep_for(1ms);
+  }
+  return true;
+}
+
+// Runs a live session against a scripted peer that closes the first connection after 15
+// scans, until the client has `scans` scans; returns what it decoded.
+std::vector<Copy> record_live(SessionRecorder& recorder, std::size_t scans) {
+  PeerOptions peer_options;
+  peer_options.connections = {ConnectionScript{.close_after_scans = 15, .skip_scans = {}},
+                              ConnectionScript{}};
+  ScriptedPeer peer(peer_options);
+  CopyingSink live;
+  scip::Client client(refmap::testing::fast_client_options(peer), live, &recorder);
+  std::thread runner([&] { client.run(); });
+  const bool enough = eventually([&] { return live.count() >= scans; });
+  client.stop();
+  runner.join();
+  recorder.close();
+  EXPECT_TRUE(enough) << "live client got " << live.count() << " scans";
+  return live.scans();
+}
+
+struct FileReplay {
+  scip::ReplayReport report;
+  std::vector<Copy> scans;
+  std::size_t devices = 0;
+};
+FileReplay replay(const fs::path& file) {
+  CopyingSink sink;
+  FileReplay r;
+  r.report = scip::ReplaySource(file, scip::ReplayOptions{}, sink).run();
+  r.scans = sink.scans();
+  r.devices = sink.devices();
+  return r;
+}
+
+TEST(RecordOptions, Validate) {
+  EXPECT_EQ((RecordOptions{}).validate(), "");
+  EXPECT_NE((RecordOptions{.enabled = true, .max_file_bytes = 1000, .max_files = 8}).validate().find("record.max_file_bytes"),
+            std::string::npos);
+  EXPECT_NE((RecordOptions{.enabled = true, .max_file_bytes = 1u << 20, .max_files = 0}).validate().find("record.max_files"),
+            std::string::npos);
+  EXPECT_EQ(recordings_directory("/var/lib/refmap"), fs::path("/var/lib/refmap/recordings"));
+}
+
+TEST(SessionRecorder, RotatesBySizeAndEveryFileReplaysOnItsOwn) {
+  spdlog::set_level(spdlog::level::err);
+  ScratchDir dir("recorder_rotation");
+  const RecordOptions options{.enabled = true, .max_file_bytes = 32u << 10, .max_files = 1000};
+  SessionRecorder recorder(recordings_directory(dir.path()), options);
+  EXPECT_TRUE(recorder.files().empty());  // nothing before the first byte
+  const std::vector<Copy> live = record_live(recorder, 60);
+
+  const RecorderStats stats = recorder.stats();
+  EXPECT_TRUE(stats.error.empty()) << stats.error;
+  EXPECT_EQ(stats.forced_splits, 0u);
+  EXPECT_EQ(stats.files_deleted, 0u);
+  const std::vector<fs::path> files = recorder.files();
+  ASSERT_EQ(files.size(), stats.files_started);
+  ASSERT_GE(files.size(), 4u) << "expected several rotations";
+  std::uint64_t total = 0;
+
+  std::vector<Copy> replayed;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    SCOPED_TRACE(files[i].filename().string());
+    const std::uint64_t size = fs::file_size(files[i]);
+    total += size;
+    // A file ends at the first reply end past the limit: at most one scan reply beyond it.
+    if (i + 1 < files.size()) {
+      EXPECT_LT(size, options.max_file_bytes + 32'000);
+    }
+    const FileReplay r = replay(files[i]);
+    EXPECT_TRUE(r.report.complete()) << r.report.end_message;
+    EXPECT_FALSE(r.report.plain_bytes);
+    EXPECT_GE(r.report.sessions, 1u);  // each file starts a session...
+    EXPECT_GE(r.devices, 1u);          // ... and knows the device
+    // Cut at reply ends: nothing to resynchronise (the last file may end inside a reply cut
+    // by stop()).
+    if (i + 1 < files.size()) {
+      EXPECT_EQ(r.report.parse_errors, 0u);
+      EXPECT_FALSE(r.scans.empty());  // the last may hold only the stop's QT
+    }
+    replayed.insert(replayed.end(), r.scans.begin(), r.scans.end());
+  }
+  EXPECT_EQ(total, stats.bytes_written);
+  // The files together hold exactly the live session's scans, in order.
+  ASSERT_GE(replayed.size(), live.size());
+  EXPECT_LE(replayed.size(), live.size() + 1);  // a scan that arrived while stopping
+  for (std::size_t i = 0; i < live.size(); ++i) {
+    SCOPED_TRACE("scan " + std::to_string(i));
+    EXPECT_EQ(replayed[i].scan.echo, live[i].scan.echo);
+    EXPECT_EQ(replayed[i].scan.timestamp_ms, live[i].scan.timestamp_ms);
+    EXPECT_EQ(replayed[i].scan.steps, live[i].scan.steps);
+    EXPECT_EQ(replayed[i].raw_stamp_ms, live[i].raw_stamp_ms);
+  }
+}
+
+TEST(SessionRecorder, KeepsAtMostMaxFilesDeletingTheOldest) {
+  spdlog::set_level(spdlog::level::err);
+  ScratchDir dir("recorder_prune");
+  const fs::path recordings = recordings_directory(dir.path());
+  // A file of an earlier run, older than anything this recorder writes, and a stranger.
+  fs::create_directories(recordings);
+  { std::ofstream(recordings / "session-20000101T000000Z-0000.refcap") << "old"; }
+  { std::ofstream(recordings / "notes.txt") << "keep me"; }
+  const RecordOptions options{.enabled = true, .max_file_bytes = 16u << 10, .max_files = 3};
+  SessionRecorder recorder(recordings, options);
+  const std::vector<Copy> live = record_live(recorder, 40);
+
+  const RecorderStats stats = recorder.stats();
+  ASSERT_GT(stats.files_started, 3u);
+  const std::vector<fs::path> files = recorder.files();
+  ASSERT_EQ(files.size(), 3u);
+  EXPECT_EQ(stats.files_deleted, stats.files_started + 1 - 3);
+  EXPECT_FALSE(fs::exists(recordings / "session-20000101T000000Z-0000.refcap"));
+  EXPECT_TRUE(fs::exists(recordings / "notes.txt"));
+  // The newest three are kept: the last of them ends the session.
+  std::vector<Copy> replayed;
+  for (const fs::path& f : files) {
+    const FileReplay r = replay(f);
+    EXPECT_TRUE(r.report.complete()) << r.report.end_message;
+    replayed.insert(replayed.end(), r.scans.begin(), r.scans.end());
+  }
+  ASSERT_FALSE(replayed.empty());
+  ASSERT_LE(replayed.size(), live.size() + 1);
+  // They are the tail of the live scans (plus, perhaps, a scan that arrived while stopping).
+  std::size_t n = replayed.size();
+  if (replayed.back().scan.steps != live.back().scan.steps) --n;
+  ASSERT_LE(n, live.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_EQ(replayed[i].scan.steps, live[live.size() - n + i].scan.steps) << i;
+  }
+}
+
+TEST(SessionRecorder, AnUnwritableDirectoryThrowsAtConstruction) {
+  ScratchDir dir("recorder_unwritable");
+  { std::ofstream(dir.path() / "file") << "x"; }
+  EXPECT_THROW(SessionRecorder(dir.path() / "file" / "recordings", RecordOptions{}), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace refmap::persistence
