@@ -24,9 +24,15 @@ struct Bounds {
   bool open_low = false;
   bool contains(double v) const { return (open_low ? v > lo : v >= lo) && v <= hi; }
   std::string describe() const {
-    std::ostringstream s;
-    s << (open_low ? '(' : '[') << lo << ", " << hi << ']';
-    return s.str();
+    return std::string(1, open_low ? '(' : '[') + number(lo) + ", " + number(hi) + "]";
+  }
+  // Shortest text that reads back as the same double: 1048576, not 1.04858e+06.
+  static std::string number(double v) {
+    char buffer[64];
+    const bool whole = v == std::floor(v) && std::abs(v) < 1e15;
+    const auto [end, ec] = whole ? std::to_chars(buffer, buffer + sizeof buffer, v, std::chars_format::fixed, 0)
+                                 : std::to_chars(buffer, buffer + sizeof buffer, v);
+    return ec == std::errc{} ? std::string(buffer, end) : std::string("?");
   }
 };
 constexpr Bounds positive(double hi) { return {0.0, hi, true}; }
@@ -98,15 +104,18 @@ ConfigKey integer(std::string_view key, Field field, std::optional<Bounds> bound
   using T = FieldType<Field>;
   return {key, "an integer", false,
           [field, bounds](Config& c, std::string_view text) -> Problem {
-            const auto v = parse_integer<T>(text);
-            if (!v) {
-              return std::is_unsigned_v<T> ? "must be a non-negative integer"
-                                           : "must be an integer";
+            // Parsed wide first, so that 65536 for a 16-bit field is "out of range", not
+            // "not an integer".
+            const auto wide = parse_integer<long long>(text);
+            if (!wide) return "must be an integer";
+            const auto v = static_cast<double>(*wide);
+            if (bounds && !bounds->contains(v)) return "must be an integer in " + bounds->describe();
+            if (v < static_cast<double>(std::numeric_limits<T>::min()) ||
+                v > static_cast<double>(std::numeric_limits<T>::max())) {
+              return std::is_unsigned_v<T> ? "must be a non-negative integer in range"
+                                           : "is out of range";
             }
-            if (bounds && !bounds->contains(static_cast<double>(*v))) {
-              return "must be an integer in " + bounds->describe();
-            }
-            field(c) = *v;
+            field(c) = static_cast<T>(*wide);
             return std::nullopt;
           },
           [field](const Config& c) { return shortest(field(c)); }};
@@ -184,7 +193,7 @@ ConfigKey host(std::string_view key) {
 template <typename Field>
 ConfigKey text(std::string_view key, Field field, std::string_view type,
                std::function<Problem(std::string_view)> check = nullptr) {
-  return {key, type, true,
+  return {key, std::string(type), true,
           [field, check](Config& c, std::string_view value) -> Problem {
             if (std::any_of(value.begin(), value.end(),
                             [](unsigned char ch) { return std::iscntrl(ch); })) {

@@ -15,7 +15,7 @@ namespace refmap::daemon::detail {
 
 struct ConfigKey {
   std::string_view key;   // dotted, e.g. "prefilter2d.ransac_threshold_m"
-  std::string_view type;  // for messages: "a number", "an integer", "true or false", ...
+  std::string type;  // for messages: "a number", "an integer", "true or false", ...
   bool text = false;      // string-valued: a quoted YAML scalar is accepted
   // Parses and stores `value`; returns what is wrong ("must be in (0, 1]") without storing.
   std::function<std::optional<std::string>(Config&, std::string_view value)> set;

@@ -163,6 +163,31 @@ TEST(ConfigTest, EveryInvalidKeyOrValueGivesOneLineNamingIt) {
       {"pipeline:\n  live_backlog: 8\n", {"pipeline.queue_capacity = 8", "pipeline.live_backlog"}},
       {"pipeline:\n  overload: fast\n", {"pipeline.overload = fast", "auto, drop, wait"}},
       {"logging:\n  level: loud\n", {"logging.level = loud", "one of trace, debug, info"}},
+      // The service's keys (issue 5).
+      {"mode: robot\n", {"mode = robot", "one of scanner, replay, sim"}},
+      {"mode:\n  scanner: true\n", {"mode", "not a map"}},
+      {"record: sometimes\n", {"record = sometimes", "true or false"}},
+      {"recrd: true\n", {"unknown key 'recrd'"}},
+      {"replay:\n  speed: 0\n", {"replay.speed = 0", "(0, 1000]"}},
+      {"replay:\n  loop: 1\n", {"replay.loop = 1", "true or false"}},
+      {"sim:\n  scene: \"\"\n", {"sim.scene", "bundled scene or a scene file"}},
+      {"sim:\n  speed: 500\n", {"sim.speed = 500", "(0, 100]"}},
+      {"http:\n  port: 65536\n", {"http.port = 65536", "[0, 65535]"}},
+      {"http:\n  address: \"\"\n", {"http.address", "IP address"}},
+      {"http:\n  token: \"a b\"\n", {"http.token", "must not contain spaces"}},
+      {"http:\n  max_header_bytes: 10\n", {"http.max_header_bytes = 10", "[1024, 1048576]"}},
+      {"http:\n  max_connections: 0\n", {"http.max_connections = 0"}},
+      {"http:\n  rate_limit_per_s: -1\n", {"http.rate_limit_per_s = -1"}},
+      {"http:\n  live_map_rate_hz: 0\n", {"http.live_map_rate_hz = 0", "(0, 50]"}},
+      {"http:\n  live_queue_frames: 0\n", {"http.live_queue_frames = 0"}},
+      {"http:\n  enabled: on\n", {"http.enabled = on", "true or false"}},
+      {"http:\n  prot: 1\n", {"unknown key 'http.prot'"}},
+      {"checkpoint:\n  interval_s: -1\n", {"checkpoint.interval_s = -1", "[0, 86400]"}},
+      {"checkpoint:\n  resume: maybe\n", {"checkpoint.resume = maybe"}},
+      {"recording:\n  max_file_bytes: 10\n", {"recording.max_file_bytes = 10"}},
+      {"recording:\n  max_files: 0\n", {"recording.max_files = 0"}},
+      {"watchdog:\n  stall_limit_s: 0\n", {"watchdog.stall_limit_s = 0", "(0, 3600]"}},
+      {"logging:\n  target: syslog\n", {"logging.target = syslog", "auto, journal, terminal"}},
       // Not YAML.
       {"slam2d: {cell_size_m: 1\n", {"line "}},
   };
@@ -273,4 +298,24 @@ TEST_F(RefmapdConfigTest, SetAndFlagsOverrideTheFile) {
 }
 
 }  // namespace
+TEST_F(RefmapdConfigTest, BadServiceFlagsExitWithOneLineNamingThem) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--mode robot", "--mode: mode = robot: must be one of scanner, replay, sim"},
+      {"--http localhost", "--http must be ADDR:PORT or off, not 'localhost'"},
+      {"--http 127.0.0.1:99999", "--http must be ADDR:PORT or off"},
+      {"--mode sim --replay x.cap", "--mode sim contradicts the source flag given"},
+      {"--scanner a:1 --replay x.cap", "give one of --scanner (or --live) and --replay"},
+      {"--mode sim --set http.port=-1", "--set: http.port = -1"},
+      {"--mode sim --set checkpoint.resume=yes", "--set: checkpoint.resume = yes: must be true or false"},
+      {"--mode sim --set sim.speed=0", "--set: sim.speed = 0: must be in (0, 100]"},
+      {"--mode sim --set htp.port=1", "unknown key 'htp.port'"},
+  };
+  for (const auto& [flags, expected] : cases) {
+    const auto [status, output] = run(refmapd_ + " " + flags + " --print-config");
+    EXPECT_EQ(status, 2) << flags << "\n" << output;
+    EXPECT_THAT(output, HasSubstr(expected)) << flags;
+    EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << output;
+  }
+}
+
 }  // namespace refmap::daemon
