@@ -11,3 +11,13 @@ add_library(refmap_pipeline STATIC
 target_include_directories(refmap_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_pipeline PUBLIC refmap_slam refmap_scip_codec Eigen3::Eigen Boost::headers Threads::Threads)
 refmap_strict(refmap_pipeline)
+
+# Issue 6: the Loop-Closure trigger.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/loop_closure.cpp)
+  target_sources(refmap_pipeline PRIVATE loop_closure.cpp)
+endif()
+
+# The Post-Filter (issue 6): its own library over the pipeline's types.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/postfilter/CMakeLists.txt)
+  add_subdirectory(postfilter)
+endif()

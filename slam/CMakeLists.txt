@@ -12,3 +12,10 @@ add_library(refmap_slam STATIC
 target_include_directories(refmap_slam PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_slam PUBLIC Eigen3::Eigen)
 refmap_strict(refmap_slam)
+
+# Issue 6: reflection geometry and the map update from classified objects.
+foreach(source reflection.cpp map_update.cpp)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
+    target_sources(refmap_slam PRIVATE ${source})
+  endif()
+endforeach()

@@ -28,7 +28,7 @@ refmap_test_suite(refmap_daemon_tests DIR daemon LIBS refmap_daemon yaml-cpp)
 add_dependencies(refmap_daemon_tests refmapd)
 add_subdirectory(tools/sim)
 # Issue 5's libraries each bring their own suite (their CMakeLists.txt call refmap_test_suite).
-foreach(dir daemon/http daemon/systemd daemon/persistence tools/pull)
+foreach(dir daemon/http daemon/systemd daemon/persistence tools/pull pipeline/postfilter)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
