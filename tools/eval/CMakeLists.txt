@@ -2,7 +2,7 @@
 # CARMEN logs against their reference poses.
 find_package(ZLIB REQUIRED)
 add_library(refmap_eval_lib STATIC carmen.cpp carmen_eval.cpp alignment.cpp map_metrics.cpp
-            truth_reader.cpp scene_eval.cpp)
+            truth_reader.cpp scene_eval.cpp object_eval.cpp)
 target_include_directories(refmap_eval_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_eval_lib PUBLIC refmap_slam Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB yaml-cpp)
 refmap_strict(refmap_eval_lib)

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "tools/eval/alignment.hpp"
+#include "tools/eval/object_eval.hpp"
 #include "tools/eval/map_metrics.hpp"
 
 namespace refmap::eval {
@@ -44,6 +45,26 @@ nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir) {
   const auto seen = truth_segments(truth, false);
   const MapScores phantoms = score_map(map, scene_from_map, all);
   const MapScores coverage = score_map(map, scene_from_map, seen);
+
+  // objects.json (issue 6): the found objects and back-projected points, in the map frame.
+  std::vector<FoundObject> found;
+  std::vector<Eigen::Vector2d> backprojected;
+  if (std::ifstream objects_in(dir / "objects.json"); objects_in) {
+    const nlohmann::json objects = nlohmann::json::parse(objects_in, nullptr, false);
+    if (objects.is_discarded()) throw std::runtime_error((dir / "objects.json").string() + ": not JSON");
+    const auto point = [&](const nlohmann::json& j) {
+      return scene_from_map.apply(Eigen::Vector2d(j.at(0).get<double>(), j.at(1).get<double>()));
+    };
+    for (const auto& o : objects.value("objects", nlohmann::json::array())) {
+      found.push_back({o.at("id").dump(), o.at("kind").get<std::string>(), point(o.at("a")), point(o.at("b"))});
+    }
+    for (const auto& p : objects.value("backprojected_points", nlohmann::json::array())) {
+      backprojected.push_back(point(p));
+    }
+  }
+  const nlohmann::json object_scores = evaluate_objects(truth, found);
+  const auto backprojection = backprojection_error_median(truth, backprojected);
+
   return {{"ate_rmse_m", ate.rmse_m},
           {"ate_max_m", ate.max_m},
           {"poses_matched", ate.pairs},
@@ -55,7 +76,10 @@ nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir) {
            {{"mirror", optional_json(coverage.mirror)},
             {"glass", optional_json(coverage.glass)},
             {"behind_glass", optional_json(coverage.behind_glass)},
-            {"walls", optional_json(coverage.walls)}}}};
+            {"walls", optional_json(coverage.walls)}}},
+          {"objects", object_scores.at("objects")},
+          {"false_objects", object_scores.at("false_objects")},
+          {"backprojection_err_median_m", optional_json(backprojection)}};
 }
 
 }  // namespace refmap::eval
