@@ -103,6 +103,11 @@ http:                          # live map server, docs/api.md
   live_queue_frames: 64        # frames waiting per WebSocket client before frames are dropped
   live_drop_limit: 256         # frames dropped before a slow client is disconnected
 
+postfilter:                    # thesis 6.1.3-6.1.5 (docs/postfilter.md)
+  enabled: true                # keep the scan history, find and classify mirrors and glass
+  loop_closure: true           # appendix A.4: a return within 0.5 m of a pose 500 poses older starts the filter chain
+  map_update: true             # classified objects update the map (docs/map-update.md)
+
 checkpoint:                    # in state_dir (docs/persistence.md)
   interval_s: 60               # 0: on shutdown only
   resume: false                # start from the last checkpoint

@@ -15,13 +15,14 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/embedded_scene.hpp.in
 # refmap_daemon: configuration, wiring of sources, pipeline and outputs; refmapd is a thin front
 # end over it.
 add_library(refmap_daemon STATIC config.cpp config_registry.cpp run_outputs.cpp stop_signal.cpp
-                                 sim_process.cpp scan_source.cpp service.cpp)
+                                 sim_process.cpp scan_source.cpp service.cpp objects_json.cpp)
 target_include_directories(refmap_daemon PUBLIC ${PROJECT_SOURCE_DIR}
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(refmap_daemon PRIVATE
   REFMAP_SCENES_INSTALL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/refmap/scenes"
   REFMAP_SCENES_SOURCE_DIR="${PROJECT_SOURCE_DIR}/config/scenes")
 target_link_libraries(refmap_daemon PUBLIC refmap_pipeline refmap_drivers nlohmann_json::nlohmann_json
+                      PUBLIC refmap_postfilter
                       PRIVATE refmap_http refmap_systemd refmap_persistence yaml-cpp spdlog::spdlog)
 refmap_strict(refmap_daemon)
 

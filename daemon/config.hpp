@@ -56,6 +56,12 @@ struct HttpConfig {  // http.*: the live map server (docs/api.md)
   std::uint32_t live_drop_limit = 256;
 };
 
+struct PostFilterConfig {  // postfilter.* (issue 6)
+  bool enabled = true;       // keep the scan history and classify mirrors and glass
+  bool loop_closure = true;  // a loop closure starts the filter chain
+  bool map_update = true;    // classified objects update the map
+};
+
 struct CheckpointConfig {   // checkpoint.*, in state_dir
   double interval_s = 60.0;  // 0: on shutdown only
   bool resume = false;       // start from the last checkpoint
@@ -73,6 +79,7 @@ struct Config {
   ReplayConfig replay;
   SimConfig sim;
   HttpConfig http;
+  PostFilterConfig postfilter;
   CheckpointConfig checkpoint;
   RecordingConfig recording;
   std::string log_target = "auto";  // logging.target: auto | journal | terminal

@@ -376,6 +376,10 @@ std::vector<ConfigKey> make_registry() {
       integer("http.live_queue_frames", REFMAP_FIELD(http.live_queue_frames), Bounds{1, 100000}),
       integer("http.live_drop_limit", REFMAP_FIELD(http.live_drop_limit), Bounds{1, 1e9}),
 
+      boolean("postfilter.enabled", REFMAP_FIELD(postfilter.enabled)),
+      boolean("postfilter.loop_closure", REFMAP_FIELD(postfilter.loop_closure)),
+      boolean("postfilter.map_update", REFMAP_FIELD(postfilter.map_update)),
+
       real("checkpoint.interval_s", REFMAP_FIELD(checkpoint.interval_s), Bounds{0, 86400}),
       boolean("checkpoint.resume", REFMAP_FIELD(checkpoint.resume)),
 

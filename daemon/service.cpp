@@ -1,11 +1,13 @@
 #include "daemon/service.hpp"
 
+#include <map>
 #include <sstream>
 #include <thread>
 
 #include <spdlog/spdlog.h>
 
 #include "daemon/http/api_server.hpp"
+#include "daemon/objects_json.hpp"
 #include "daemon/persistence/checkpoint_store.hpp"
 #include "daemon/persistence/checkpointer.hpp"
 #include "daemon/persistence/session_recorder.hpp"
@@ -14,6 +16,8 @@
 #include "daemon/systemd/heartbeat_watchdog.hpp"
 #include "daemon/systemd/logging.hpp"
 #include "daemon/systemd/service_notifier.hpp"
+#include "pipeline/observer_fanout.hpp"
+#include "pipeline/postfilter/postfilter_stage.hpp"
 
 namespace refmap::daemon {
 namespace fs = std::filesystem;
@@ -116,8 +120,79 @@ void prometheus_latency(std::ostringstream& out, const pipeline::PipelineStats& 
 
 }  // namespace
 
+// The map update of each newly decided object (or one whose kind or ends changed), built on
+// the Post-Filter's thread from the history points behind it and submitted as a map edit.
+class MapUpdater {
+ public:
+  explicit MapUpdater(pipeline::Pipeline2d*& pipe) : pipe_(pipe) {}
+  void operator()(const pipeline::postfilter::ObjectsSnapshot& snap,
+                  const pipeline::postfilter::PostFilter2d& filter) {
+    namespace pf = pipeline::postfilter;
+    for (const pf::ReflectiveObject& o : snap.objects) {
+      if (o.kind == pf::ObjectKind::kUnknown || !pipe_) continue;
+      const auto it = applied_.find(o.id);
+      if (it != applied_.end() && it->second.kind == o.kind && it->second.a == o.a && it->second.b == o.b) continue;
+      auto update = std::make_shared<pipeline::MapEdit::ObjectUpdate>();
+      update->object = {o.a, o.b, o.kind == pf::ObjectKind::kMirror ? slam::ObjectKind::kMirror : slam::ObjectKind::kGlass};
+      // One observation per scan that saw something behind the object, in its sensor frame.
+      std::map<std::uint64_t, std::size_t> by_scan;
+      for (const pf::BehindPoint& p : filter.behind_points(o.id)) {
+        auto [slot, fresh] = by_scan.try_emplace(p.sequence, update->observations.size());
+        if (fresh) {
+          update->observations.push_back({p.scan_pose, {}, kBeamIncrement});
+        }
+        update->observations[slot->second].behind.push_back(p.scan_pose.inverse() * p.world);
+      }
+      if (o.kind == pf::ObjectKind::kMirror) add_viewpoints(*update, o);
+      pipeline::MapEdit edit;
+      edit.kind = pipeline::MapEdit::Kind::ApplyObject;
+      edit.update = std::move(update);
+      if (pipe_->submit_edit(edit)) {
+        applied_[o.id] = {o.kind, o.a, o.b};
+        ++submitted_;
+      }
+    }
+  }
+  std::uint64_t submitted() const { return submitted_; }
+
+ private:
+  // Every pose of the trajectory in front of the mirror bounds the region erased behind it,
+  // not only the scans the history kept in full: a scan from before the mirror was known may
+  // have mapped its reflection as a wall with no echo to flag it. One pose in every few.
+  void add_viewpoints(pipeline::MapEdit::ObjectUpdate& update, const pipeline::postfilter::ReflectiveObject& o) {
+    const pipeline::TrajectoryLog& log = pipe_->trajectory_log();
+    const std::size_t n = log.size();
+    float side = 0.0f;  // where the observing scans stood
+    for (const auto& obs : update.observations) {
+      side += o.line.signed_distance(Eigen::Vector2f(static_cast<float>(obs.world_from_sensor.x),
+                                                     static_cast<float>(obs.world_from_sensor.y)));
+    }
+    for (std::size_t i = 0; i < n; i += kViewpointStride) {
+      const slam::Pose2& pose = log.at(i).pose;
+      const float d = o.line.signed_distance(Eigen::Vector2f(static_cast<float>(pose.x), static_cast<float>(pose.y)));
+      if (d * side <= 0.0f || std::abs(d) > kViewpointRange) continue;
+      update.observations.push_back({pose, {}, kBeamIncrement});
+    }
+  }
+  static constexpr std::size_t kViewpointStride = 5;
+  static constexpr float kViewpointRange = 30.0f;  // m
+  static constexpr float kBeamIncrement = 0.00436332313f;  // UTM-30LX-EW: 360 / 1440 degrees
+  struct Applied {
+    pipeline::postfilter::ObjectKind kind;
+    Eigen::Vector2f a, b;
+  };
+  pipeline::Pipeline2d*& pipe_;
+  std::map<std::uint32_t, Applied> applied_;
+  std::uint64_t submitted_ = 0;
+};
+
 struct Service::Parts {
   LiveFeed feed{16};
+  // The Post-Filter stage and the fan-out exist before the pipeline that calls them.
+  pipeline::Pipeline2d* pipe_for_updates = nullptr;  // set once the pipeline exists
+  bool defer_updates = false;  // replay: map updates at the end only (deterministic)
+  std::unique_ptr<pipeline::postfilter::PostFilterStage> postfilter;
+  pipeline::ObserverFanout observers;
   std::unique_ptr<pipeline::Pipeline2d> pipe;
   std::unique_ptr<persistence::Checkpointer> checkpointer;  // with state_dir
   std::unique_ptr<persistence::SessionRecorder> recorder;   // with record: true; outlives source
@@ -144,8 +219,29 @@ int Service::run(StopSignal& signals) {
   pipeline::Pipeline2dOptions options = config_.pipeline;
   options.overload = config_.overload.value_or(live ? pipeline::OverloadPolicy::DropOldest
                                                     : pipeline::OverloadPolicy::Backpressure);
+  p.observers.add(&p.feed);
+  if (config_.postfilter.enabled && options.filters) {
+    pipeline::postfilter::PostFilterStageOptions pf;
+    pf.loop_closure_trigger = config_.postfilter.loop_closure;
+    pf.lossless = options.overload == pipeline::OverloadPolicy::Backpressure;
+    p.defer_updates = pf.lossless;
+    pipeline::postfilter::PostFilterStage::OnRun on_run;
+    if (config_.postfilter.map_update) {
+      auto updater = std::make_shared<MapUpdater>(p.pipe_for_updates);
+      on_run = [updater, &p](const auto& snap, const auto& filter) {
+        // Replay: only the run at the end updates the map, so a replay gives the same map
+        // however the threads are scheduled.
+        if (p.defer_updates && snap.trigger != "end") return;
+        (*updater)(snap, filter);
+      };
+    }
+    p.postfilter = std::make_unique<pipeline::postfilter::PostFilterStage>(pf, std::move(on_run));
+    p.observers.add(p.postfilter.get());
+  }
+
   try {
-    p.pipe = std::make_unique<pipeline::Pipeline2d>(options, &p.feed, load_resume_state(config_));
+    p.pipe = std::make_unique<pipeline::Pipeline2d>(options, &p.observers, load_resume_state(config_));
+    p.pipe_for_updates = p.pipe.get();
     if (config_.record) {
       if (config_.state_dir.empty()) throw SimError("record: true needs state_dir (--state-dir)");
       if (config_.mode == Mode::Replay) {
@@ -258,6 +354,12 @@ int Service::run(StopSignal& signals) {
   p.source->stop();
   p.source_thread.join();
   p.pipe->finish();
+  if (p.postfilter) {
+    p.postfilter->finish(/*run_at_end=*/true);
+    if (const std::size_t n = p.pipe->apply_pending_edits(); n > 0) {
+      spdlog::info("refmapd: {} map update(s) from the Post-Filter applied", n);
+    }
+  }
   running_ = false;
 
   int code = 0;
@@ -282,6 +384,14 @@ int Service::run(StopSignal& signals) {
     if (const std::string error = write_run_outputs(run_.output_dir, *p.pipe, info); !error.empty()) {
       spdlog::error("refmapd: {}", error);
       code = 1;
+    }
+    if (p.postfilter) {
+      const nlohmann::json objects =
+          objects_to_json(*p.postfilter->objects(), pipeline::postfilter::ObjectsSnapshot::kMaxBackprojected);
+      if (!slam::write_text(run_.output_dir / "objects.json", objects.dump(1) + "\n")) {
+        spdlog::error("refmapd: cannot write {}", (run_.output_dir / "objects.json").string());
+        code = 1;
+      }
     }
   }
   const auto stats = p.pipe->stats();
@@ -359,8 +469,16 @@ nlohmann::json Service::status() const {
         {"raycast", latency_to_json(s.raycast)},
         {"registration", latency_to_json(s.registration)},
         {"push", latency_to_json(s.push)}}},
-      {"objects", 0},
+      {"objects", p.postfilter ? p.postfilter->objects()->objects.size() : 0},
   };
+  if (p.postfilter) {
+    const auto ps = p.postfilter->stats();
+    const auto snap = p.postfilter->objects();
+    j["postfilter"] = {{"scans_stored", ps.scans_stored}, {"scans_dropped", ps.scans_dropped},
+                       {"loop_closures", ps.loop_closures}, {"runs", ps.runs},
+                       {"last_run_ms", ps.last_run_ms}, {"history_bytes", snap->history_bytes},
+                       {"objects_version", snap->version}};
+  }
   if (!p.scene.empty()) j["source"]["scene"] = p.scene;
   const auto& log = p.pipe->trajectory_log();
   if (const std::size_t n = log.size(); n > 0) {
@@ -399,8 +517,14 @@ nlohmann::json Service::status() const {
 std::shared_ptr<const pipeline::MapSnapshot> Service::map() const { return parts_->pipe->snapshot(); }
 
 nlohmann::json Service::objects() const {
-  // Filled by the Post-Filter (issue 6).
-  return {{"version", objects_version()}, {"objects", nlohmann::json::array()}};
+  if (!parts_ || !parts_->postfilter) {
+    return {{"version", 0}, {"objects", nlohmann::json::array()}, {"backprojected_points", nlohmann::json::array()}};
+  }
+  return objects_to_json(*parts_->postfilter->objects(), 2000);
+}
+
+std::uint64_t Service::objects_version() const {
+  return parts_ && parts_->postfilter ? parts_->postfilter->objects()->version : 0;
 }
 
 std::string Service::metrics() const {
@@ -456,8 +580,12 @@ CommandReply Service::command(std::string_view name, const nlohmann::json& /*bod
     return {202, {{"accepted", "save"}, {"reason", "a checkpoint is written after the next scan"}}};
   }
   if (name == "postfilter") {
-    return {501, {{"error", "not_implemented"},
-                  {"reason", "the Post-Filter (issue 6) is not part of this build yet"}}};
+    if (!p.postfilter) {
+      return {409, {{"error", "postfilter_off"},
+                    {"reason", "the Post-Filter is off (postfilter.enabled false or --filters off)"}}};
+    }
+    p.postfilter->request_run();
+    return {202, {{"accepted", "postfilter"}, {"reason", "the filter chain runs after the next scan"}}};
   }
   return {404, {{"error", "unknown_command"}, {"reason", "no command '" + std::string(name) + "'"}}};
 }

@@ -53,7 +53,7 @@ class Service final : public ApiBackend {
   nlohmann::json status() const override;
   std::shared_ptr<const pipeline::MapSnapshot> map() const override;
   nlohmann::json objects() const override;
-  std::uint64_t objects_version() const override { return 0; }
+  std::uint64_t objects_version() const override;
   std::string metrics() const override;
   CommandReply command(std::string_view name, const nlohmann::json& body) override;
 

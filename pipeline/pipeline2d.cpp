@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "slam/reflection.hpp"
 #include "slam/tsd_edit.hpp"
 
 namespace refmap::pipeline {
@@ -142,7 +143,25 @@ void Pipeline2d::run_slam() {
     }
     apply_edits();
     points_.clear();
-    for (const ScanPoint& p : scan->mapping_points()) points_.emplace_back(p.x_m, p.y_m);
+    // Beams through a known mirror show a reflection: not mapped (tested from the last pose; a
+    // scan moves the sensor by a centimetre or so).
+    const slam::Pose2 last_pose = slam_->pose();
+    std::uint64_t filtered = 0;
+    for (const ScanPoint& p : scan->mapping_points()) {
+      const Eigen::Vector2f point(p.x_m, p.y_m);
+      bool reflected = false;
+      for (int m = 0; m < known_mirror_count_ && !reflected; ++m) {
+        reflected = slam::beam_crossing_to(last_pose, point, known_mirrors_[static_cast<std::size_t>(m)].a,
+                                           known_mirrors_[static_cast<std::size_t>(m)].b)
+                        .has_value();
+      }
+      if (reflected) {
+        ++filtered;
+      } else {
+        points_.push_back(point);
+      }
+    }
+    if (filtered > 0) mirror_filtered_.fetch_add(filtered, std::memory_order_relaxed);
     const slam::ScanResult result = slam_->process(points_);
     slam_latency_.record(elapsed_us(start));
     raycast_latency_.record(static_cast<double>(result.raycast_us));
@@ -166,6 +185,27 @@ void Pipeline2d::run_slam() {
 
 bool Pipeline2d::submit_edit(const MapEdit& edit) { return edits_.push(edit); }
 
+void Pipeline2d::remember_mirror(const slam::ReflectiveObject& mirror) {
+  // The same mirror refitted replaces its earlier self (ends within 30 cm).
+  for (int m = 0; m < known_mirror_count_; ++m) {
+    auto& known = known_mirrors_[static_cast<std::size_t>(m)];
+    if ((known.a - mirror.a).norm() < 0.3f && (known.b - mirror.b).norm() < 0.3f) {
+      known = mirror;
+      return;
+    }
+  }
+  if (known_mirror_count_ < kMaxKnownMirrors) known_mirrors_[static_cast<std::size_t>(known_mirror_count_++)] = mirror;
+}
+
+std::size_t Pipeline2d::apply_pending_edits() {
+  if (!finished_.load(std::memory_order_acquire) || !slam_) return 0;
+  const auto before = edits_applied_.load(std::memory_order_relaxed);
+  apply_edits();
+  const auto applied = edits_applied_.load(std::memory_order_relaxed) - before;
+  if (applied > 0) publish_snapshot();
+  return applied;
+}
+
 void Pipeline2d::apply_edits() {
   if (!slam_) return;  // no map yet: edits wait for the first scan
   while (const auto edit = edits_.try_pop()) {
@@ -173,6 +213,13 @@ void Pipeline2d::apply_edits() {
       // A command, not the per-scan path: a fresh map is allocated here.
       slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
       resets_.fetch_add(1, std::memory_order_relaxed);
+    } else if (edit->kind == MapEdit::Kind::ApplyObject) {
+      if (edit->update) {
+        const MapEdit::ObjectUpdate& u = *edit->update;
+        slam::apply_object_update(slam_->map(), u.object, u.observations, u.options);
+        if (u.object.kind == slam::ObjectKind::kMirror) remember_mirror(u.object);
+        object_updates_.fetch_add(1, std::memory_order_relaxed);
+      }
     } else if (edit->kind == MapEdit::Kind::ForceSurface) {
       slam::force_surface(slam_->map(), edit->a, edit->b, edit->side_normal);
     } else {
@@ -245,6 +292,8 @@ PipelineStats Pipeline2d::stats() const {
   s.map_edits = edits_applied_.load(std::memory_order_relaxed);
   s.map_edits_refused = edits_.refused();
   s.map_resets = resets_.load(std::memory_order_relaxed);
+  s.object_updates = object_updates_.load(std::memory_order_relaxed);
+  s.mirror_filtered_points = mirror_filtered_.load(std::memory_order_relaxed);
   return s;
 }
 

@@ -29,6 +29,7 @@
 #include "pipeline/prefilter2d.hpp"
 #include "pipeline/scan_conversion.hpp"
 #include "pipeline/trajectory_log.hpp"
+#include "slam/map_update.hpp"
 #include "slam/occupancy_export.hpp"
 #include "slam/tsd_slam2d.hpp"
 
@@ -50,12 +51,20 @@ struct Pipeline2dOptions {
 // applied by the SLAM thread between two scans, in the order submitted. World frame, metres.
 struct MapEdit {
   // Reset: forget the map and start a new one at the current sensor position as origin.
-  enum class Kind : std::uint8_t { ForceSurface, ClearRegion, Reset };
+  // ApplyObject: the map update of a classified mirror or glass (slam/map_update.hpp).
+  enum class Kind : std::uint8_t { ForceSurface, ClearRegion, Reset, ApplyObject };
   static constexpr int kMaxPolygon = 8;
   Kind kind = Kind::ForceSurface;
   Eigen::Vector2f a{0, 0}, b{0, 0}, side_normal{0, 0};  // ForceSurface: segment a -> b
   std::array<Eigen::Vector2f, kMaxPolygon> polygon{};  // ClearRegion: the region's corners
   int polygon_size = 0;
+  // ApplyObject: built by the Post-Filter's thread, read by the SLAM thread (immutable).
+  struct ObjectUpdate {
+    slam::ReflectiveObject object;
+    std::vector<slam::ObjectObservation> observations;
+    slam::MapUpdateOptions options;
+  };
+  std::shared_ptr<const ObjectUpdate> update;
 };
 
 // Immutable; published by the SLAM stage, swapped atomically, read by anyone.
@@ -98,6 +107,10 @@ struct PipelineStats {
   std::uint64_t map_edits = 0;          // applied by the SLAM stage
   std::uint64_t map_edits_refused = 0;  // the edit queue was full
   std::uint64_t map_resets = 0;
+  std::uint64_t object_updates = 0;  // ApplyObject edits applied
+  // Points of new scans dropped because their beam passed through a known mirror (what lies
+  // there is a reflection, also when the mirror itself returned no echo).
+  std::uint64_t mirror_filtered_points = 0;
   std::uint64_t dropped_total() const {
     return dropped_no_buffer + refused + prefilter.dropped + slam.dropped;
   }
@@ -121,6 +134,9 @@ class Pipeline2d : public scip::ScanSink {
 
   // Closes the input, lets the stages drain, joins them. Idempotent.
   void finish();
+  // After finish(): applies the edits submitted since (e.g. the Post-Filter's last run at the
+  // end of a replay) on the calling thread and publishes a final snapshot. Returns how many.
+  std::size_t apply_pending_edits();
 
   PipelineStats stats() const;
   std::shared_ptr<const MapSnapshot> snapshot() const { return snapshot_.load(); }
@@ -150,6 +166,7 @@ class Pipeline2d : public scip::ScanSink {
   void publish_snapshot();
   std::shared_ptr<SlamState> make_state() const;
   void apply_edits();
+  void remember_mirror(const slam::ReflectiveObject& mirror);
   template <typename T>
   std::optional<T*> take(Channel<T*>& channel, BufferPool<T>& pool);
 
@@ -171,6 +188,9 @@ class Pipeline2d : public scip::ScanSink {
   std::uint64_t resumed_scans_ = 0;
   std::uint64_t snapshots_ = 0;
   std::vector<Eigen::Vector2f> points_;
+  static constexpr int kMaxKnownMirrors = 32;
+  std::array<slam::ReflectiveObject, kMaxKnownMirrors> known_mirrors_{};  // SLAM thread
+  int known_mirror_count_ = 0;
   TrajectoryLog trajectory_;
 
   std::atomic<std::shared_ptr<const MapSnapshot>> snapshot_;
@@ -179,7 +199,8 @@ class Pipeline2d : public scip::ScanSink {
   // steady_clock ns since epoch when the stage took its current scan; 0 while it waits.
   std::atomic<std::int64_t> prefilter_busy_since_{0}, slam_busy_since_{0};
   std::atomic<std::uint64_t> scans_in_{0}, dropped_no_buffer_{0}, prefiltered_{0}, slammed_{0},
-      rejected_{0}, edits_applied_{0}, resets_{0};
+      rejected_{0}, edits_applied_{0}, resets_{0},
+      object_updates_{0}, mirror_filtered_{0};
   LatencyHistogram prefilter_latency_, slam_latency_, raycast_latency_, registration_latency_,
       push_latency_;
   std::atomic<bool> finished_{false};

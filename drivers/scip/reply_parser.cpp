@@ -1,6 +1,7 @@
 #include "drivers/scip/reply_parser.hpp"
 
 #include <cstring>
+#include <limits>
 
 #include "drivers/scip/encoding.hpp"
 
@@ -48,15 +49,18 @@ std::optional<std::uint32_t> parse_hex(std::string_view s) {
   return v;
 }
 
+// A decimal field of PP / II; 0 (absent) when empty or too large for an int (a corrupt field
+// that still passed its check character must not overflow).
 int to_int(std::string_view s) {
-  int v = 0;
+  long long v = 0;
   bool any = false;
   for (char c : s) {
     if (c < '0' || c > '9') break;
     v = v * 10 + (c - '0');
+    if (v > std::numeric_limits<int>::max()) return 0;
     any = true;
   }
-  return any ? v : 0;
+  return any ? static_cast<int>(v) : 0;
 }
 
 }  // namespace

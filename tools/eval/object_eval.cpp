@@ -15,12 +15,27 @@ double point_segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a
 
 namespace {
 
+// How much of truth segment a-b the found object covers (m along it), when the found
+// object's ends lie within `tolerance` of the segment's line; 0 otherwise.
+double overlap(const FoundObject& f, const Eigen::Vector2d& a, const Eigen::Vector2d& b, double tolerance) {
+  const Eigen::Vector2d d = b - a;
+  const double length = d.norm();
+  if (length <= 0) return 0;
+  const Eigen::Vector2d u = d / length;
+  const Eigen::Vector2d n(-u.y(), u.x());
+  if (std::abs((f.a - a).dot(n)) > tolerance || std::abs((f.b - a).dot(n)) > tolerance) return 0;
+  const double s0 = (f.a - a).dot(u), s1 = (f.b - a).dot(u);
+  return std::max(0.0, std::min(length, std::max(s0, s1)) - std::max(0.0, std::min(s0, s1)));
+}
+
+// A found object is on a truth object when it covers at least half of one of its segments
+// (or half of itself, for a found piece shorter than that): one pane of a facade, or a mirror
+// seen only in part, count; a collinear neighbour does not.
 bool lies_on(const FoundObject& f, const TruthObject& t, double tolerance) {
+  const double found_length = (f.b - f.a).norm();
   for (std::size_t i = 0; i + 1 < t.points.size(); ++i) {
-    if (point_segment_distance(f.a, t.points[i], t.points[i + 1]) <= tolerance &&
-        point_segment_distance(f.b, t.points[i], t.points[i + 1]) <= tolerance) {
-      return true;
-    }
+    const double segment = (t.points[i + 1] - t.points[i]).norm();
+    if (overlap(f, t.points[i], t.points[i + 1], tolerance) >= 0.5 * std::min(segment, found_length)) return true;
   }
   return false;
 }
@@ -51,10 +66,23 @@ nlohmann::json evaluate_objects(const Truth& truth, const std::vector<FoundObjec
     nlohmann::json e = {{"truth_id", t.id}, {"kind", t.kind}, {"length_m", length}};
     if (best) {
       const double found_length = (best->b - best->a).norm();
+      // One found object over several truth objects of the kind in a row (the panes of a
+      // facade between thin mullions) is measured against their span.
+      // Along the truth object's own line, so a single truth segment spans its length.
+      const Eigen::Vector2d u = (t.points.back() - t.points.front()).normalized();
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (const TruthObject& other : truth.objects) {
+        if (other.kind != t.kind || !lies_on(*best, other, options.max_endpoint_distance_m)) continue;
+        for (const Eigen::Vector2d& q : other.points) {
+          lo = std::min(lo, (q - t.points.front()).dot(u));
+          hi = std::max(hi, (q - t.points.front()).dot(u));
+        }
+      }
       e["found_kind"] = best->kind;
       e["found_id"] = best->id;
       e["found_length_m"] = found_length;
-      e["length_err_m"] = std::abs(found_length - length);
+      e["truth_span_m"] = hi - lo;
+      e["length_err_m"] = std::abs(found_length - (hi - lo));
     } else {
       e["found_kind"] = nullptr;
       e["found_id"] = nullptr;

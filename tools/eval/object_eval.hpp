@@ -21,13 +21,15 @@ struct FoundObject {
 
 struct ObjectMatchOptions {
   // A found object lies on a truth object when both its end points are within this distance
-  // of the truth segment (about four cells; the thesis' RANSAC threshold is 4 cm).
+  // of the truth segment's line (about four cells; the thesis' RANSAC threshold is 4 cm) and it
+  // covers at least half of the segment (or the segment half of it).
   double max_endpoint_distance_m = 0.15;
 };
 
 // One entry per truth mirror or glass object: {truth_id, kind, found_kind (null if none),
-// found_id, length_m, found_length_m, length_err_m}. When several found objects lie on one truth
-// object, the longest counts. Also `false_objects`: found objects on no truth object, as
+// found_id, length_m, found_length_m, truth_span_m, length_err_m}. When several found objects
+// lie on one truth object, the longest counts; its length is compared with the span of every
+// truth object of the kind it lies on (a facade of panes found as one object). Also `false_objects`: found objects on no truth object, as
 // [{id, kind, a, b}].
 nlohmann::json evaluate_objects(const Truth& truth, const std::vector<FoundObject>& found,
                                 const ObjectMatchOptions& options = {});

@@ -254,6 +254,31 @@ TEST(ReplyParser, ResynchronisesAfterGarbage) {
   EXPECT_GE(parser.counters().resyncs, 2u);
 }
 
+// Found by the fuzz target: a PP field too large for an int (with a valid check character)
+// overflowed the decimal conversion. It reads as absent (0); the other fields are unaffected.
+TEST(ReplyParser, APpFieldTooLargeForAnIntReadsAsAbsent) {
+  const auto line = [](const std::string& payload) {
+    return payload + check_character(payload) + "\n";
+  };
+  const std::string stream = "PP\n00P\n" + line("MODL:UTM-30LX;") + line("DMIN:23;") +
+                             line("DMAX:120000900397;") + line("ARES:1440;") + "\n";
+  ReplyParser parser;
+  std::vector<SensorParams> pp;
+  struct Sink : ReplySink {
+    std::vector<SensorParams>* out;
+    void on_reply(const Reply& r) override {
+      if (auto p = std::get_if<SensorParams>(&r.body)) out->push_back(*p);
+    }
+    void on_error(const ParseError&) override {}
+  } sink;
+  sink.out = &pp;
+  parser.feed(stream, sink);
+  ASSERT_EQ(pp.size(), 1u);
+  EXPECT_EQ(pp[0].dmin_mm, 23);
+  EXPECT_EQ(pp[0].dmax_mm, 0);
+  EXPECT_EQ(pp[0].angular_resolution, 1440);
+}
+
 TEST(ReplyParser, ReportsErrorStatusesAsRepliesWithoutData) {
   std::string stream;
   append_status_reply(stream, "NE0100005001000", "05");

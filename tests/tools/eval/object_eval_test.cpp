@@ -50,6 +50,20 @@ TEST(ObjectEval, MatchesKindsAndLengthsAndCountsFalseObjects) {
   EXPECT_EQ(r["false_objects"][0]["id"], "4");
 }
 
+TEST(ObjectEval, OneObjectOverAFacadeOfPanesIsMeasuredAgainstTheirSpan) {
+  Truth t;
+  t.objects.push_back(object("pane-1", "glass", {{0.0, 2.0}, {1.4, 2.0}}));
+  t.objects.push_back(object("pane-2", "glass", {{1.45, 2.0}, {2.85, 2.0}}));  // 5 cm mullion
+  t.objects.push_back(object("other", "glass", {{5.0, 2.0}, {6.0, 2.0}}));     // collinear, apart
+  const nlohmann::json r = evaluate_objects(t, {{"9", "glass", {0.01, 2.01}, {2.84, 1.99}}});
+  EXPECT_EQ(r["objects"][0]["found_id"], "9");
+  EXPECT_EQ(r["objects"][1]["found_id"], "9");
+  EXPECT_TRUE(r["objects"][2]["found_kind"].is_null());
+  EXPECT_NEAR(r["objects"][0]["truth_span_m"].get<double>(), 2.85, 1e-9);
+  EXPECT_NEAR(r["objects"][0]["length_err_m"].get<double>(), 2.85 - (Eigen::Vector2d(2.84, 1.99) - Eigen::Vector2d(0.01, 2.01)).norm(), 1e-9);
+  EXPECT_TRUE(r["false_objects"].empty());
+}
+
 TEST(ObjectEval, NothingFoundGivesNullKinds) {
   const nlohmann::json r = evaluate_objects(room(), {});
   ASSERT_EQ(r["objects"].size(), 2u);

@@ -1,0 +1,113 @@
+#include "pipeline/postfilter/postfilter_stage.hpp"
+
+#include <chrono>
+
+namespace refmap::pipeline::postfilter {
+
+PostFilterStage::PostFilterStage(PostFilterStageOptions options, OnRun on_run)
+    : options_(std::move(options)),
+      on_run_(std::move(on_run)),
+      filter_(options_.filter),
+      loop_(options_.loop),
+      pool_(options_.queue_capacity + 2),
+      ring_(options_.queue_capacity) {
+  snapshot_.store(std::make_shared<ObjectsSnapshot>());
+  thread_ = std::thread([this] { run_thread(); });
+}
+
+PostFilterStage::~PostFilterStage() { finish(false); }
+
+void PostFilterStage::on_scan(const MaskedScan& scan, const slam::ScanResult& result) {
+  if (finished_.load(std::memory_order_acquire)) return;
+  // The pool holds a full ring plus the frame being stored and a spare, so with push_wait
+  // (lossless) acquire() cannot fail.
+  Frame* frame = pool_.acquire();
+  if (frame == nullptr) {
+    dropped_.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    frame->scan = scan;
+    frame->pose = result.pose;
+    const bool queued = options_.lossless ? ring_.push_wait(frame) : ring_.push(frame);
+    if (!queued) {
+      pool_.release(frame);
+      dropped_.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+  // A request from another thread rides behind this scan (the ring has one producer).
+  if (run_requested_.exchange(false, std::memory_order_acq_rel)) {
+    if (!(options_.lossless ? ring_.push_wait(nullptr) : ring_.push(nullptr))) {
+      run_requested_.store(true, std::memory_order_release);  // try again with the next scan
+    }
+  }
+}
+
+void PostFilterStage::request_run() { run_requested_.store(true, std::memory_order_release); }
+
+void PostFilterStage::finish(bool run_at_end) {
+  if (finished_.exchange(true, std::memory_order_acq_rel)) return;
+  run_at_end_.store(run_at_end, std::memory_order_release);
+  ring_.close();
+  if (thread_.joinable()) thread_.join();
+}
+
+void PostFilterStage::run_thread() {
+  while (const auto next = ring_.pop_wait()) {
+    Frame* frame = *next;
+    if (frame == nullptr) {
+      run_chain("request");
+      continue;
+    }
+    if (filter_.add(frame->scan, frame->pose)) stored_.fetch_add(1, std::memory_order_relaxed);
+    const slam::Pose2 pose = frame->pose;
+    pool_.release(frame);
+    if (options_.loop_closure_trigger && loop_.add(pose)) {
+      loops_.fetch_add(1, std::memory_order_relaxed);
+      run_chain("loop_closure");
+    }
+  }
+  if (run_at_end_.load(std::memory_order_acquire) &&
+      (runs_.load() == 0 || stored_.load() != stored_at_last_run_)) {
+    run_chain("end");
+  }
+}
+
+void PostFilterStage::run_chain(const char* trigger) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<ReflectiveObject>& objects = filter_.run();
+  stored_at_last_run_ = stored_.load(std::memory_order_relaxed);
+  auto snap = std::make_shared<ObjectsSnapshot>();
+  snap->runs = static_cast<int>(runs_.fetch_add(1, std::memory_order_relaxed) + 1);
+  snap->trigger = trigger;
+  snap->objects = objects;
+  const auto previous = snapshot_.load();
+  const auto same = [](const ReflectiveObject& x, const ReflectiveObject& y) {
+    return x.id == y.id && x.kind == y.kind && x.a == y.a && x.b == y.b;
+  };
+  const bool changed = previous->objects.size() != objects.size() ||
+                       !std::equal(objects.begin(), objects.end(), previous->objects.begin(), same);
+  snap->version = changed ? ++version_ : version_;
+  for (const ReflectiveObject& o : objects) {
+    if (o.kind != ObjectKind::kMirror) continue;
+    for (const BehindPoint& p : filter_.behind_points(o.id)) {
+      if (snap->backprojected.size() >= ObjectsSnapshot::kMaxBackprojected) break;
+      snap->backprojected.push_back(reflect_across(o.line, p.world));
+    }
+  }
+  snap->history_scans = filter_.history().size();
+  snap->history_bytes = filter_.history().memory().total_bytes();
+  last_run_ms_.store(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  if (on_run_) on_run_(*snap, filter_);
+  snapshot_.store(std::move(snap));
+}
+
+PostFilterStageStats PostFilterStage::stats() const {
+  PostFilterStageStats s;
+  s.scans_stored = stored_.load(std::memory_order_relaxed);
+  s.scans_dropped = dropped_.load(std::memory_order_relaxed);
+  s.loop_closures = loops_.load(std::memory_order_relaxed);
+  s.runs = runs_.load(std::memory_order_relaxed);
+  s.last_run_ms = last_run_ms_.load(std::memory_order_relaxed);
+  return s;
+}
+
+}  // namespace refmap::pipeline::postfilter

@@ -1,0 +1,67 @@
+#include "pipeline/postfilter/reflection_extent.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <vector>
+
+namespace refmap::pipeline::postfilter {
+
+LineSegment extend_by_reflections(const LineSegment& mirror, std::span<const BehindPoint> behind,
+                                  const slam::ModelIndex& valid_index, const slam::Pose2& transform,
+                                  const ReflectionExtentOptions& options) {
+  const Line2& line = mirror.line;
+  const Eigen::Vector2f along = line.direction();
+  const float s_first = along.dot(mirror.first), s_last = along.dot(mirror.last);
+  const float s_lo = std::min(s_first, s_last), s_hi = std::max(s_first, s_last);
+  // Per scan (behind points come grouped by scan) the extreme meeting points along the line.
+  std::vector<float> lows, highs;
+  float scan_lo = std::numeric_limits<float>::max(), scan_hi = std::numeric_limits<float>::lowest();
+  const auto close_scan = [&] {
+    if (scan_lo <= scan_hi) {
+      lows.push_back(scan_lo);
+      highs.push_back(scan_hi);
+    }
+    scan_lo = std::numeric_limits<float>::max();
+    scan_hi = std::numeric_limits<float>::lowest();
+  };
+  for (std::size_t i = 0; i < behind.size(); ++i) {
+    if (i > 0 && behind[i].sequence != behind[i - 1].sequence) close_scan();
+    const BehindPoint& b = behind[i];
+    const Eigen::Vector2f image = transform * reflect_across(line, b.world);
+    const int nearest = valid_index.nearest(image, options.match_m);
+    if (nearest < 0) continue;
+    // Where the beam from the sensor to the point meets the line.
+    const Eigen::Vector2f origin = b.scan_pose.translation().cast<float>();
+    const Eigen::Vector2f direction = b.world - origin;
+    const float denominator = line.normal.dot(direction);
+    if (std::abs(denominator) < 1e-6f) continue;
+    const float t = (line.offset - line.normal.dot(origin)) / denominator;
+    if (!(t > 0.0f && t < 1.0f)) continue;
+    const float s = along.dot(origin + t * direction);
+    scan_lo = std::min(scan_lo, s);
+    scan_hi = std::max(scan_hi, s);
+  }
+  close_scan();
+  // At least edge_rank, and 1 % of the scans: chance matches grow with the history.
+  const auto rank =
+      std::max(static_cast<std::size_t>(std::max(options.edge_rank, 1)), lows.size() / 100);
+  float new_lo = s_lo, new_hi = s_hi;
+  if (lows.size() >= rank) {
+    std::nth_element(lows.begin(), lows.begin() + static_cast<std::ptrdiff_t>(rank - 1),
+                     lows.end());
+    new_lo = std::clamp(lows[rank - 1], s_lo - options.max_extension_m, s_lo);
+    std::nth_element(highs.begin(), highs.begin() + static_cast<std::ptrdiff_t>(rank - 1),
+                     highs.end(), std::greater<float>());
+    new_hi = std::clamp(highs[rank - 1], s_hi, s_hi + options.max_extension_m);
+  }
+  LineSegment out = mirror;
+  const Eigen::Vector2f base = line.offset * line.normal;
+  const bool forward = s_first <= s_last;  // keep first/last in their order along the line
+  out.first = base + (forward ? new_lo : new_hi) * along;
+  out.last = base + (forward ? new_hi : new_lo) * along;
+  return out;
+}
+
+}  // namespace refmap::pipeline::postfilter

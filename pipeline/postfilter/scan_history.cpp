@@ -1,0 +1,157 @@
+#include "pipeline/postfilter/scan_history.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "pipeline/postfilter/history_geometry.hpp"
+#include "pipeline/sector.hpp"
+
+namespace refmap::pipeline::postfilter {
+
+namespace {
+
+constexpr int kMaxKeepSectors = kMaxLineObjects + 64;
+
+std::int64_t cell_key(const Eigen::Vector2f& p, float cell_m) {
+  const auto ix = static_cast<std::int64_t>(std::floor(p.x() / cell_m));
+  const auto iy = static_cast<std::int64_t>(std::floor(p.y() / cell_m));
+  return (ix << 32) ^ (iy & 0xFFFFFFFFLL);
+}
+
+}  // namespace
+
+void ScanHistory::add_valid(const Eigen::Vector2f& world) {
+  Cell& cell = cells_[cell_key(world, options_.valid_cell_m)];
+  cell.sum_x_um += std::llround(static_cast<double>(world.x()) * 1e6);
+  cell.sum_y_um += std::llround(static_cast<double>(world.y()) * 1e6);
+  ++cell.count;
+}
+
+bool ScanHistory::add(const MaskedScan& scan, const slam::Pose2& world_from_sensor,
+                      std::span<const LineSegment> known_objects) {
+  const auto summary_at = std::lower_bound(
+      summaries_.begin(), summaries_.end(), scan.sequence,
+      [](const ScanSummary& s, std::uint64_t sequence) { return s.sequence < sequence; });
+  if (summary_at != summaries_.end() && summary_at->sequence == scan.sequence) return false;
+
+  ScanSummary summary;
+  summary.sequence = scan.sequence;
+  summary.host_time_ns = scan.host_time_ns;
+  summary.pose = world_from_sensor;
+  for (const ScanPoint& p : scan.mapping_points()) {
+    if (p.label == EchoLabel::kSurface) {
+      ++summary.surface_count;
+    } else {
+      ++summary.valid_count;
+      add_valid(world_from_sensor * Eigen::Vector2f(p.x_m, p.y_m));
+    }
+  }
+  summary.affected_count = static_cast<std::uint16_t>(scan.held_back_count);
+
+  // Sectors in which valid points may turn out to be on or behind an object (sensor frame).
+  std::array<ObjectView, kMaxKeepSectors> keep{};
+  int keep_count = 0;
+  for (const LineSegment& object : scan.object_view()) {
+    if (keep_count == kMaxKeepSectors) break;
+    keep[static_cast<std::size_t>(keep_count++)] = view_from(
+        stretched(object, options_.keep_margin_m), slam::Pose2{}, options_.sector_margin_rad);
+  }
+  const int own_count = keep_count;
+  bool sees_known = false;
+  for (const LineSegment& object :
+       options_.keep_known_object_scans ? known_objects : std::span<const LineSegment>{}) {
+    if (keep_count == kMaxKeepSectors) break;
+    const ObjectView view = view_from(stretched(object, options_.keep_margin_m), world_from_sensor,
+                                      options_.sector_margin_rad);
+    keep[static_cast<std::size_t>(keep_count++)] = view;
+    const ObjectView exact = view_from(object, world_from_sensor, options_.sector_margin_rad);
+    for (const ScanPoint& p : scan.mapping_points()) {
+      const Placement where = place(exact, {p.x_m, p.y_m}, options_.plane_epsilon_m).placement;
+      if (where == Placement::kOn || where == Placement::kBehind) {
+        sees_known = true;
+        break;
+      }
+    }
+  }
+
+  summary.full = summary.surface_count > 0 || summary.affected_count > 0 || sees_known;
+  summaries_.insert(summary_at, summary);
+  if (!summary.full) return true;
+
+  FullScan full;
+  full.sequence = scan.sequence;
+  full.host_time_ns = scan.host_time_ns;
+  full.pose = world_from_sensor;
+  full.saw_reflection = summary.surface_count > 0 || summary.affected_count > 0;
+  // 0: not kept; 1: near one of the scan's own objects; 2: only near a known object.
+  const auto keep_valid = [&](const ScanPoint& p) {
+    const float angle = std::atan2(p.y_m, p.x_m);
+    int reason = 0;
+    for (int k = 0; k < keep_count && reason != 1; ++k) {
+      if (keep[static_cast<std::size_t>(k)].sector.contains(angle)) reason = k < own_count ? 1 : 2;
+    }
+    return reason;
+  };
+  // Mapping points and held-back points, merged back into beam order.
+  const auto to_history = [&](const ScanPoint& p, bool known_only) {
+    HistoryPoint h;
+    h.world = world_from_sensor * Eigen::Vector2f(p.x_m, p.y_m);
+    h.intensity = p.intensity;
+    h.beam = p.beam;
+    h.label = p.label;
+    h.echo = p.echo & 0x7F;
+    h.known_only = known_only || !full.saw_reflection ? 1 : 0;
+    return h;
+  };
+  for (const ScanPoint& p : scan.mapping_points()) {
+    if (p.label == EchoLabel::kSurface) {
+      full.points.push_back(to_history(p, false));
+    } else if (const int reason = keep_valid(p); reason != 0) {
+      full.points.push_back(to_history(p, reason == 2));
+    }
+  }
+  for (const ScanPoint& p : scan.affected_points()) full.points.push_back(to_history(p, false));
+  std::sort(full.points.begin(), full.points.end(),
+            [](const HistoryPoint& a, const HistoryPoint& b) {
+              return a.beam != b.beam ? a.beam < b.beam : a.echo < b.echo;
+            });
+  full.points.shrink_to_fit();
+  point_count_ += full.points.size();
+  const auto full_at = std::lower_bound(
+      full_.begin(), full_.end(), scan.sequence,
+      [](const FullScan& s, std::uint64_t sequence) { return s.sequence < sequence; });
+  full_.insert(full_at, std::move(full));
+  return true;
+}
+
+std::vector<Eigen::Vector2f> ScanHistory::valid_centroids() const {
+  std::vector<std::pair<std::int64_t, Eigen::Vector2f>> keyed;
+  keyed.reserve(cells_.size());
+  for (const auto& [key, cell] : cells_) {
+    const double n = static_cast<double>(cell.count);
+    keyed.emplace_back(key, Eigen::Vector2f(static_cast<float>(cell.sum_x_um / n * 1e-6),
+                                            static_cast<float>(cell.sum_y_um / n * 1e-6)));
+  }
+  std::sort(keyed.begin(), keyed.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Eigen::Vector2f> out;
+  out.reserve(keyed.size());
+  for (const auto& entry : keyed) out.push_back(entry.second);
+  return out;
+}
+
+HistoryMemory ScanHistory::memory() const {
+  HistoryMemory m;
+  m.scans = summaries_.size();
+  m.full_scans = full_.size();
+  m.points = point_count_;
+  m.valid_cells = cells_.size();
+  m.summary_bytes = summaries_.capacity() * sizeof(ScanSummary);
+  m.full_bytes = full_.capacity() * sizeof(FullScan) + point_count_ * sizeof(HistoryPoint);
+  // An unordered_map node holds key, value and a next pointer; plus one bucket pointer each.
+  m.grid_bytes = cells_.size() * (sizeof(std::int64_t) + sizeof(Cell) + 2 * sizeof(void*));
+  return m;
+}
+
+}  // namespace refmap::pipeline::postfilter

@@ -1,0 +1,94 @@
+// The Post-Filter's storage chain (thesis Algorithm 10): every masked scan with the pose SLAM
+// gave it, in the world frame. Memory is bounded (the thesis lists smart storage as future
+// work): full data only for scans that saw surface or affected points (or looked at a known
+// object), and of those only the points a re-label can change; every other scan is a compact
+// summary. Valid points of all scans feed a world grid of centroids whose size grows with the
+// explored area, not with time: the target of the back-projection check.
+//
+// Kept sorted by sequence, so scans added in any order give the same history. Not thread-safe.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+#include "pipeline/masked_scan.hpp"
+#include "pipeline/postfilter/postfilter_options.hpp"
+#include "slam/pose2.hpp"
+
+namespace refmap::pipeline::postfilter {
+
+struct HistoryPoint {
+  Eigen::Vector2f world{0.0f, 0.0f};  // m, world frame
+  float intensity = 0.0f;             // raw
+  std::uint16_t beam = 0;
+  EchoLabel label = EchoLabel::kValid;  // as the Pre-Filter left it
+  std::uint8_t echo : 7 = 0;            // rank in MaskedScan::echoes[beam]
+  // Kept only because an object of an earlier run was known when the scan arrived. Such points
+  // go to the map update but not into the votes or the fit, which would otherwise depend on
+  // when earlier runs happened.
+  std::uint8_t known_only : 1 = 0;
+};
+
+// What is kept of every scan.
+struct ScanSummary {
+  std::uint64_t sequence = 0;
+  std::int64_t host_time_ns = 0;
+  slam::Pose2 pose;  // world <- sensor
+  std::uint16_t valid_count = 0, surface_count = 0, affected_count = 0;
+  bool full = false;  // its points are in full_scans()
+};
+
+// A scan with points kept (surface, affected, and the valid points near objects).
+struct FullScan {
+  std::uint64_t sequence = 0;
+  std::int64_t host_time_ns = 0;
+  slam::Pose2 pose;                  // world <- sensor
+  std::vector<HistoryPoint> points;  // beam order
+  bool saw_reflection = false;       // had surface or affected points (else: a known object)
+};
+
+struct HistoryMemory {
+  std::size_t scans = 0, full_scans = 0, points = 0, valid_cells = 0;
+  std::size_t summary_bytes = 0, full_bytes = 0, grid_bytes = 0;
+  std::size_t total_bytes() const { return summary_bytes + full_bytes + grid_bytes; }
+};
+
+class ScanHistory {
+ public:
+  explicit ScanHistory(const PostFilterOptions& options = {}) : options_(options) {}
+
+  // Stores one scan (sensor frame) with its pose. `known_objects` (world frame): objects found
+  // by earlier runs; a scan whose points lie on or behind one is kept in full even without
+  // surface or affected points, and points in their sectors are kept. Returns false (and
+  // stores nothing) for a sequence already stored.
+  bool add(const MaskedScan& scan, const slam::Pose2& world_from_sensor,
+           std::span<const LineSegment> known_objects = {});
+
+  std::span<const ScanSummary> summaries() const { return summaries_; }
+  std::span<const FullScan> full_scans() const { return full_; }
+  std::size_t size() const { return summaries_.size(); }
+
+  // Centroids of the valid-point grid cells, in cell order (independent of the add order).
+  std::vector<Eigen::Vector2f> valid_centroids() const;
+
+  HistoryMemory memory() const;
+
+ private:
+  struct Cell {
+    std::int64_t sum_x_um = 0, sum_y_um = 0;  // integer sums: the same in any order
+    std::uint32_t count = 0;
+  };
+  void add_valid(const Eigen::Vector2f& world);
+
+  PostFilterOptions options_;
+  std::vector<ScanSummary> summaries_;  // sorted by sequence
+  std::vector<FullScan> full_;          // sorted by sequence
+  std::unordered_map<std::int64_t, Cell> cells_;
+  std::size_t point_count_ = 0;
+};
+
+}  // namespace refmap::pipeline::postfilter

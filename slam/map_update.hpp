@@ -1,0 +1,85 @@
+// The map update from a classified object (thesis section 6.1.5, pushForceIn(); issue 6): the
+// Post-Filter hands over a mirror or a pane of glass and, per scan that looked at it, the scan's
+// pose and the points it measured behind it; this writes the result into the live TSD grid.
+//
+// Mirror: everything mapped behind it from those poses is a phantom. The cells seen through the
+// mirror (the union over the poses of the shadow the segment casts, from the line down to the
+// deepest behind point plus a margin) are reset to unknown; each behind point is put back where
+// it really is (its reflection across the line) and integrated along the reflected beam, from
+// the mirror hit point on, so free space is carved only in front of the mirror where the light
+// really went; finally the mirror's surface is forced in.
+// Glass: the behind points are real (held back by the Pre-Filter only until the object was
+// known); they are pushed from their own scan poses, free space through the pane included;
+// finally the pane's surface is forced in.
+//
+// The surface goes in last so that the free space carved through or up to it cannot thin it,
+// and force_surface (slam/tsd_edit.hpp) leaves one zero crossing on each side: a raycast from in
+// front finds one surface where the truth has one.
+//
+// Not for the per-scan path: it allocates and visits the known cells behind the object.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "slam/pose2.hpp"
+#include "slam/tsd_edit.hpp"
+#include "slam/tsd_grid.hpp"
+
+namespace refmap::slam {
+
+enum class ObjectKind : std::uint8_t { kMirror, kGlass };
+
+// A classified object: the segment a -> b in the world frame (m).
+struct ReflectiveObject {
+  Eigen::Vector2f a{0.0f, 0.0f};
+  Eigen::Vector2f b{0.0f, 0.0f};
+  ObjectKind kind = ObjectKind::kMirror;
+};
+
+// One scan that looked at the object: its pose and what it measured behind the object.
+struct ObjectObservation {
+  Pose2 world_from_sensor;
+  // Sensor frame (m), in beam order: the points of this scan whose beams passed through the
+  // object (pipeline::ScanPoint x_m, y_m of the re-labelled "behind" points). May be empty: the
+  // pose still bounds the region erased behind a mirror.
+  std::vector<Eigen::Vector2f> behind;
+  float beam_increment = 0.0f;  // rad: the scan's angular step (TsdGrid::push; 0: no gap fill)
+};
+
+struct MapUpdateOptions {
+  // A beam counts as passing through the object this far beyond the fitted end points (m,
+  // >= 0): the fitted ends come from the extreme inliers, the real edge may be a little beyond.
+  float segment_margin_m = 0.02f;
+  // Mirror: erase behind the line down to the deepest behind point plus this (m, >= 0), the
+  // truncation band of the deepest phantom surface included.
+  float erase_margin_m = 0.5f;
+  // Mirror: never erase deeper than this behind the line (m, > 0); also the depth used when no
+  // observation brings a behind point. Appendix A: TSD-SLAM max_range 30 m.
+  float max_erase_depth_m = 30.0f;
+  ForceSurfaceOptions surface;
+
+  // Empty when valid, else the reason.
+  std::string validate() const;
+};
+
+struct MapUpdateReport {
+  int observations_used = 0;     // observations whose pose is off the object's line
+  int points_integrated = 0;     // behind points written (mirror: at their true positions)
+  int points_rejected = 0;       // behind points whose beam did not pass through the object
+  std::size_t cells_erased = 0;  // mirror: known cells reset behind it
+  float erase_depth_m = 0.0f;    // mirror: depth of the erased region behind the line
+  std::string error;             // non-empty: the grid was left unchanged
+};
+
+// Applies the update for one object. The object's front (the face forced in) is the side most
+// observations were taken from; each observation's "behind" is the side opposite its own pose.
+MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& object,
+                                    std::span<const ObjectObservation> observations,
+                                    const MapUpdateOptions& options = {});
+
+}  // namespace refmap::slam

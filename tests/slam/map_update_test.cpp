@@ -1,0 +1,359 @@
+#include "slam/map_update.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include "slam/occupancy_export.hpp"
+#include "slam/raycast.hpp"
+#include "slam/reflection.hpp"
+
+namespace refmap::slam {
+namespace {
+
+// A scene of straight segments, ray-traced here independently of slam/reflection: walls stop a
+// beam; a mirror reflects it (one bounce); glass lets it through.
+struct Segment {
+  Eigen::Vector2f a, b;
+};
+
+struct Hit {
+  float t;
+  int index;
+};
+
+std::optional<Hit> trace(const std::vector<Segment>& segs, const Eigen::Vector2f& o,
+                         const Eigen::Vector2f& d, int skip = -1) {
+  std::optional<Hit> best;
+  for (int i = 0; i < static_cast<int>(segs.size()); ++i) {
+    if (i == skip) continue;
+    const Eigen::Vector2f e = segs[i].b - segs[i].a;
+    const float den = d.x() * e.y() - d.y() * e.x();
+    if (std::abs(den) < 1e-9f) continue;
+    const Eigen::Vector2f w = segs[i].a - o;
+    const float t = (w.x() * e.y() - w.y() * e.x()) / den;
+    const float s = (w.x() * d.y() - w.y() * d.x()) / den;
+    if (t <= 1e-4f || s < 0.0f || s > 1.0f) continue;
+    if (!best || t < best->t) best = Hit{t, i};
+  }
+  return best;
+}
+
+float distance_to_segment(const Eigen::Vector2f& p, const Segment& s) {
+  const Eigen::Vector2f e = s.b - s.a;
+  const float t = std::clamp((p - s.a).dot(e) / e.squaredNorm(), 0.0f, 1.0f);
+  return (p - (s.a + t * e)).norm();
+}
+
+float median(std::vector<float> v) {
+  if (v.empty()) return std::numeric_limits<float>::infinity();
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// One scan: what a naive mapper pushes (echo 1: the object where it returns an echo, what lies
+// behind it elsewhere) and the points behind the object, both in the sensor frame, beam order.
+struct Scan {
+  Pose2 pose;
+  std::vector<Eigen::Vector2f> first;
+  std::vector<Eigen::Vector2f> behind;
+};
+
+// The object returns an echo only within `visible_deg` of normal incidence (thesis: a mirror
+// or pane is visible only from some angles); range noise sigma 1 cm, fixed seed.
+Scan render(const std::vector<Segment>& walls, const Segment& object, bool mirror,
+            const Pose2& pose, const BeamGeometry& beams, std::mt19937& rng,
+            float visible_deg = 10.0f) {
+  std::normal_distribution<float> noise(0.0f, 0.01f);
+  std::vector<Segment> all = walls;
+  all.push_back(object);
+  const int obj = static_cast<int>(all.size()) - 1;
+  const Eigen::Vector2f o(static_cast<float>(pose.x), static_cast<float>(pose.y));
+  const Eigen::Vector2f ou = (object.b - object.a).normalized();
+  const Eigen::Vector2f on(-ou.y(), ou.x());
+  Scan scan{pose, {}, {}};
+  for (int i = 0; i < beams.count; ++i) {
+    const float alpha = beams.angle(i);
+    const Eigen::Vector2f ds(std::cos(alpha), std::sin(alpha));
+    const double wa = pose.yaw + alpha;
+    const Eigen::Vector2f d(static_cast<float>(std::cos(wa)), static_cast<float>(std::sin(wa)));
+    const auto hit = trace(all, o, d);
+    if (!hit || hit->t > beams.max_range) continue;
+    if (hit->index != obj) {
+      scan.first.push_back((hit->t + noise(rng)) * ds);
+      continue;
+    }
+    const bool echo = std::abs(d.dot(on)) > std::cos(visible_deg * std::numbers::pi_v<float> / 180);
+    if (echo) scan.first.push_back((hit->t + noise(rng)) * ds);
+    const Eigen::Vector2f m = o + hit->t * d;
+    const Eigen::Vector2f d2 = mirror ? Eigen::Vector2f(d - 2.0f * d.dot(on) * on) : d;
+    const auto second = trace(walls, m, d2);
+    if (!second || hit->t + second->t > beams.max_range) continue;
+    const Eigen::Vector2f p = (hit->t + second->t + noise(rng)) * ds;
+    scan.behind.push_back(p);
+    if (!echo) scan.first.push_back(p);
+  }
+  return scan;
+}
+
+// Every ray's hit, however close to its neighbour's.
+RaycastOptions every_ray() {
+  RaycastOptions o;
+  o.min_point_spacing = 0.0f;
+  return o;
+}
+
+// Positive-to-non-positive transitions of the known cells along a ray, half a cell a step.
+int crossings(const TsdGrid& g, Eigen::Vector2f from, Eigen::Vector2f dir, float length) {
+  int n = 0;
+  float prev = std::nanf("");
+  for (float t = 0.0f; t < length; t += 0.5f * g.cell_size()) {
+    const Eigen::Vector2f c = g.to_grid(from + t * dir);
+    const TsdCell* cell = g.cell(floor_to_int(c.x()), floor_to_int(c.y()));
+    if (cell == nullptr || cell->weight <= 0.0f) {
+      prev = std::nanf("");
+      continue;
+    }
+    if (prev > 0.0f && cell->tsd <= 0.0f) ++n;
+    prev = cell->tsd;
+  }
+  return n;
+}
+
+bool occupied_at(const OccupancyGrid& occ, const Eigen::Vector2f& w) {
+  const int x = static_cast<int>(std::floor((w.x() - occ.origin.x()) / occ.resolution));
+  const int y = static_cast<int>(std::floor((w.y() - occ.origin.y()) / occ.resolution));
+  if (x < 0 || y < 0 || x >= occ.width || y >= occ.height) return false;
+  return occ.at(x, y) == Occupancy::kOccupied;
+}
+
+// Share of the cells along a -> b with an occupied cell within one cell across the line.
+float coverage(const OccupancyGrid& occ, const Eigen::Vector2f& a, const Eigen::Vector2f& b) {
+  const Eigen::Vector2f u = (b - a).normalized();
+  const Eigen::Vector2f n(-u.y(), u.x());
+  const int steps = static_cast<int>((b - a).norm() / occ.resolution);
+  int covered = 0;
+  for (int k = 0; k < steps; ++k) {
+    const Eigen::Vector2f p = a + (static_cast<float>(k) + 0.5f) * occ.resolution * u;
+    bool any = false;
+    for (const float s : {-1.0f, 0.0f, 1.0f})
+      any = any || occupied_at(occ, p + s * occ.resolution * n);
+    covered += any ? 1 : 0;
+  }
+  return steps > 0 ? static_cast<float>(covered) / static_cast<float>(steps) : 0.0f;
+}
+
+int occupied_in_box(const OccupancyGrid& occ, Eigen::Vector2f lo, Eigen::Vector2f hi) {
+  int count = 0;
+  for (int y = 0; y < occ.height; ++y) {
+    for (int x = 0; x < occ.width; ++x) {
+      if (occ.at(x, y) != Occupancy::kOccupied) continue;
+      const Eigen::Vector2f w = occ.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * occ.resolution;
+      if ((w.array() >= lo.array()).all() && (w.array() <= hi.array()).all()) ++count;
+    }
+  }
+  return count;
+}
+
+const float kDeg = std::numbers::pi_v<float> / 180.0f;
+// 160 degrees about the heading at 0.25 degree steps: what lies behind the poses is unseen.
+const BeamGeometry kForward{-80.0f * kDeg, 0.25f * kDeg, 641, 30.0f};
+
+// Poses in front of x = 6 facing it, spread over the room.
+std::vector<Pose2> poses_facing_plus_x() {
+  std::vector<Pose2> poses;
+  for (int k = 0; k < 24; ++k) {
+    poses.push_back({1.5 + 0.1 * k, 1.6 + 0.8 * ((k * 7) % 11) / 10.0, 0.25 * std::sin(0.9 * k)});
+  }
+  return poses;
+}
+
+// The room x in [0, 6], y in [0, 4] with a mirror flush in the wall x = 6 from y = 1 to 3.
+struct MirrorRoom {
+  std::vector<Segment> walls{
+      {{0, 0}, {6, 0}}, {{6, 0}, {6, 1}}, {{6, 3}, {6, 4}}, {{6, 4}, {0, 4}}, {{0, 4}, {0, 0}}};
+  Segment mirror{{6, 1}, {6, 3}};
+};
+
+TEST(MapUpdate, MirrorErasesThePhantomRoomAndPutsItsPointsBack) {
+  const MirrorRoom room;
+  TsdGrid grid;
+  std::mt19937 rng(6);
+  std::vector<ObjectObservation> observations;
+  for (const Pose2& pose : poses_facing_plus_x()) {
+    const Scan s = render(room.walls, room.mirror, true, pose, kForward, rng);
+    grid.push(s.first, pose, kForward.angle_increment);
+    observations.push_back({pose, s.behind, kForward.angle_increment});
+  }
+  const OccupancyGrid before = to_occupancy(grid);
+  const Eigen::Vector2f phantom_lo(6.3f, -1.0f), phantom_hi(13.0f, 5.0f);
+  Model model;
+  const int phantom_before = occupied_in_box(before, phantom_lo, phantom_hi);
+  const float mirror_before = coverage(before, room.mirror.a, room.mirror.b);
+  const int front_before = occupied_in_box(before, {0.5f, -0.2f}, {5.5f, 4.2f});
+  ASSERT_GT(phantom_before, 200) << "the baseline must map the phantom room";
+  raycast(grid, {3.0, 2.0, 0.0}, {-15.0f * kDeg, 0.5f * kDeg, 61, 20.0f}, every_ray(), model);
+  int behind_before = 0;  // rays that find their first surface behind the mirror
+  for (const auto& p : model.points) behind_before += p.x() > 6.1f ? 1 : 0;
+  raycast(grid, {3.0, 2.0, std::numbers::pi}, {-30.0f * kDeg, 1.0f * kDeg, 61, 10.0f}, every_ray(),
+          model);
+  ASSERT_TRUE(model.points.empty()) << "the wall behind the poses is seen only in the mirror";
+
+  // (c) The back-projection alone: phantoms put back on the true walls.
+  std::vector<float> err;
+  for (const auto& obs : observations) {
+    for (const auto& p : obs.behind) {
+      const auto bp = back_project(obs.world_from_sensor, p, room.mirror.a, room.mirror.b, 0.02f);
+      ASSERT_TRUE(bp);
+      float best = std::numeric_limits<float>::infinity();
+      for (const auto& w : room.walls)
+        best = std::min(best, distance_to_segment(bp->true_point, w));
+      err.push_back(best);
+    }
+  }
+  EXPECT_LT(median(err), 0.02f);
+
+  const MapUpdateReport report =
+      apply_object_update(grid, {room.mirror.a, room.mirror.b, ObjectKind::kMirror}, observations);
+  ASSERT_TRUE(report.error.empty()) << report.error;
+  EXPECT_EQ(report.observations_used, 24);
+  EXPECT_EQ(report.points_rejected, 0);
+  EXPECT_EQ(static_cast<std::size_t>(report.points_integrated), err.size());
+  EXPECT_GT(report.cells_erased, 1000U);
+  EXPECT_NEAR(report.erase_depth_m, 6.5f, 0.1f);  // deepest phantom 6 m behind + 0.5 m
+
+  const OccupancyGrid after = to_occupancy(grid);
+  // (a) The mirror is in the map along its length.
+  const float mirror_after = coverage(after, room.mirror.a, room.mirror.b);
+  std::printf(
+      "[ figures  ] mirror coverage %.3f (baseline %.3f), phantom cells %d (baseline %d), "
+      "back-projection median %.4f m, cells erased %zu, rays through the mirror into the phantom "
+      "before %d of 61\n",
+      mirror_after, mirror_before, occupied_in_box(after, phantom_lo, phantom_hi), phantom_before,
+      median(err), report.cells_erased, behind_before);
+  EXPECT_GE(mirror_after, 0.95f) << "baseline " << mirror_before;
+  // (b) The phantom room is gone; nothing in front of the mirror was lost.
+  EXPECT_EQ(occupied_in_box(after, phantom_lo, phantom_hi), 0) << "baseline " << phantom_before;
+  EXPECT_GE(occupied_in_box(after, {0.5f, -0.2f}, {5.5f, 4.2f}), front_before);
+  // (c) In the grid: the wall x = 0, never seen directly, is now where it really is.
+  raycast(grid, {3.0, 2.0, std::numbers::pi}, {-30.0f * kDeg, 1.0f * kDeg, 61, 10.0f}, every_ray(),
+          model);
+  ASSERT_GE(model.points.size(), 55U);
+  err.clear();
+  for (const auto& p : model.points) err.push_back(std::abs(p.x()));
+  EXPECT_LT(median(err), 0.05f);
+  std::printf(
+      "[ figures  ] wall seen only in the mirror: %zu of 61 rays hit it, median error %.4f m\n",
+      model.points.size(), median(err));
+  // (d) From in front, through the mirror's position: one surface, at the mirror.
+  raycast(grid, {3.0, 2.0, 0.0}, {-15.0f * kDeg, 0.5f * kDeg, 61, 20.0f}, every_ray(), model);
+  ASSERT_EQ(model.points.size(), 61U);
+  for (const auto& p : model.points) EXPECT_NEAR(p.x(), 6.0f, 0.025f);
+  for (const float y : {1.1f, 1.5f, 2.0f, 2.37f, 2.9f}) {
+    EXPECT_EQ(crossings(grid, {3.0f, y}, {1.0f, 0.0f}, 10.0f), 1) << "y " << y;
+    EXPECT_EQ(crossings(grid, {3.0f, 2.0f}, Eigen::Vector2f(3.0f, y - 2.0f).normalized(), 10.0f),
+              1);
+  }
+}
+
+TEST(MapUpdate, GlassInsertsThePaneAndWhatLiesBehindIt) {
+  // Two rooms, x in [0, 5] and [5, 10], y in [0, 4], parted by a glass facade at x = 5.
+  const std::vector<Segment> walls{
+      {{0, 0}, {10, 0}}, {{10, 0}, {10, 4}}, {{10, 4}, {0, 4}}, {{0, 4}, {0, 0}}};
+  const Segment glass{{5, 0}, {5, 4}};
+  TsdGrid grid;
+  std::mt19937 rng(7);
+  std::vector<ObjectObservation> observations;
+  std::size_t behind = 0;
+  for (Pose2 pose : poses_facing_plus_x()) {
+    pose.x -= 0.5;
+    const Scan s = render(walls, glass, false, pose, kForward, rng);
+    // The Pre-Filter maps the pane where it returns an echo and holds back what lies behind.
+    std::vector<Eigen::Vector2f> mapped;
+    for (const auto& p : s.first) {
+      if ((pose * p).x() < 5.02f) mapped.push_back(p);
+    }
+    grid.push(mapped, pose, kForward.angle_increment);
+    observations.push_back({pose, s.behind, kForward.angle_increment});
+    behind += s.behind.size();
+  }
+  const OccupancyGrid before = to_occupancy(grid);
+  const Eigen::Vector2f far_a(10.0f, 0.3f), far_b(10.0f, 3.7f);
+  const float glass_before = coverage(before, {5.0f, 0.1f}, {5.0f, 3.9f});
+  ASSERT_LT(coverage(before, far_a, far_b), 0.05f) << "the far room is held back";
+
+  const MapUpdateReport report =
+      apply_object_update(grid, {glass.a, glass.b, ObjectKind::kGlass}, observations);
+  ASSERT_TRUE(report.error.empty()) << report.error;
+  // A few beams graze the corners where the pane meets the side walls: with range noise
+  // their end points fall in front of the pane and are rejected.
+  EXPECT_EQ(static_cast<std::size_t>(report.points_integrated + report.points_rejected), behind);
+  EXPECT_LE(static_cast<std::size_t>(report.points_rejected), behind / 200);
+  EXPECT_EQ(report.cells_erased, 0U);
+
+  const OccupancyGrid after = to_occupancy(grid);
+  EXPECT_GE(coverage(after, {5.0f, 0.1f}, {5.0f, 3.9f}), 0.95f) << "baseline " << glass_before;
+  EXPECT_GE(coverage(after, far_a, far_b), 0.9f);
+  EXPECT_GE(coverage(after, {6.0f, 0.0f}, {9.5f, 0.0f}), 0.8f);  // side walls behind the pane
+  // From in front: the pane first, once; then the far wall, once.
+  Model model;
+  raycast(grid, {3.0, 2.0, 0.0}, {-20.0f * kDeg, 0.5f * kDeg, 81, 20.0f}, every_ray(), model);
+  ASSERT_EQ(model.points.size(), 81U);
+  for (const auto& p : model.points) EXPECT_NEAR(p.x(), 5.0f, 0.025f);
+  for (const float y : {0.5f, 1.3f, 2.0f, 2.61f, 3.5f}) {
+    EXPECT_EQ(crossings(grid, {3.0f, y}, {1.0f, 0.0f}, 2.5f), 1) << "pane, y " << y;
+    EXPECT_EQ(crossings(grid, {3.0f, y}, {1.0f, 0.0f}, 7.5f), 2) << "pane + far wall, y " << y;
+  }
+  // From behind the pane (where no scan was taken): its back face, also once.
+  raycast(grid, {8.0, 2.0, std::numbers::pi}, {-20.0f * kDeg, 0.5f * kDeg, 81, 20.0f}, every_ray(),
+          model);
+  ASSERT_EQ(model.points.size(), 81U);
+  for (const auto& p : model.points) EXPECT_NEAR(p.x(), 5.0f, 0.05f);
+}
+
+TEST(MapUpdate, PointsThatMissTheObjectAreRejected) {
+  TsdGrid grid;
+  const Pose2 pose{0.0, 0.0, 0.0};
+  // Mirror x = 2, |y| <= 0.5. Only the first point's beam passes through it.
+  const std::vector<Eigen::Vector2f> behind{{4.0f, 0.21f}, {4.0f, 3.0f}, {1.0f, 0.0f}};
+  const ObjectObservation obs{pose, behind, 0.0f};
+  const MapUpdateReport r = apply_object_update(
+      grid, {{2.0f, -0.5f}, {2.0f, 0.5f}, ObjectKind::kMirror}, std::span(&obs, 1));
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.points_integrated, 1);
+  EXPECT_EQ(r.points_rejected, 2);
+  // The one back-projected point lands at (0, 0.21), its reflection across x = 2: the surface
+  // crosses the cell just in front of it, x in [0, 2.5 cm].
+  const Eigen::Vector2f g = grid.to_grid({0.01f, 0.21f});
+  const TsdCell* c = grid.cell(floor_to_int(g.x()), floor_to_int(g.y()));
+  ASSERT_NE(c, nullptr);
+  EXPECT_GT(c->weight, 0.0f);
+  EXPECT_LT(std::abs(c->tsd), 0.2f);
+}
+
+TEST(MapUpdate, BadInputLeavesTheGridAlone) {
+  TsdGrid grid;
+  const ObjectObservation on_line{{2.0, 0.0, 0.0}, {{1.0f, 0.0f}}, 0.0f};
+  auto r = apply_object_update(grid, {{2.0f, -1.0f}, {2.0f, 1.0f}, ObjectKind::kGlass},
+                               std::span(&on_line, 1));
+  EXPECT_FALSE(r.error.empty());
+  r = apply_object_update(grid, {{2.0f, -1.0f}, {2.0f, -1.0f}, ObjectKind::kMirror}, {});
+  EXPECT_FALSE(r.error.empty());
+  MapUpdateOptions bad;
+  bad.max_erase_depth_m = 0.0f;
+  EXPECT_FALSE(bad.validate().empty());
+  r = apply_object_update(grid, {{2.0f, -1.0f}, {2.0f, 1.0f}, ObjectKind::kMirror}, {}, bad);
+  EXPECT_FALSE(r.error.empty());
+  EXPECT_EQ(grid.allocated_tiles(), 0U);
+  EXPECT_TRUE(MapUpdateOptions{}.validate().empty());
+}
+
+}  // namespace
+}  // namespace refmap::slam
