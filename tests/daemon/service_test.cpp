@@ -477,3 +477,37 @@ TEST_F(ServiceTest, RecordsTheLiveSessionAsACaptureThatReplaysToTheSameScanCount
 }
 
 }  // namespace
+
+namespace {
+
+TEST_F(ServiceTest, PostFilterFindsTheOfficeMirrorAndServesIt) {
+  unsigned short sim_port = 0;
+  auto sim = start_sim({"--speed", "4", "--once", "--quiet"}, sim_port, "office-mirror");
+  ASSERT_NE(sim_port, 0);
+  const unsigned short port = free_tcp_port();
+  auto refmapd = start_refmapd({"--scanner", "127.0.0.1:" + std::to_string(sim_port), "--stop-on-disconnect",
+                                "--http", "127.0.0.1:" + std::to_string(port), "--output-dir",
+                                (dir_ / "out").string()},
+                               "refmapd.log");
+  ASSERT_FALSE(wait_status(port, [](const nlohmann::json& s) { return !s["map"].is_null(); }).is_null())
+      << refmapd->log();
+  const HttpReply trigger = refmap::testing::http_request(port, "POST", "/api/v1/postfilter");
+  EXPECT_EQ(trigger.status, 202) << trigger.body;
+  ASSERT_EQ(refmapd->wait(120s).value_or(-1), 0) << refmapd->log();
+
+  // The scene's mirror: (5.42, 3.175) - (5.68, 3.625), 0.5197 m (the map frame is the first
+  // pose's, so only the length and kind are compared here; refmap-eval aligns the ends).
+  const auto objects = nlohmann::json::parse(read_file(dir_ / "out/objects.json"));
+  ASSERT_EQ(objects["objects"].size(), 1u) << objects.dump(1);
+  const auto& mirror = objects["objects"][0];
+  EXPECT_EQ(mirror["kind"], "mirror");
+  EXPECT_NEAR(mirror["length_m"].get<double>(), 0.5197, 0.02);
+  EXPECT_EQ(mirror["votes"]["intensity_factor"]["vote"], "mirror");
+  EXPECT_EQ(mirror["votes"]["backprojection"]["vote"], "mirror");
+  EXPECT_GT(objects["runs"].get<int>(), 1);  // the request, a loop closure, the end
+  EXPECT_FALSE(objects["backprojected_points"].empty());
+  const auto run = nlohmann::json::parse(read_file(dir_ / "out/run.json"));
+  EXPECT_GE(run["stats"]["object_updates"].get<int>(), 1);
+}
+
+}  // namespace
