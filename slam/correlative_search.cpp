@@ -32,7 +32,14 @@ void CorrelativeSearch::build_field(const TsdGrid& grid, const Eigen::Vector2f& 
         float& v = f[static_cast<std::size_t>(y * nx_ + x)];
         for (int tx = 0; tx < k; ++tx) {
           const TsdCell* c = grid.cell(bx + x * k + tx, iy);
-          if (c != nullptr && c->weight > 0.0f) v = std::max(v, 1.0f - std::abs(c->tsd) * sharpen);
+          const bool known = c != nullptr && c->weight > 0.0f;
+          // Unknown subcells score 0; a match cell scores free_score only when all its known
+          // subcells are free ones (the max below keeps any surface or unknown subcell).
+          const float cs = !known ? 0.0f
+                           : c->tsd >= options_.free_tsd
+                               ? options_.free_score
+                               : std::max(0.0f, 1.0f - std::abs(c->tsd) * sharpen);
+          v = (ty == 0 && tx == 0) ? cs : std::max(v, cs);
         }
       }
     }

@@ -27,6 +27,12 @@ struct CorrelativeSearchOptions {
   float field_width = 0.25f;        // m: the score falls to 0 this far from a surface (<= rho;
                                     // narrower tents, 0.10-0.15 m, lost the Intel log)
   float min_score = 0.05f;          // mean score below which nothing is found
+  // Score of a point in known free space (a cell every beam passed through, tsd above
+  // free_tsd): negative information. A young map (one or two scans of a corridor) scores the
+  // surfaces alike all along the corridor; only the free space the earlier scans saw tells
+  // where the corridor's openings and ends are not. 0: free space scores like unknown space.
+  float free_score = 0.0f;  // [-1, 0]
+  float free_tsd = 0.999f;
   // Motion prior subtracted from the mean score: prior_translation * dt^2 (m) +
   // prior_rotation * dyaw^2 (rad) from the prediction; among near-equal matches (a corridor, a
   // symmetric room) the one nearer the prediction wins.

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Dense>
 #include <span>
 #include <vector>
 
@@ -28,6 +29,11 @@ struct IcpOptions {
   float inlier_distance = 0.05f;        // m: |point-to-line residual| counted as an inlier
   float converged_translation = 1e-4f;  // m: stop when an update is smaller than this ...
   float converged_rotation = 1e-4f;     // rad: ... and this, at the final kernel scale
+  // Degenerate directions (a corridor along its axis): an eigenvector of the normal equations
+  // (yaw scaled by the scan's RMS range, so that metres and radians compare) whose eigenvalue
+  // is below weak_ratio times the largest is held at the motion prior (the prediction), so
+  // the registration keeps the predicted motion there instead of sliding. 0: off; [0, 1).
+  float weak_ratio = 0.0f;
 };
 
 struct RegistrationOptions {
@@ -58,6 +64,10 @@ struct RegistrationResult {
   int correspondences = 0;
   float inlier_fraction = 0.0f;  // inliers / scan points
   float rms = 0.0f;              // m: point-to-line residual RMS over the inliers
+  // Projector onto the directions held at the prior in the last iteration (zero when none),
+  // in yaw-scaled pose units (x m, y m, yaw * weak_length m).
+  Eigen::Matrix3d weak = Eigen::Matrix3d::Zero();
+  double weak_length = 1.0;  // m
 };
 
 class Registration {
@@ -68,9 +78,14 @@ class Registration {
   RegistrationResult align(std::span<const Eigen::Vector2f> points, const Model& model,
                            const TsdGrid& grid, const Pose2& prediction);
 
-  // One ICP run from `start` against the model indexed by the last align() or index().
+  // One ICP run from `start` against the model indexed by the last align() or index();
+  // degenerate directions are held at `prior` (IcpOptions::weak_ratio).
   RegistrationResult icp(std::span<const Eigen::Vector2f> points, const Model& model,
-                         const Pose2& start) const;
+                         const Pose2& start, const Pose2& prior) const;
+  RegistrationResult icp(std::span<const Eigen::Vector2f> points, const Model& model,
+                         const Pose2& start) const {
+    return icp(points, model, start, start);
+  }
   void index(const Model& model) { index_.build(model.points); }
 
   const RegistrationOptions& options() const { return options_; }

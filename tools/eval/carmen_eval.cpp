@@ -53,12 +53,15 @@ CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOpti
         std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0)
             .count();
     report.trajectory.push_back(r.pose);
+    report.per_scan.push_back({r.accepted, r.coarse_used, r.inlier_fraction, 0.0, 0.0});
   }
   for (std::size_t i = 1; i < log.scans.size(); ++i) {
     const slam::Pose2 est = slam::between(report.trajectory[i - 1], report.trajectory[i]);
     const slam::Pose2 ref = slam::between(log.scans[i - 1].pose, log.scans[i].pose);
     trans.push_back(std::hypot(est.x - ref.x, est.y - ref.y));
     rot.push_back(std::abs(slam::wrap_angle(est.yaw - ref.yaw)) * 180.0 / std::numbers::pi);
+    report.per_scan[i].trans_err_m = trans.back();
+    report.per_scan[i].rot_err_deg = rot.back();
   }
   report.scans = slam.scans();
   report.rejected = slam.rejected();

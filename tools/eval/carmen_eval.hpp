@@ -15,12 +15,22 @@ struct ErrorStats {
   double mean = 0.0, median = 0.0, max = 0.0;
 };
 
+// One scan's outcome and the error of the relative motion that ends at it (0 for the first).
+struct CarmenScanRecord {
+  bool accepted = true;
+  bool coarse_used = false;
+  float inlier_fraction = 0.0f;
+  double trans_err_m = 0.0;
+  double rot_err_deg = 0.0;
+};
+
 struct CarmenEvalReport {
   std::int64_t scans = 0;
   std::int64_t rejected = 0;
   ErrorStats trans_m;                   // |t_est - t_ref| of the relative motions, m
   ErrorStats rot_deg;                   // |yaw_est - yaw_ref| of the relative motions, deg
   std::vector<slam::Pose2> trajectory;  // SLAM poses, world <- laser (world = first scan)
+  std::vector<CarmenScanRecord> per_scan;
   double mean_scan_us = 0.0;
 };
 

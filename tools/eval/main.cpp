@@ -1,7 +1,8 @@
 // refmap-eval: offline evaluations of refmap's algorithms (docs/eval.md).
 //   refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json]
 //                                      a refmapd run against refmap-sim's ground truth
-//   refmap-eval carmen FILE [--json]   2D TSD-SLAM over a CARMEN log vs its reference poses
+//   refmap-eval carmen FILE [--json] [--max-scans N]
+//                                      2D TSD-SLAM over a CARMEN log vs its reference poses
 #include <boost/program_options.hpp>
 #include <cstdio>
 #include <exception>
@@ -23,17 +24,29 @@ namespace {
 
 int run_carmen(const std::vector<std::string>& args) {
   std::string file;
+  std::size_t max_scans = 0;
   refmap::slam::TsdSlam2dOptions slam = refmap::eval::carmen_slam_options();
   po::options_description opts("refmap-eval carmen FILE [options]");
   opts.add_options()("help,h", "this help")("file", po::value(&file)->required(),
                                             "CARMEN log (.log or .log.gz)")(
       "json", "print the result as one JSON object")(
+      "max-scans", po::value(&max_scans), "use only the first N scans of the log (0: all)")(
+      "per-scan", "also print one line per scan: index, accepted, coarse search used, inlier "
+                  "fraction, translation and rotation error of the motion ending there")(
       "max-correction-translation", po::value(&slam.max_correction_translation),
       "m: reject corrections of the prediction larger than this (thesis: 1.0)")(
       "max-correction-sin-rotation", po::value(&slam.max_correction_sin_rotation),
       "reject corrections whose |sin(yaw)| exceeds this (thesis: 0.5)")(
       "motion-damping", po::value(&slam.motion_damping),
-      "constant-velocity prediction = pose * (damping * last motion)");
+      "constant-velocity prediction = pose * (damping * last motion)")(
+      "free-score", po::value(&slam.registration.search.free_score),
+      "coarse search: score of a scan point in known free space, -1..0")(
+      "prior-translation", po::value(&slam.registration.search.prior_translation),
+      "coarse search: motion prior, 1/m^2")(
+      "weak-ratio", po::value(&slam.registration.icp.weak_ratio),
+      "ICP: eigenvalue ratio below which a direction is held at the prediction, 0..1 (0: off)")(
+      "prior-rotation", po::value(&slam.registration.search.prior_rotation),
+      "coarse search: motion prior, 1/rad^2");
   po::positional_options_description pos;
   pos.add("file", 1);
   po::variables_map vm;
@@ -44,12 +57,21 @@ int run_carmen(const std::vector<std::string>& args) {
   }
   po::notify(vm);
 
-  const refmap::eval::CarmenLog log = refmap::eval::read_carmen_file(file);
+  refmap::eval::CarmenLog log = refmap::eval::read_carmen_file(file);
+  if (max_scans > 0 && log.scans.size() > max_scans) log.scans.resize(max_scans);
   if (log.scans.empty()) {
     std::cerr << "refmap-eval carmen: no FLASER scans in " << file << '\n';
     return 1;
   }
   const auto r = refmap::eval::evaluate_carmen(log, slam);
+  if (vm.count("per-scan") != 0U) {
+    for (std::size_t i = 0; i < r.per_scan.size(); ++i) {
+      const auto& s = r.per_scan[i];
+      std::fprintf(stderr, "scan %zu accepted %d coarse %d inliers %.3f trans_err %.4f rot_err %.3f\n", i,
+                   s.accepted ? 1 : 0, s.coarse_used ? 1 : 0, s.inlier_fraction, s.trans_err_m,
+                   s.rot_err_deg);
+    }
+  }
   if (vm.count("json") != 0U) {
     const nlohmann::json j = {{"scans", r.scans},
                               {"rejected", r.rejected},
