@@ -12,27 +12,12 @@
 #include "tools/sim/raytracer.hpp"
 #include "tools/sim/scene.hpp"
 #include "tools/sim/scip_steps.hpp"
+#include "tests/support/scene_scans.hpp"
 
 namespace refmap::pipeline {
 namespace {
 
-// The first scans of the bundled office-mirror scene, rendered by refmap-sim's ray tracer and
-// shaped as the driver delivers them.
-std::vector<scip::Scan> office_scans(int count) {
-  sim::Simulator simulator(
-      sim::load_scene(std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes/office-mirror.yaml"));
-  std::vector<scip::Scan> scans(static_cast<std::size_t>(count));
-  sim::RenderedScan rendered;
-  for (int k = 0; k < count; ++k) {
-    simulator.render_scan(k * 0.025, rendered);
-    scip::Scan& scan = scans[static_cast<std::size_t>(k)];
-    scan.echo = scip::MeasurementRequest{};
-    scan.timestamp_ms = static_cast<std::uint32_t>(k * 25);
-    scan.steps.resize(1081);
-    sim::to_scip_steps(rendered, scan.steps);
-  }
-  return scans;
-}
+using refmap::test_support::office_scans;
 
 struct RunResult {
   PipelineStats stats;

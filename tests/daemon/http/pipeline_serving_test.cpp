@@ -11,27 +11,14 @@
 #include "tools/sim/raytracer.hpp"
 #include "tools/sim/scene.hpp"
 #include "tools/sim/scip_steps.hpp"
+#include "tests/support/scene_scans.hpp"
 
 namespace refmap::daemon::http {
 namespace {
 
 using namespace testing;
 
-std::vector<scip::Scan> office_scans(int count) {
-  sim::Simulator simulator(sim::load_scene(std::filesystem::path(REFMAP_SOURCE_DIR) /
-                                           "config/scenes/office-mirror.yaml"));
-  std::vector<scip::Scan> scans(static_cast<std::size_t>(count));
-  sim::RenderedScan rendered;
-  for (int k = 0; k < count; ++k) {
-    simulator.render_scan(k * 0.025, rendered);
-    scip::Scan& scan = scans[static_cast<std::size_t>(k)];
-    scan.echo = scip::MeasurementRequest{};
-    scan.timestamp_ms = static_cast<std::uint32_t>(k * 25);
-    scan.steps.resize(1081);
-    sim::to_scip_steps(rendered, scan.steps);
-  }
-  return scans;
-}
+using refmap::test_support::office_scans;
 
 // The daemon's side, reduced to what the server reads: the pipeline's published snapshot.
 class PipelineBackend : public ApiBackend {
