@@ -1,4 +1,5 @@
 #include "daemon/persistence/checkpoint_store.hpp"
+#include "daemon/persistence/utc_stamp.hpp"
 
 #include <fcntl.h>
 #include <spdlog/spdlog.h>
@@ -84,15 +85,6 @@ std::optional<std::string> read_file(const fs::path& file, int& error) {
   }
   bytes.resize(got);
   return bytes;
-}
-
-std::string utc_stamp() {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  std::array<char, 24> buf{};
-  const std::size_t n = std::strftime(buf.data(), buf.size(), "%Y%m%dT%H%M%SZ", &tm);
-  return std::string(buf.data(), n);
 }
 
 }  // namespace

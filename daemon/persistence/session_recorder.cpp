@@ -1,4 +1,5 @@
 #include "daemon/persistence/session_recorder.hpp"
+#include "daemon/persistence/utc_stamp.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -19,15 +20,6 @@ namespace fs = std::filesystem;
 constexpr std::string_view kPrefix = "session-";
 constexpr std::string_view kExtension = ".refcap";
 constexpr std::size_t kStampLength = 16;  // YYYYMMDDTHHMMSSZ
-
-std::string utc_stamp() {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  std::array<char, 24> buf{};
-  const std::size_t n = std::strftime(buf.data(), buf.size(), "%Y%m%dT%H%M%SZ", &tm);
-  return std::string(buf.data(), n);
-}
 
 // session-<stamp>-<index>.refcap -> (stamp, index); anything else is not ours.
 struct Named {
