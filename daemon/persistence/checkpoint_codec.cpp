@@ -4,6 +4,7 @@
 #include <array>
 #include <bit>
 #include <boost/crc.hpp>
+#include <boost/endian/conversion.hpp>
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
@@ -18,10 +19,9 @@ namespace {
 
 template <typename T>
 void put_le(std::string& out, T value) {
-  auto u = static_cast<std::make_unsigned_t<T>>(value);
-  std::array<char, sizeof(T)> b{};
-  for (std::size_t i = 0; i < sizeof(T); ++i) b[i] = static_cast<char>((u >> (8 * i)) & 0xff);
-  out.append(b.data(), b.size());
+  std::array<unsigned char, sizeof(T)> b{};
+  boost::endian::endian_store<T, sizeof(T), boost::endian::order::little>(b.data(), value);
+  out.append(reinterpret_cast<const char*>(b.data()), b.size());
 }
 
 // A tile's cells are (f32 tsd, f32 weight) pairs, little-endian: on a little-endian host that
@@ -34,10 +34,8 @@ void put_f64(std::string& out, double v) { put_le<std::uint64_t>(out, std::bit_c
 
 template <typename T>
 T get_le(const char* in) {
-  std::make_unsigned_t<T> u = 0;
-  for (std::size_t i = 0; i < sizeof(T); ++i)
-    u |= static_cast<std::make_unsigned_t<T>>(static_cast<unsigned char>(in[i])) << (8 * i);
-  return static_cast<T>(u);
+  return boost::endian::endian_load<T, sizeof(T), boost::endian::order::little>(
+      reinterpret_cast<const unsigned char*>(in));
 }
 
 std::uint32_t crc32(std::string_view bytes) {

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <boost/crc.hpp>
+#include <boost/endian/conversion.hpp>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -13,19 +14,16 @@
 namespace refmap::scip {
 namespace {
 
-// Explicit little-endian packing: the file layout does not depend on the host.
+// Explicit little-endian packing (Boost.Endian): the file layout does not depend on the host.
 template <typename T>
 void put_le(char* out, T value) {
-  auto u = static_cast<std::make_unsigned_t<T>>(value);
-  for (std::size_t i = 0; i < sizeof(T); ++i) out[i] = static_cast<char>((u >> (8 * i)) & 0xff);
+  boost::endian::endian_store<T, sizeof(T), boost::endian::order::little>(reinterpret_cast<unsigned char*>(out), value);
 }
 
 template <typename T>
 T get_le(const char* in) {
-  std::make_unsigned_t<T> u = 0;
-  for (std::size_t i = 0; i < sizeof(T); ++i)
-    u |= static_cast<std::make_unsigned_t<T>>(static_cast<unsigned char>(in[i])) << (8 * i);
-  return static_cast<T>(u);
+  return boost::endian::endian_load<T, sizeof(T), boost::endian::order::little>(
+      reinterpret_cast<const unsigned char*>(in));
 }
 
 std::uint32_t crc32(std::string_view a, std::string_view b = {}) {
