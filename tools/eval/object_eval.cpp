@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <string_view>
 
 namespace refmap::eval {
 
@@ -48,6 +49,16 @@ double polyline_length(const std::vector<Eigen::Vector2d>& points) {
 
 nlohmann::json point_json(const Eigen::Vector2d& p) { return nlohmann::json::array({p.x(), p.y()}); }
 
+// The kind a truth object should be classified as, or empty when it is not a reflector to find.
+// Shiny metal (the drive-by's aluminium) reflects specularly like a mirror: the laser draws the
+// same phantom behind it, so it must be found and treated as a mirror (thesis 7.1: "the results
+// for aluminium and the mirror are alike").
+std::string_view expected_kind(std::string_view truth_kind) {
+  if (truth_kind == "mirror" || truth_kind == "glass") return truth_kind;
+  if (truth_kind == "metal") return "mirror";
+  return {};
+}
+
 }  // namespace
 
 nlohmann::json evaluate_objects(const Truth& truth, const std::vector<FoundObject>& found,
@@ -55,7 +66,8 @@ nlohmann::json evaluate_objects(const Truth& truth, const std::vector<FoundObjec
   nlohmann::json entries = nlohmann::json::array();
   std::vector<bool> matched(found.size(), false);
   for (const TruthObject& t : truth.objects) {
-    if (t.kind != "mirror" && t.kind != "glass") continue;
+    const std::string_view expected = expected_kind(t.kind);
+    if (expected.empty()) continue;
     const FoundObject* best = nullptr;
     for (std::size_t i = 0; i < found.size(); ++i) {
       if (!lies_on(found[i], t, options.max_endpoint_distance_m)) continue;
@@ -63,7 +75,10 @@ nlohmann::json evaluate_objects(const Truth& truth, const std::vector<FoundObjec
       if (!best || (found[i].b - found[i].a).norm() > (best->b - best->a).norm()) best = &found[i];
     }
     const double length = polyline_length(t.points);
-    nlohmann::json e = {{"truth_id", t.id}, {"kind", t.kind}, {"length_m", length}};
+    nlohmann::json e = {{"truth_id", t.id},
+                        {"kind", t.kind},
+                        {"expected_kind", expected},
+                        {"length_m", length}};
     if (best) {
       const double found_length = (best->b - best->a).norm();
       // One found object over several truth objects of the kind in a row (the panes of a
@@ -79,12 +94,14 @@ nlohmann::json evaluate_objects(const Truth& truth, const std::vector<FoundObjec
         }
       }
       e["found_kind"] = best->kind;
+      e["correct"] = best->kind == expected;
       e["found_id"] = best->id;
       e["found_length_m"] = found_length;
       e["truth_span_m"] = hi - lo;
       e["length_err_m"] = std::abs(found_length - (hi - lo));
     } else {
       e["found_kind"] = nullptr;
+      e["correct"] = false;
       e["found_id"] = nullptr;
       e["found_length_m"] = nullptr;
       e["length_err_m"] = nullptr;

@@ -64,6 +64,26 @@ TEST(ObjectEval, OneObjectOverAFacadeOfPanesIsMeasuredAgainstTheirSpan) {
   EXPECT_TRUE(r["false_objects"].empty());
 }
 
+// Shiny aluminium reflects like a mirror (thesis 7.1): it is to be found, as a mirror.
+TEST(ObjectEval, ShinyMetalIsExpectedAsAMirrorNotAFalseObject) {
+  Truth t = room();
+  t.objects.push_back(object("aluminium", "metal", {{0.1, 1.0}, {0.1, 1.52}}));
+  const nlohmann::json r = evaluate_objects(
+      t, {{"1", "mirror", {5.9, 2.0}, {5.9, 2.52}}, {"2", "mirror", {0.1, 1.0}, {0.1, 1.51}}});
+  ASSERT_EQ(r["objects"].size(), 3u);
+  EXPECT_EQ(r["objects"][0]["expected_kind"], "mirror");
+  EXPECT_EQ(r["objects"][0]["correct"], true);
+  EXPECT_EQ(r["objects"][1]["expected_kind"], "glass");
+  EXPECT_EQ(r["objects"][1]["correct"], false);  // nothing found on the pane
+  const auto& metal = r["objects"][2];
+  EXPECT_EQ(metal["kind"], "metal");
+  EXPECT_EQ(metal["expected_kind"], "mirror");
+  EXPECT_EQ(metal["found_id"], "2");
+  EXPECT_EQ(metal["correct"], true);
+  EXPECT_NEAR(metal["length_err_m"].get<double>(), 0.01, 1e-9);
+  EXPECT_TRUE(r["false_objects"].empty());
+}
+
 TEST(ObjectEval, NothingFoundGivesNullKinds) {
   const nlohmann::json r = evaluate_objects(room(), {});
   ASSERT_EQ(r["objects"].size(), 2u);
