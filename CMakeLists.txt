@@ -27,6 +27,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(spdlog REQUIRED)
+find_package(octomap 1.9 REQUIRED)  # the 3D map only (slam/map3d)
 
 if(REFMAP_BUILD_TESTS)
   enable_testing()  # before the folders: tools/fuzz adds its bounded fuzz run as a test

@@ -10,6 +10,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libspdlog-dev nlohmann-json3-dev libsystemd-dev
   zlib1g-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  liboctomap-dev libpcl-dev           # the 3D path (issue 7): OctoMap map, PCL filters
 )
 
 missing=()

@@ -19,3 +19,6 @@ foreach(source reflection.cpp map_update.cpp)
     target_sources(refmap_slam PRIVATE ${source})
   endif()
 endforeach()
+
+# Issue 7: the 3D map (OctoMap), a library of its own so the 2D path never links it.
+add_subdirectory(map3d)

@@ -23,6 +23,8 @@ refmap_test_suite(refmap_scip_tests DIR drivers/scip LIBS refmap_drivers nlohman
 add_dependencies(refmap_scip_tests refmap-scip-dump refmap-capture)
 refmap_test_suite(refmap_pipeline_tests DIR pipeline LIBS refmap_pipeline refmap_sim)
 refmap_test_suite(refmap_slam_tests DIR slam LIBS refmap_slam)
+refmap_test_suite(refmap_map3d_tests DIR slam/map3d LIBS refmap_map3d ${OCTOMAP_LIBRARIES})
+target_include_directories(refmap_map3d_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 refmap_test_suite(refmap_eval_tests DIR tools/eval LIBS refmap_eval_lib)
 refmap_test_suite(refmap_daemon_tests DIR daemon LIBS refmap_daemon yaml-cpp)
 add_dependencies(refmap_daemon_tests refmapd)
