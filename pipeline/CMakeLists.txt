@@ -21,3 +21,9 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/postfilter/CMakeLists.txt)
   add_subdirectory(postfilter)
 endif()
+
+# Issue 7: sweep assembly of the spun scanner (pure geometry; no PCL here).
+add_library(refmap_sweep STATIC sweep/rig_angle_track.cpp sweep/sweep_assembler.cpp)
+target_include_directories(refmap_sweep PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(refmap_sweep PUBLIC Eigen3::Eigen Boost::headers)
+refmap_strict(refmap_sweep)
