@@ -181,8 +181,12 @@ void OccupancyMap3d::insert_sweep(std::span<const Eigen::Vector3f> points, const
   cloud.reserve(points.size());
   for (const Eigen::Vector3f& p : points) cloud.push_back(to_octo(p));
   // discretize: one update per voxel per sweep however many beams end in it (OctoMap's own
-  // answer to the many near-duplicate rays of a dense sweep).
-  tree_->octree.insertPointCloud(cloud, to_octo(origin), options_.max_range_m, false, true);
+  // answer to the many near-duplicate rays of a dense sweep). Lazy: inner nodes are updated and
+  // the tree pruned once per sweep, not once per voxel (2.6 s instead of 3.4 s of one core per
+  // 130000-beam sweep, docs/benchmarks.md).
+  tree_->octree.insertPointCloud(cloud, to_octo(origin), options_.max_range_m, true, true);
+  tree_->octree.updateInnerOccupancy();
+  tree_->octree.prune();
 }
 
 std::size_t OccupancyMap3d::insert_surface(const PlanarQuad& quad) {
