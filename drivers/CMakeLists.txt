@@ -20,3 +20,19 @@ add_library(refmap_drivers STATIC
 target_link_libraries(refmap_drivers PUBLIC refmap_scip_codec Boost::headers Threads::Threads
                                             spdlog::spdlog)
 refmap_strict(refmap_drivers)
+
+# Dynamixel Protocol 2.0 (the rotating rig's motor, issue 7): the pure packet codec, then the
+# serial driver (Boost.Asio serial_port, its own thread, a lock-free readings ring).
+add_library(refmap_motor_codec STATIC
+  motor/crc.cpp
+  motor/protocol.cpp
+  motor/packet.cpp)
+target_include_directories(refmap_motor_codec PUBLIC ${PROJECT_SOURCE_DIR})
+refmap_strict(refmap_motor_codec)
+
+add_library(refmap_motor STATIC
+  motor/dynamixel_options.cpp
+  motor/dynamixel_motor.cpp)
+target_link_libraries(refmap_motor PUBLIC refmap_motor_codec Boost::headers Threads::Threads
+                                          spdlog::spdlog)
+refmap_strict(refmap_motor)

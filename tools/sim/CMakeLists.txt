@@ -21,3 +21,16 @@ refmap_strict(refmap_sim_server)
 
 refmap_executable(refmap-sim SOURCES main.cpp
                   LIBS refmap_sim refmap_sim_server Boost::program_options)
+
+# The emulated Dynamixel XM430 of the rotating rig (issue 7): the pure servo state machine and
+# its pseudo-terminal server (docs/motor.md, "Emulator").
+add_library(refmap_motor_emulator STATIC
+  motor/xm430_emulator.cpp
+  motor/pty_motor_server.cpp)
+target_include_directories(refmap_motor_emulator PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(refmap_motor_emulator PUBLIC refmap_motor_codec Threads::Threads)
+refmap_strict(refmap_motor_emulator)
+target_link_libraries(refmap-sim PRIVATE refmap_motor_emulator)
+
+# Issue 7: the 3D world (scenes, tracer, truth) for the spun scanner.
+add_subdirectory(world3d)

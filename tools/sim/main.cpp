@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 
+#include "tools/sim/motor/pty_motor_server.hpp"
 #include "tools/sim/raytracer.hpp"
 #include "tools/sim/scene.hpp"
 #include "tools/sim/server.hpp"
@@ -54,6 +55,9 @@ int main(int argc, char** argv) {
   bool once = false, loop = false, quiet = false;
   std::string port_file;
   std::optional<std::uint64_t> seed;
+  // The rig's servo (docs/motor.md, "Emulator"): off unless --motor-pty is given.
+  refmap::sim::motor::PtyMotorServerOptions motor;
+  unsigned motor_id = 1, motor_temperature = 35;
   po::options_description options("refmap-sim: a simulated Hokuyo UTM-30LX-EW (SCIP 2.0 over TCP)");
   options.add_options()("help,h", "show this help")("scene", po::value(&scene_file)->required(),
                                                     "scene file (YAML, docs/scene-format.md)")(
@@ -80,6 +84,23 @@ int main(int argc, char** argv) {
       "TM0 answers status 10 for T seconds after a connection")(
       "port-file", po::value(&port_file),
       "once listening, write the bound port to this file (atomically; for --listen ...:0)")(
+      "motor-pty", po::value(&motor.link_path),
+      "also emulate the rig's Dynamixel XM430 on a pseudo-terminal, its slave linked at PATH")(
+      "motor-id", po::value(&motor_id)->default_value(motor_id), "the emulated servo's ID")(
+      "motor-temperature", po::value(&motor_temperature)->default_value(motor_temperature),
+      "the emulated servo's temperature (degC)")(
+      "motor-drop-every", po::value(&motor.faults.drop_every)->default_value(0),
+      "drop every N-th motor reply")(
+      "motor-bad-crc-every", po::value(&motor.faults.bad_crc_every)->default_value(0),
+      "corrupt the CRC of every N-th motor reply")(
+      "motor-stall-after", po::value(&motor.faults.stall_after_s)->default_value(0.0),
+      "block the motor's shaft S seconds after start ...")(
+      "motor-stall-seconds", po::value(&motor.faults.stall_seconds)->default_value(0.0),
+      "... for S seconds")(
+      "motor-unplug-after", po::value(&motor.faults.unplug_after_s)->default_value(0.0),
+      "unplug the motor's pty S seconds after start ...")(
+      "motor-replug-seconds", po::value(&motor.faults.replug_seconds)->default_value(1.0),
+      "... and re-plug it (same symlink) S seconds later")(
       "quiet,q", po::bool_switch(&quiet),
                                                                 "no event log on stderr");
   try {
@@ -113,6 +134,15 @@ int main(int argc, char** argv) {
                  "--corrupt-checks in [0, 1]\n";
     return 2;
   }
+  if (motor_id > refmap::motor::kMaxId || motor_temperature > 100 ||
+      motor.faults.stall_after_s < 0.0 || motor.faults.stall_seconds < 0.0 ||
+      motor.faults.unplug_after_s < 0.0 || motor.faults.replug_seconds < 0.0) {
+    std::cerr << "refmap-sim: --motor-id is 0..252, --motor-temperature 0..100, "
+                 "the motor fault times >= 0\n";
+    return 2;
+  }
+  motor.servo.id = static_cast<std::uint8_t>(motor_id);
+  motor.servo.temperature_c = static_cast<std::uint8_t>(motor_temperature);
   config.clock = clock == "host" ? refmap::sim::ClockMode::host : refmap::sim::ClockMode::scene;
   config.sensor.trajectory_end = once   ? refmap::sim::TrajectoryEnd::once
                                  : loop ? refmap::sim::TrajectoryEnd::loop
@@ -129,6 +159,14 @@ int main(int argc, char** argv) {
       truth = std::make_unique<refmap::sim::TruthWriter>(truth_file, simulator.scene());
     }
     refmap::sim::SimulatorRenderer renderer(simulator, truth.get());
+    // The emulated rig motor serves its pty from its own thread; angle_rad() is the lock-free
+    // accessor through which the 3D scanner simulation will read the rig angle.
+    std::unique_ptr<refmap::sim::motor::PtyMotorServer> rig_motor;
+    if (!motor.link_path.empty()) {
+      if (!quiet)
+        motor.log = [](std::string_view line) { std::cerr << "refmap-sim: " << line << '\n'; };
+      rig_motor = std::make_unique<refmap::sim::motor::PtyMotorServer>(motor);
+    }
 
     boost::asio::io_context io;
     refmap::sim::Server server(io, renderer, config);
@@ -150,6 +188,12 @@ int main(int argc, char** argv) {
     if (!quiet)
       std::cerr << "refmap-sim: " << c.sessions << " session(s), " << c.scans_sent << " scans, "
                 << c.bytes_sent << " bytes\n";
+    if (rig_motor) {
+      rig_motor->stop();
+      if (!quiet)
+        std::cerr << "refmap-sim: motor: " << rig_motor->counters().packets.load()
+                  << " packets, rig angle " << rig_motor->angle_rad() << " rad\n";
+    }
   } catch (const std::exception& e) {
     std::cerr << "refmap-sim: " << e.what() << '\n';
     return 1;
