@@ -106,6 +106,7 @@ TEST(Scene, EveryBundledSceneLoadsAndDrivesLongEnough) {
   int count = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     if (entry.path().extension() != ".yaml") continue;
+    if (entry.path().stem().string().ends_with("-3d")) continue;  // 3D: tests/tools/sim3d
     ++count;
     SCOPED_TRACE(entry.path().string());
     Scene s;
