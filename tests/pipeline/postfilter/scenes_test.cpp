@@ -132,8 +132,7 @@ TEST(PostFilterScenes, CorridorGlassFacadeIsGlassAndItsMirrorAMirror) {
 }
 
 TEST(PostFilterScenes, SceneWithoutMirrorOrGlassGivesNoObjects) {
-  SceneHistory scene(sim::load_scene(std::filesystem::path(REFMAP_SOURCE_DIR) /
-                                     "tests/pipeline/postfilter/plain-office.yaml"));
+  SceneHistory scene(sim::load_scene(scene_file("plain-office.yaml")));
   PostFilter2d filter;
   filter_scene(filter, scene);
   print("plain-office", filter);

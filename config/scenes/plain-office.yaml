@@ -1,6 +1,7 @@
-# Test scene for the Post-Filter: an office with furniture, a pillar and a doorway, but no mirror
-# and no glass. Everything the Pre-Filter marks here (jumping edges, corners) is an artefact,
-# so the Post-Filter must find no object. Frames as in config/scenes (docs/scene-format.md).
+# Office with furniture, a pillar and a doorway to a hall, but no mirror and no glass (issue 6,
+# robustness: a scene without mirror or glass produces no objects). Everything the Pre-Filter
+# marks here (jumping edges, corners, the dark cabinet) is an artefact, so the Post-Filter must
+# find no object. Frames: world x east, y north, yaw CCW in degrees (docs/scene-format.md).
 version: 1
 seed: 20261213
 noise: on
