@@ -27,3 +27,6 @@ add_library(refmap_sweep STATIC sweep/rig_angle_track.cpp sweep/sweep_assembler.
 target_include_directories(refmap_sweep PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_sweep PUBLIC Eigen3::Eigen Boost::headers)
 refmap_strict(refmap_sweep)
+
+# Issue 7: the 3D Pre-Filter (PCL only here).
+add_subdirectory(prefilter3d)

@@ -25,6 +25,7 @@ refmap_test_suite(refmap_motor_tests DIR drivers/motor LIBS refmap_motor refmap_
 add_dependencies(refmap_motor_tests refmap-sim)
 refmap_test_suite(refmap_pipeline_tests DIR pipeline LIBS refmap_pipeline refmap_sim)
 refmap_test_suite(refmap_sweep_tests DIR pipeline/sweep LIBS refmap_sweep refmap_slam)
+refmap_test_suite(refmap_prefilter3d_tests DIR pipeline/prefilter3d LIBS refmap_prefilter3d)
 refmap_test_suite(refmap_slam_tests DIR slam LIBS refmap_slam)
 refmap_test_suite(refmap_map3d_tests DIR slam/map3d LIBS refmap_map3d ${OCTOMAP_LIBRARIES})
 target_include_directories(refmap_map3d_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

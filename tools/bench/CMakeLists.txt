@@ -18,3 +18,4 @@ target_compile_definitions(pipeline2d_bench PRIVATE REFMAP_SOURCE_DIR="${PROJECT
 refmap_bench(postfilter_bench postfilter_bench.cpp refmap_postfilter refmap_sim)
 target_compile_definitions(postfilter_bench PRIVATE REFMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 refmap_bench(sweep3d_bench sweep3d_bench.cpp refmap_sweep refmap_map3d)
+refmap_bench(prefilter3d_bench prefilter3d_bench.cpp refmap_prefilter3d)
