@@ -1,9 +1,13 @@
 # refmap-sim simulation core: scene format, trajectory, ray tracer, ground truth (issue 3).
+# scene_yaml, beam_tracer (echo.hpp) and truth_json also serve the 3D world (world3d/).
 add_library(refmap_sim STATIC
+  scene_yaml.cpp
   scene.cpp
   trajectory.cpp
   segment_grid.cpp
+  beam_tracer.cpp
   raytracer.cpp
+  truth_json.cpp
   truth.cpp)
 target_include_directories(refmap_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_sim PUBLIC yaml-cpp nlohmann_json::nlohmann_json)
@@ -32,5 +36,7 @@ target_link_libraries(refmap_motor_emulator PUBLIC refmap_motor_codec Threads::T
 refmap_strict(refmap_motor_emulator)
 target_link_libraries(refmap-sim PRIVATE refmap_motor_emulator)
 
-# Issue 7: the 3D world (scenes, tracer, truth) for the spun scanner.
+# Issue 7: the 3D world (scenes, tracer, truth) for the spun scanner; refmap-sim serves 3D
+# scenes too (docs/simulator-3d.md).
 add_subdirectory(world3d)
+target_link_libraries(refmap-sim PRIVATE refmap_sim3d)

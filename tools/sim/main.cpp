@@ -16,6 +16,11 @@
 #include "tools/sim/server.hpp"
 #include "tools/sim/simulator_renderer.hpp"
 #include "tools/sim/truth.hpp"
+#include "tools/sim/world3d/motor_rig_angle.hpp"
+#include "tools/sim/world3d/raytracer3d.hpp"
+#include "tools/sim/world3d/renderer3d.hpp"
+#include "tools/sim/world3d/scene3d.hpp"
+#include "tools/sim/world3d/truth3d.hpp"
 
 namespace {
 
@@ -36,10 +41,8 @@ bool parse_listen(const std::string& text, refmap::sim::ServerConfig& config) {
   return !config.address.empty();
 }
 
-}  // namespace
-
 // Written to a temporary name and renamed, so a reader never sees a partial number.
-static bool write_port_file(const std::string& path, unsigned port) {
+bool write_port_file(const std::string& path, unsigned port) {
   const std::string temp = path + ".tmp";
   {
     std::ofstream out(temp, std::ios::trunc);
@@ -47,6 +50,101 @@ static bool write_port_file(const std::string& path, unsigned port) {
   }
   return std::rename(temp.c_str(), path.c_str()) == 0;
 }
+
+// One run of the simulator: the scene (2D or 3D) rendered into the SCIP server, with the
+// optional rig motor beside it.
+struct Run {
+  refmap::sim::ServerConfig& config;
+  refmap::sim::motor::PtyMotorServerOptions& motor;
+  const std::string& scene_file;
+  const std::string& truth_file;
+  const std::string& port_file;
+  std::optional<std::uint64_t> seed;
+  bool quiet;
+
+  // The emulated rig motor serves its pty from its own thread (docs/motor.md, "Emulator").
+  std::unique_ptr<refmap::sim::motor::PtyMotorServer> start_motor() {
+    if (motor.link_path.empty()) return nullptr;
+    if (!quiet)
+      motor.log = [](std::string_view line) { std::cerr << "refmap-sim: " << line << '\n'; };
+    return std::make_unique<refmap::sim::motor::PtyMotorServer>(motor);
+  }
+
+  void stop_motor(refmap::sim::motor::PtyMotorServer* rig_motor) const {
+    if (!rig_motor) return;
+    rig_motor->stop();
+    if (!quiet)
+      std::cerr << "refmap-sim: motor: " << rig_motor->counters().packets.load()
+                << " packets, rig angle " << rig_motor->angle_rad() << " rad\n";
+  }
+
+  // Serves `renderer` until a signal or the end of the trajectory (--once). Returns the exit
+  // status.
+  int serve(refmap::sim::ScanRenderer& renderer) {
+    boost::asio::io_context io;
+    refmap::sim::Server server(io, renderer, config);
+    server.on_finished([&io] { io.stop(); });
+    boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+    signals.async_wait([&](const boost::system::error_code& ec, int) {
+      if (!ec) io.stop();
+    });
+    if (!port_file.empty() && !write_port_file(port_file, server.port())) {
+      std::cerr << "refmap-sim: cannot write --port-file " << port_file << '\n';
+      return 1;
+    }
+    if (!quiet)
+      std::cerr << "refmap-sim: serving " << scene_file << " on " << config.address << ':'
+                << server.port() << " (speed " << config.speed << ")\n";
+    io.run();
+    const refmap::sim::ServerCounters& c = server.counters();
+    if (!quiet)
+      std::cerr << "refmap-sim: " << c.sessions << " session(s), " << c.scans_sent << " scans, "
+                << c.bytes_sent << " bytes\n";
+    return 0;
+  }
+
+  int serve_2d() {
+    const refmap::sim::Simulator simulator(refmap::sim::load_scene(scene_file));
+    config.faults.seed = seed.value_or(simulator.scene().seed);
+    std::unique_ptr<refmap::sim::TruthWriter> truth;
+    if (!truth_file.empty())
+      truth = std::make_unique<refmap::sim::TruthWriter>(truth_file, simulator.scene());
+    refmap::sim::SimulatorRenderer renderer(simulator, truth.get());
+    // A 2D scene has no rig: the emulated motor only serves its pty.
+    const auto rig_motor = start_motor();
+    const int status = serve(renderer);
+    if (truth) truth->finish();
+    stop_motor(rig_motor.get());
+    return status;
+  }
+
+  // The spun scanner (docs/simulator-3d.md): with --motor-pty the rig turns with the emulated
+  // motor (MotorRigAngle), otherwise at the scene's rpm.
+  int serve_3d() {
+    const refmap::sim3d::Simulator3d simulator(refmap::sim3d::load_scene3d(scene_file));
+    config.faults.seed = seed.value_or(simulator.scene().seed);
+    std::unique_ptr<refmap::sim3d::TruthWriter3d> truth;
+    if (!truth_file.empty())
+      truth = std::make_unique<refmap::sim3d::TruthWriter3d>(truth_file, simulator.scene());
+    const auto rig_motor = start_motor();
+    int status = 0;
+    if (rig_motor) {
+      refmap::sim3d::MotorRigAngle rig([&m = *rig_motor] { return m.angle_rad(); },
+                                       simulator.scene().rig.start_angle);
+      refmap::sim3d::Simulator3dRenderer renderer(simulator, rig, truth.get());
+      status = serve(renderer);
+    } else {
+      const refmap::sim3d::ConstantRateRig rig(simulator.scene().rig);
+      refmap::sim3d::Simulator3dRenderer renderer(simulator, rig, truth.get());
+      status = serve(renderer);
+    }
+    if (truth) truth->finish();
+    stop_motor(rig_motor.get());
+    return status;
+  }
+};
+
+}  // namespace
 
 int main(int argc, char** argv) {
   refmap::sim::ServerConfig config;
@@ -151,52 +249,10 @@ int main(int argc, char** argv) {
     config.log = [](std::string_view line) { std::cerr << "refmap-sim: " << line << '\n'; };
 
   try {
-    refmap::sim::Scene scene = refmap::sim::load_scene(scene_file);
-    f.seed = seed.value_or(scene.seed);
-    const refmap::sim::Simulator simulator(scene);
-    std::unique_ptr<refmap::sim::TruthWriter> truth;
-    if (!truth_file.empty()) {
-      truth = std::make_unique<refmap::sim::TruthWriter>(truth_file, simulator.scene());
-    }
-    refmap::sim::SimulatorRenderer renderer(simulator, truth.get());
-    // The emulated rig motor serves its pty from its own thread; angle_rad() is the lock-free
-    // accessor through which the 3D scanner simulation will read the rig angle.
-    std::unique_ptr<refmap::sim::motor::PtyMotorServer> rig_motor;
-    if (!motor.link_path.empty()) {
-      if (!quiet)
-        motor.log = [](std::string_view line) { std::cerr << "refmap-sim: " << line << '\n'; };
-      rig_motor = std::make_unique<refmap::sim::motor::PtyMotorServer>(motor);
-    }
-
-    boost::asio::io_context io;
-    refmap::sim::Server server(io, renderer, config);
-    server.on_finished([&io] { io.stop(); });
-    boost::asio::signal_set signals(io, SIGINT, SIGTERM);
-    signals.async_wait([&](const boost::system::error_code& ec, int) {
-      if (!ec) io.stop();
-    });
-    if (!port_file.empty() && !write_port_file(port_file, server.port())) {
-      std::cerr << "refmap-sim: cannot write --port-file " << port_file << '\n';
-      return 1;
-    }
-    if (!quiet)
-      std::cerr << "refmap-sim: serving " << scene_file << " on " << config.address << ':'
-                << server.port() << " (speed " << config.speed << ")\n";
-    io.run();
-    if (truth) truth->finish();
-    const refmap::sim::ServerCounters& c = server.counters();
-    if (!quiet)
-      std::cerr << "refmap-sim: " << c.sessions << " session(s), " << c.scans_sent << " scans, "
-                << c.bytes_sent << " bytes\n";
-    if (rig_motor) {
-      rig_motor->stop();
-      if (!quiet)
-        std::cerr << "refmap-sim: motor: " << rig_motor->counters().packets.load()
-                  << " packets, rig angle " << rig_motor->angle_rad() << " rad\n";
-    }
+    Run run{config, motor, scene_file, truth_file, port_file, seed, quiet};
+    return refmap::sim3d::is_scene3d_file(scene_file) ? run.serve_3d() : run.serve_2d();
   } catch (const std::exception& e) {
     std::cerr << "refmap-sim: " << e.what() << '\n';
     return 1;
   }
-  return 0;
 }

@@ -1,18 +1,20 @@
-// A rendered scan as the SCIP steps a sensor would send: a beam without echo reports its error
-// code (spec: values below DMIN), otherwise its echoes nearest first.
+// A rendered scan, 2D or 3D, as the SCIP steps a sensor would send: a beam without echo reports
+// its error code (spec: values below DMIN), otherwise its echoes nearest first.
 #pragma once
 
 #include <algorithm>
 #include <span>
 
 #include "drivers/scip/reply.hpp"
-#include "tools/sim/raytracer.hpp"
+#include "tools/sim/echo.hpp"
 
 namespace refmap::sim {
 
-inline void to_scip_steps(const RenderedScan& scan, std::span<scip::StepEchoes> steps) {
-  for (std::size_t i = 0; i < steps.size() && i < scan.beams.size(); ++i) {
-    const RenderedBeam& beam = scan.beams[i];
+template <class Point>
+void to_scip_steps(std::span<const BasicRenderedBeam<Point>> beams,
+                   std::span<scip::StepEchoes> steps) {
+  for (std::size_t i = 0; i < steps.size() && i < beams.size(); ++i) {
+    const BasicRenderedBeam<Point>& beam = beams[i];
     scip::StepEchoes& out = steps[i];
     if (beam.echo_count == 0) {
       out.count = 1;
@@ -24,6 +26,12 @@ inline void to_scip_steps(const RenderedScan& scan, std::span<scip::StepEchoes> 
       out.echo[e] = {beam.echoes[e].range_mm, beam.echoes[e].intensity};
     }
   }
+}
+
+// Any rendered scan: sim::RenderedScan, sim3d::RenderedScan3.
+template <class Point>
+void to_scip_steps(const BasicRenderedScan<Point>& scan, std::span<scip::StepEchoes> steps) {
+  to_scip_steps(std::span<const BasicRenderedBeam<Point>>(scan.beams), steps);
 }
 
 }  // namespace refmap::sim

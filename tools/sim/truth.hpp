@@ -3,15 +3,15 @@
 #pragma once
 
 #include <cstddef>
-#include <filesystem>
-#include <fstream>
 #include <cstdint>
+#include <filesystem>
 #include <iosfwd>
 #include <optional>
 #include <string>
 
 #include "tools/sim/raytracer.hpp"
 #include "tools/sim/scene.hpp"
+#include "tools/sim/truth_json.hpp"
 
 namespace refmap::sim {
 
@@ -20,9 +20,7 @@ class TruthWriter {
   // Writes the header at once. The file variant throws std::runtime_error if it cannot open.
   TruthWriter(const std::filesystem::path& file, const Scene& scene);
   TruthWriter(std::ostream& out, const Scene& scene);
-  ~TruthWriter();  // finish(), errors swallowed: call finish() to see them
-  TruthWriter(const TruthWriter&) = delete;
-  TruthWriter& operator=(const TruthWriter&) = delete;
+  // Destroying the writer finishes the file (errors swallowed: call finish() to see them).
 
   // sensor_stamp_ms: the 24-bit SCIP stamp the server sent with this scan (matches decoded scans).
   void append(const RenderedScan& scan, std::optional<std::uint32_t> sensor_stamp_ms = std::nullopt);
@@ -33,10 +31,8 @@ class TruthWriter {
  private:
   void write_header(const Scene& scene);
 
-  std::ofstream file_;
-  std::ostream* out_;
+  truth_json::TruthStream stream_;
   std::size_t scans_ = 0;
-  bool finished_ = false;
   std::string line_;  // reused per scan
 };
 

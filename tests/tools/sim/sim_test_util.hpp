@@ -10,6 +10,27 @@
 
 namespace refmap::sim::testing {
 
+// One material of each kind with its defaults, named paper, mirror, glass, metal.
+inline std::vector<Material> one_material_of_each_kind() {
+  std::vector<Material> out;
+  for (auto [name, kind] :
+       {std::pair{"paper", MaterialKind::diffuse}, std::pair{"mirror", MaterialKind::mirror},
+        std::pair{"glass", MaterialKind::glass}, std::pair{"metal", MaterialKind::metal}}) {
+    Material m = default_material(kind);
+    m.name = name;
+    out.push_back(m);
+  }
+  return out;
+}
+
+// Index of a material by name in a 2D or 3D scene (0 if absent).
+template <class SceneT>
+std::size_t material_index(const SceneT& s, const std::string& name) {
+  for (std::size_t i = 0; i < s.materials.size(); ++i)
+    if (s.materials[i].name == name) return i;
+  return 0;
+}
+
 // A scene with noise off, the standard scanner, one material of each kind and a scanner standing at
 // the origin looking along +x (unless poses are given).
 inline Scene tiny_scene(std::vector<TimedPose> poses = {{0.0, {0.0, 0.0, 0.0}}}) {
@@ -17,21 +38,9 @@ inline Scene tiny_scene(std::vector<TimedPose> poses = {{0.0, {0.0, 0.0, 0.0}}})
   s.source = "tiny";
   s.noise = false;
   s.seed = 7;
-  for (auto [name, kind] :
-       {std::pair{"paper", MaterialKind::diffuse}, std::pair{"mirror", MaterialKind::mirror},
-        std::pair{"glass", MaterialKind::glass}, std::pair{"metal", MaterialKind::metal}}) {
-    Material m = default_material(kind);
-    m.name = name;
-    s.materials.push_back(m);
-  }
+  s.materials = one_material_of_each_kind();
   s.trajectory = Trajectory(std::move(poses));
   return s;
-}
-
-inline std::size_t material_index(const Scene& s, const std::string& name) {
-  for (std::size_t i = 0; i < s.materials.size(); ++i)
-    if (s.materials[i].name == name) return i;
-  return 0;
 }
 
 inline void add_object(Scene& s, const std::string& id, const std::string& material,

@@ -5,6 +5,7 @@
 #include <utility>
 #include <vector>
 
+#include "tests/tools/sim/sim_test_util.hpp"
 #include "tools/sim/world3d/scene3d.hpp"
 
 namespace refmap::sim3d::testing {
@@ -19,22 +20,12 @@ inline Scene3d tiny_scene3d(double height = 1.0,
   s.seed = 11;
   s.rig.mount = {0.0, 0.0, height};
   s.scanner.height_m = height;
-  for (auto [name, kind] :
-       {std::pair{"paper", MaterialKind::diffuse}, std::pair{"mirror", MaterialKind::mirror},
-        std::pair{"glass", MaterialKind::glass}, std::pair{"metal", MaterialKind::metal}}) {
-    Material m = sim::default_material(kind);
-    m.name = name;
-    s.materials.push_back(m);
-  }
+  s.materials = sim::testing::one_material_of_each_kind();
   s.trajectory = Trajectory(std::move(poses));
   return s;
 }
 
-inline std::size_t material_index(const Scene3d& s, const std::string& name) {
-  for (std::size_t i = 0; i < s.materials.size(); ++i)
-    if (s.materials[i].name == name) return i;
-  return 0;
-}
+using sim::testing::material_index;
 
 inline void add_polygon(Scene3d& s, const std::string& id, const std::string& material,
                         std::vector<Vec3> corners) {

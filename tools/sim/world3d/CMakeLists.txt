@@ -4,7 +4,8 @@ add_library(refmap_sim3d STATIC
   scene3d.cpp
   polygon_bvh.cpp
   raytracer3d.cpp
-  truth3d.cpp)
+  truth3d.cpp
+  motor_rig_angle.cpp)
 target_include_directories(refmap_sim3d PUBLIC ${PROJECT_SOURCE_DIR})
 # refmap_sim: materials, scanner, trajectory, labels, noise; refmap_sim_server: ScanRenderer.
 target_link_libraries(refmap_sim3d PUBLIC refmap_sim refmap_sim_server yaml-cpp

@@ -3,12 +3,10 @@
 // robot pose and rig angle at its own instant (docs/simulator-3d.md).
 #pragma once
 
-#include <array>
-#include <cstdint>
-#include <span>
 #include <vector>
 
-#include "tools/sim/raytracer.hpp"
+#include "tools/sim/beam_tracer.hpp"
+#include "tools/sim/echo.hpp"
 #include "tools/sim/world3d/polygon_bvh.hpp"
 #include "tools/sim/world3d/rig.hpp"
 #include "tools/sim/world3d/scene3d.hpp"
@@ -24,34 +22,13 @@ using sim::kNoObject;
 using sim::kSelfObject;
 using sim::ScanOptions;
 
-struct Echo3 {
-  std::uint32_t range_mm = 0;   // along the original beam direction, total folded path
-  std::uint32_t intensity = 0;  // raw, 0..kMaxIntensity
-  EchoLabel label = EchoLabel::real_surface;
-  std::uint32_t object = kNoObject;  // index into Scene3d::objects, or kSelfObject
-  Vec3 true_point;                   // world position of the surface point that echoed (m)
-};
+using Echo3 = sim::BasicEcho<Vec3>;
+using RenderedBeam3 = sim::BasicRenderedBeam<Vec3>;
 
-struct RenderedBeam3 {
-  std::uint8_t echo_count = 0;      // 0..3, echoes sorted by range
-  std::uint8_t error = kErrorNone;  // SCIP error code when echo_count == 0
-  std::array<Echo3, 3> echoes{};
-};
-
-struct RenderedScan3 {
-  double start_time_s = 0.0;     // scene time of step 0
-  sim::Pose2 start_pose;         // robot pose at step 0
+// A rendered scan (robot poses at step 0 and the last step) with the rig angle at both.
+struct RenderedScan3 : sim::BasicRenderedScan<Vec3> {
   double start_rig_angle = 0.0;  // rad, unwrapped, at step 0
-  double end_time_s = 0.0;       // scene time of the last rendered step
-  sim::Pose2 end_pose;
-  double end_rig_angle = 0.0;
-  int first_step = 0;
-  int last_step = -1;
-  std::vector<RenderedBeam3> beams;  // beams[i] is step first_step + i
-
-  const RenderedBeam3& at_step(int step) const {
-    return beams[static_cast<std::size_t>(step - first_step)];
-  }
+  double end_rig_angle = 0.0;    // rad, at the last rendered step
 };
 
 class Simulator3d {
@@ -84,7 +61,7 @@ class Simulator3d {
   Scene3d scene_;
   RigGeometry rig_;
   PolygonBvh bvh_;
-  std::vector<sim::detail::MaterialTerms> terms_;
+  std::vector<sim::MaterialTerms> terms_;
   std::vector<double> step_angle_;  // indexed by step - AMIN
 };
 

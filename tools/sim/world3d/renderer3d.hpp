@@ -2,32 +2,16 @@
 // scans unchanged, one full scan per call, each with its ground truth and rig angle.
 #pragma once
 
-#include <algorithm>
 #include <span>
 
-#include "drivers/scip/reply.hpp"
+#include "tools/sim/scip_steps.hpp"
 #include "tools/sim/sensor_state.hpp"
 #include "tools/sim/world3d/raytracer3d.hpp"
 #include "tools/sim/world3d/truth3d.hpp"
 
 namespace refmap::sim3d {
 
-// As sim::to_scip_steps: a beam without echo reports its error code, else its echoes nearest
-// first.
-inline void to_scip_steps(const RenderedScan3& scan, std::span<scip::StepEchoes> steps) {
-  for (std::size_t i = 0; i < steps.size() && i < scan.beams.size(); ++i) {
-    const RenderedBeam3& beam = scan.beams[i];
-    scip::StepEchoes& out = steps[i];
-    if (beam.echo_count == 0) {
-      out.count = 1;
-      out.echo[0] = {beam.error, 0};
-      continue;
-    }
-    out.count = std::min<std::uint8_t>(beam.echo_count, scip::kMaxEchoes);
-    for (std::size_t e = 0; e < out.count; ++e)
-      out.echo[e] = {beam.echoes[e].range_mm, beam.echoes[e].intensity};
-  }
-}
+using sim::to_scip_steps;  // 2D and 3D scans alike
 
 class Simulator3dRenderer final : public sim::ScanRenderer {
  public:
@@ -35,8 +19,12 @@ class Simulator3dRenderer final : public sim::ScanRenderer {
   // both references must outlive the renderer.
   Simulator3dRenderer(const Simulator3d& simulator, const RigAngle& angle, TruthWriter3d* truth)
       : simulator_(simulator), angle_(angle), truth_(truth) {}
+  // A rig angle sampled as the scene runs (MotorRigAngle): told each scan's start first.
+  Simulator3dRenderer(const Simulator3d& simulator, SampledRigAngle& angle, TruthWriter3d* truth)
+      : simulator_(simulator), angle_(angle), sampled_(&angle), truth_(truth) {}
 
   void render(double scene_time_s, std::span<scip::StepEchoes> steps) override {
+    if (sampled_) sampled_->begin_scan(scene_time_s);
     simulator_.render_scan(scene_time_s, angle_, scan_);
     to_scip_steps(scan_, steps);
   }
@@ -52,6 +40,7 @@ class Simulator3dRenderer final : public sim::ScanRenderer {
  private:
   const Simulator3d& simulator_;
   const RigAngle& angle_;
+  SampledRigAngle* sampled_ = nullptr;
   TruthWriter3d* truth_;
   RenderedScan3 scan_;
 };

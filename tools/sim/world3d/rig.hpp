@@ -45,6 +45,13 @@ class FunctionRigAngle final : public RigAngle {
   std::function<double(double)> angle_;
 };
 
+// A rig angle fed as the scene runs (e.g. from the motor emulator): the renderer tells it each
+// scan's start before rendering the scan.
+class SampledRigAngle : public RigAngle {
+ public:
+  virtual void begin_scan(double scan_start_s) = 0;
+};
+
 struct Ray3 {
   Vec3 origin;     // optical centre in the world (m)
   Vec3 direction;  // unit

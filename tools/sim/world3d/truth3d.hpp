@@ -6,11 +6,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
-#include <fstream>
 #include <iosfwd>
 #include <optional>
 #include <string>
 
+#include "tools/sim/truth_json.hpp"
 #include "tools/sim/world3d/raytracer3d.hpp"
 
 namespace refmap::sim3d {
@@ -20,9 +20,7 @@ class TruthWriter3d {
   // Writes the header line at once. The file variant throws std::runtime_error if it cannot open.
   TruthWriter3d(const std::filesystem::path& file, const Scene3d& scene);
   TruthWriter3d(std::ostream& out, const Scene3d& scene);
-  ~TruthWriter3d();  // finish(), errors swallowed
-  TruthWriter3d(const TruthWriter3d&) = delete;
-  TruthWriter3d& operator=(const TruthWriter3d&) = delete;
+  // Destroying the writer finishes the file (errors swallowed: call finish() to see them).
 
   void append(const RenderedScan3& scan,
               std::optional<std::uint32_t> sensor_stamp_ms = std::nullopt);
@@ -33,10 +31,8 @@ class TruthWriter3d {
  private:
   void write_header(const Scene3d& scene);
 
-  std::ofstream file_;
-  std::ostream* out_;
+  sim::truth_json::TruthStream stream_;
   std::size_t scans_ = 0;
-  bool finished_ = false;
   std::string labels_;  // reused per scan
 };
 
