@@ -42,6 +42,8 @@ slam2d:                        # TSD-SLAM, thesis section 4.4 (appendix A.7.3)
   truncation_cells: 10         # appendix A: truncation_radius 10
   noise_m: 0.05                # appendix A: zrand 0.05 m
   max_weight: 20               # refmap: weight cap (bounded memory, dynamic map)
+  keep_free_behind_surface: true  # the band behind a surface does not overwrite known free cells (thin walls seen from both sides)
+  behind_tail_min_factor: 0.3  # new cells behind a surface only where the weight factor is >= this (~13 cm)
   min_range_m: 0.0             # appendix A: min_range 0.0 m
   max_range_m: 30.0            # appendix A: max_range 30.0 m
   model_angle_margin_rad: 0.35  # refmap: model raycast beyond the field of view (20 degrees)
@@ -107,6 +109,41 @@ postfilter:                    # thesis 6.1.3-6.1.5 (docs/postfilter.md)
   enabled: true                # keep the scan history, find and classify mirrors and glass
   loop_closure: true           # appendix A.4: a return within 0.5 m of a pose 500 poses older starts the filter chain
   map_update: true             # classified objects update the map (docs/map-update.md)
+
+postfilter2d:                  # the 2D Post-Filter's filter chain (appendix A.5.3; docs/postfilter.md)
+  keep_margin_m: 0.5           # valid points kept near (possible) objects, segment stretched by this
+  valid_cell_m: 0.05           # world grid of valid points: the back-projection's target
+  ransac_threshold_m: 0.04     # A.5.3 ransac_threshold
+  ransac_iterations: 200       # A.5.3 ransac_iterations 100, doubled: the history has far more points
+  min_object_points: 20        # A.5.3 ransac_points2fit
+  min_supporting_scans: 3      # distinct scans an object needs
+  min_length_m: 0.10           # shorter runs are corner artefacts
+  corner_gap_m: 0.15           # A.5.3 thres_mirrorcorner: gap that separates objects on one line
+  merge_angle_rad: 0.0872665   # 5 deg: collinear for merging
+  max_objects: 32
+  seed: 0x9057F117E2D          # RANSAC stream (reproducible runs)
+  plane_epsilon_m: 0.05        # A.5.3 thres_mirrorline: "on the line" along the beam
+  sector_margin_rad: 0.004363323  # one beam step per side (the thesis' 2.5 deg suits one scan's line)
+  min_vote_points: 10          # a vote with fewer points abstains
+  intensity_factor_threshold: 1.0  # A.6.2 thres_mean_intens_factor: f > 1 glass, else mirror
+  icp_min_points: 100          # A.6.2 thres_MinPointsICP
+  icp_max_translation_m: 0.10  # A.6.2 thres_MaxDistICPTrans
+  icp_max_rotation_rad: 0.17453293  # 10 deg, A.6.2 thres_MaxAngleICPTrans
+  icp_min_fitness: 0.5         # share of mirrored points matched after convergence
+  variation_band: 0.2          # A.6.2 sizeVarFactor
+  variation_threshold: 0.4     # A.6.2 threshold_variation_intensity
+
+loop_closure:                  # the Post-Filter's trigger (appendix A.4; docs/postfilter.md)
+  radius_m: 0.5                # thres_x = thres_y = thres_z
+  min_pose_gap: 500            # checkAfterPoses
+  rearm_distance_m: 1.0        # leave this far (per axis) before the next return counts
+
+map_update:                    # how a classified object edits the map (docs/map-update.md)
+  segment_margin_m: 0.02       # a beam passes through the object this far beyond its fitted ends
+  erase_margin_m: 0.5          # mirror: erase down to the deepest behind point plus this
+  max_erase_depth_m: 30        # mirror: never deeper (appendix A: max_range 30 m)
+  erase_far_mirrored_surfaces: true  # mirror: deeper still, erase surfaces whose mirror image is mapped
+  keep_real_behind_mirror: true  # mirror: keep surfaces in its shadow that no phantom explains (a wall behind a free-standing mirror)
 
 checkpoint:                    # in state_dir (docs/persistence.md)
   interval_s: 60               # 0: on shutdown only

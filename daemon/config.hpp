@@ -14,7 +14,9 @@
 #include <vector>
 
 #include "drivers/scip/client.hpp"
+#include "pipeline/loop_closure.hpp"
 #include "pipeline/pipeline2d.hpp"
+#include "pipeline/postfilter/postfilter_options.hpp"
 
 namespace refmap::daemon {
 
@@ -60,6 +62,9 @@ struct PostFilterConfig {  // postfilter.* (issue 6)
   bool enabled = true;       // keep the scan history and classify mirrors and glass
   bool loop_closure = true;  // a loop closure starts the filter chain
   bool map_update = true;    // classified objects update the map
+  pipeline::postfilter::PostFilterOptions filter;  // postfilter2d.* (appendix A.5.3)
+  pipeline::LoopClosureOptions loop;               // loop_closure.* (appendix A.4)
+  slam::MapUpdateOptions update;                   // map_update.* (docs/map-update.md)
 };
 
 struct CheckpointConfig {   // checkpoint.*, in state_dir

@@ -282,6 +282,9 @@ std::vector<ConfigKey> make_registry() {
               Bounds{1, 100}),
       real("slam2d.noise_m", REFMAP_FIELD(pipeline.slam.grid.noise), positive(1.0)),
       real("slam2d.max_weight", REFMAP_FIELD(pipeline.slam.grid.max_weight), Bounds{1, 1e6}),
+      boolean("slam2d.keep_free_behind_surface", REFMAP_FIELD(pipeline.slam.grid.keep_free_behind_surface)),
+      real("slam2d.behind_tail_min_factor", REFMAP_FIELD(pipeline.slam.grid.behind_tail_min_factor),
+           Bounds{0, 1}),
       real("slam2d.min_range_m", REFMAP_FIELD(pipeline.slam.min_range), Bounds{0, 100}),
       real("slam2d.max_range_m", REFMAP_FIELD(pipeline.slam.max_range), positive(100)),
       real("slam2d.model_angle_margin_rad", REFMAP_FIELD(pipeline.slam.model_angle_margin),
@@ -380,6 +383,40 @@ std::vector<ConfigKey> make_registry() {
       boolean("postfilter.loop_closure", REFMAP_FIELD(postfilter.loop_closure)),
       boolean("postfilter.map_update", REFMAP_FIELD(postfilter.map_update)),
 
+      // Ranges: PostFilterOptions::validate() and LoopClosureOptions::validate().
+      real("postfilter2d.keep_margin_m", REFMAP_FIELD(postfilter.filter.keep_margin_m)),
+      real("postfilter2d.valid_cell_m", REFMAP_FIELD(postfilter.filter.valid_cell_m)),
+      real("postfilter2d.ransac_threshold_m", REFMAP_FIELD(postfilter.filter.ransac_threshold_m)),
+      integer("postfilter2d.ransac_iterations", REFMAP_FIELD(postfilter.filter.ransac_iterations)),
+      integer("postfilter2d.min_object_points", REFMAP_FIELD(postfilter.filter.min_object_points)),
+      integer("postfilter2d.min_supporting_scans", REFMAP_FIELD(postfilter.filter.min_supporting_scans)),
+      real("postfilter2d.min_length_m", REFMAP_FIELD(postfilter.filter.min_length_m)),
+      real("postfilter2d.corner_gap_m", REFMAP_FIELD(postfilter.filter.corner_gap_m)),
+      real("postfilter2d.merge_angle_rad", REFMAP_FIELD(postfilter.filter.merge_angle_rad)),
+      integer("postfilter2d.max_objects", REFMAP_FIELD(postfilter.filter.max_objects)),
+      integer("postfilter2d.seed", REFMAP_FIELD(postfilter.filter.seed)),
+      real("postfilter2d.plane_epsilon_m", REFMAP_FIELD(postfilter.filter.plane_epsilon_m)),
+      real("postfilter2d.sector_margin_rad", REFMAP_FIELD(postfilter.filter.sector_margin_rad)),
+      integer("postfilter2d.min_vote_points", REFMAP_FIELD(postfilter.filter.min_vote_points)),
+      real("postfilter2d.intensity_factor_threshold",
+           REFMAP_FIELD(postfilter.filter.intensity_factor_threshold)),
+      integer("postfilter2d.icp_min_points", REFMAP_FIELD(postfilter.filter.icp_min_points)),
+      real("postfilter2d.icp_max_translation_m", REFMAP_FIELD(postfilter.filter.icp_max_translation_m)),
+      real("postfilter2d.icp_max_rotation_rad", REFMAP_FIELD(postfilter.filter.icp_max_rotation_rad)),
+      real("postfilter2d.icp_min_fitness", REFMAP_FIELD(postfilter.filter.icp_min_fitness)),
+      real("postfilter2d.variation_band", REFMAP_FIELD(postfilter.filter.variation_band)),
+      real("postfilter2d.variation_threshold", REFMAP_FIELD(postfilter.filter.variation_threshold)),
+      real("loop_closure.radius_m", REFMAP_FIELD(postfilter.loop.radius_m)),
+      integer("loop_closure.min_pose_gap", REFMAP_FIELD(postfilter.loop.min_pose_gap)),
+      real("loop_closure.rearm_distance_m", REFMAP_FIELD(postfilter.loop.rearm_distance_m)),
+      // Ranges: MapUpdateOptions::validate().
+      real("map_update.segment_margin_m", REFMAP_FIELD(postfilter.update.segment_margin_m)),
+      real("map_update.erase_margin_m", REFMAP_FIELD(postfilter.update.erase_margin_m)),
+      real("map_update.max_erase_depth_m", REFMAP_FIELD(postfilter.update.max_erase_depth_m)),
+      boolean("map_update.erase_far_mirrored_surfaces",
+              REFMAP_FIELD(postfilter.update.erase_far_mirrored_surfaces)),
+      boolean("map_update.keep_real_behind_mirror", REFMAP_FIELD(postfilter.update.keep_real_behind_mirror)),
+
       real("checkpoint.interval_s", REFMAP_FIELD(checkpoint.interval_s), Bounds{0, 86400}),
       boolean("checkpoint.resume", REFMAP_FIELD(checkpoint.resume)),
 
@@ -459,6 +496,13 @@ const ConfigKey* nearest_key(std::string_view dotted) {
 
 std::optional<std::string> validate_config(const Config& config) {
   if (auto problem = config.pipeline.prefilter.validate()) return problem;
+  if (auto problem = config.postfilter.filter.validate()) return problem;
+  if (const std::string problem = config.postfilter.loop.validate(); !problem.empty()) {
+    return "loop_closure." + problem;
+  }
+  if (const std::string problem = config.postfilter.update.validate(); !problem.empty()) {
+    return "map_update." + problem;
+  }
   for (const Relation& r : kRelations) {
     const std::string lhs = find_key(r.lhs)->get(config), rhs = find_key(r.rhs)->get(config);
     const double a = parse_real(lhs).value_or(0.0), b = parse_real(rhs).value_or(0.0);

@@ -122,40 +122,67 @@ void prometheus_latency(std::ostringstream& out, const pipeline::PipelineStats& 
 
 // The map update of each newly decided object (or one whose kind or ends changed), built on
 // the Post-Filter's thread from the history points behind it and submitted as a map edit.
+//
+// Order matters because a mirror's erase reaches into the shadow it casts from every pose in
+// front of it: glass goes first (the rooms behind it are real, and the mirror's far erase judges
+// a phantom by its image on the real map), then mirrors, and after any mirror every pane once
+// more, since a mirror's shadow may cover what lies behind a pane (drive-by: the backgrounds of
+// the glass samples lie in the shadows of the mirror samples further along the aisle).
 class MapUpdater {
  public:
-  explicit MapUpdater(pipeline::Pipeline2d*& pipe) : pipe_(pipe) {}
+  MapUpdater(pipeline::Pipeline2d*& pipe, const slam::MapUpdateOptions& options)
+      : pipe_(pipe), options_(options) {}
   void operator()(const pipeline::postfilter::ObjectsSnapshot& snap,
                   const pipeline::postfilter::PostFilter2d& filter) {
     namespace pf = pipeline::postfilter;
+    if (!pipe_) return;
+    std::vector<const pf::ReflectiveObject*> glass, mirrors;
     for (const pf::ReflectiveObject& o : snap.objects) {
-      if (o.kind == pf::ObjectKind::kUnknown || !pipe_) continue;
-      const auto it = applied_.find(o.id);
-      if (it != applied_.end() && it->second.kind == o.kind && it->second.a == o.a && it->second.b == o.b) continue;
-      auto update = std::make_shared<pipeline::MapEdit::ObjectUpdate>();
-      update->object = {o.a, o.b, o.kind == pf::ObjectKind::kMirror ? slam::ObjectKind::kMirror : slam::ObjectKind::kGlass};
-      // One observation per scan that saw something behind the object, in its sensor frame.
-      std::map<std::uint64_t, std::size_t> by_scan;
-      for (const pf::BehindPoint& p : filter.behind_points(o.id)) {
-        auto [slot, fresh] = by_scan.try_emplace(p.sequence, update->observations.size());
-        if (fresh) {
-          update->observations.push_back({p.scan_pose, {}, kBeamIncrement});
-        }
-        update->observations[slot->second].behind.push_back(p.scan_pose.inverse() * p.world);
-      }
-      if (o.kind == pf::ObjectKind::kMirror) add_viewpoints(*update, o);
-      pipeline::MapEdit edit;
-      edit.kind = pipeline::MapEdit::Kind::ApplyObject;
-      edit.update = std::move(update);
-      if (pipe_->submit_edit(edit)) {
-        applied_[o.id] = {o.kind, o.a, o.b};
-        ++submitted_;
-      }
+      if (o.kind == pf::ObjectKind::kUnknown) continue;
+      (o.kind == pf::ObjectKind::kMirror ? mirrors : glass).push_back(&o);
+    }
+    bool mirror_applied = false;
+    for (const pf::ReflectiveObject* o : glass) {
+      if (changed(*o)) submit(*o, filter);
+    }
+    for (const pf::ReflectiveObject* o : mirrors) {
+      if (changed(*o)) mirror_applied |= submit(*o, filter);
+    }
+    if (mirror_applied) {
+      for (const pf::ReflectiveObject* o : glass) submit(*o, filter);
     }
   }
   std::uint64_t submitted() const { return submitted_; }
 
  private:
+  bool changed(const pipeline::postfilter::ReflectiveObject& o) const {
+    const auto it = applied_.find(o.id);
+    return it == applied_.end() || it->second.kind != o.kind || it->second.a != o.a || it->second.b != o.b;
+  }
+  bool submit(const pipeline::postfilter::ReflectiveObject& o, const pipeline::postfilter::PostFilter2d& filter) {
+    namespace pf = pipeline::postfilter;
+    auto update = std::make_shared<pipeline::MapEdit::ObjectUpdate>();
+    update->object = {o.a, o.b, o.kind == pf::ObjectKind::kMirror ? slam::ObjectKind::kMirror : slam::ObjectKind::kGlass};
+    update->options = options_;
+    // One observation per scan that saw something behind the object, in its sensor frame.
+    std::map<std::uint64_t, std::size_t> by_scan;
+    for (const pf::BehindPoint& p : filter.behind_points(o.id)) {
+      auto [slot, fresh] = by_scan.try_emplace(p.sequence, update->observations.size());
+      if (fresh) {
+        update->observations.push_back({p.scan_pose, {}, kBeamIncrement});
+      }
+      update->observations[slot->second].behind.push_back(p.scan_pose.inverse() * p.world);
+    }
+    if (o.kind == pf::ObjectKind::kMirror) add_viewpoints(*update, o);
+    pipeline::MapEdit edit;
+    edit.kind = pipeline::MapEdit::Kind::ApplyObject;
+    edit.update = std::move(update);
+    if (!pipe_->submit_edit(edit)) return false;
+    applied_[o.id] = {o.kind, o.a, o.b};
+    ++submitted_;
+    return true;
+  }
+
   // Every pose of the trajectory in front of the mirror bounds the region erased behind it,
   // not only the scans the history kept in full: a scan from before the mirror was known may
   // have mapped its reflection as a wall with no echo to flag it. One pose in every few.
@@ -182,6 +209,7 @@ class MapUpdater {
     Eigen::Vector2f a, b;
   };
   pipeline::Pipeline2d*& pipe_;
+  slam::MapUpdateOptions options_;
   std::map<std::uint32_t, Applied> applied_;
   std::uint64_t submitted_ = 0;
 };
@@ -222,12 +250,14 @@ int Service::run(StopSignal& signals) {
   p.observers.add(&p.feed);
   if (config_.postfilter.enabled && options.filters) {
     pipeline::postfilter::PostFilterStageOptions pf;
+    pf.filter = config_.postfilter.filter;
+    pf.loop = config_.postfilter.loop;
     pf.loop_closure_trigger = config_.postfilter.loop_closure;
     pf.lossless = options.overload == pipeline::OverloadPolicy::Backpressure;
     p.defer_updates = pf.lossless;
     pipeline::postfilter::PostFilterStage::OnRun on_run;
     if (config_.postfilter.map_update) {
-      auto updater = std::make_shared<MapUpdater>(p.pipe_for_updates);
+      auto updater = std::make_shared<MapUpdater>(p.pipe_for_updates, config_.postfilter.update);
       on_run = [updater, &p](const auto& snap, const auto& filter) {
         // Replay: only the run at the end updates the map, so a replay gives the same map
         // however the threads are scheduled.

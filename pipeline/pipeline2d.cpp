@@ -143,17 +143,20 @@ void Pipeline2d::run_slam() {
     }
     apply_edits();
     points_.clear();
-    // Beams through a known mirror show a reflection: not mapped (tested from the last pose; a
-    // scan moves the sensor by a centimetre or so).
+    // Beams through a known mirror show a reflection: not mapped. Tested from where the robot
+    // will be (the last pose advanced by the last motion: turning at 40 deg/s, the last pose
+    // alone is a degree off) with the mirror lengthened by kKnownMirrorMargin at each end (the
+    // pose is the scan's, its end beams are taken up to 12 ms later).
     const slam::Pose2 last_pose = slam_->pose();
+    const slam::Pose2 expected_pose =
+        have_previous_pose_ ? last_pose * slam::between(previous_pose_, last_pose) : last_pose;
     std::uint64_t filtered = 0;
     for (const ScanPoint& p : scan->mapping_points()) {
       const Eigen::Vector2f point(p.x_m, p.y_m);
       bool reflected = false;
       for (int m = 0; m < known_mirror_count_ && !reflected; ++m) {
-        reflected = slam::beam_crossing_to(last_pose, point, known_mirrors_[static_cast<std::size_t>(m)].a,
-                                           known_mirrors_[static_cast<std::size_t>(m)].b)
-                        .has_value();
+        const slam::ReflectiveObject& mirror = known_mirrors_[static_cast<std::size_t>(m)];
+        reflected = slam::beam_crossing_to(expected_pose, point, mirror.a, mirror.b, kKnownMirrorMargin).has_value();
       }
       if (reflected) {
         ++filtered;
@@ -163,6 +166,8 @@ void Pipeline2d::run_slam() {
     }
     if (filtered > 0) mirror_filtered_.fetch_add(filtered, std::memory_order_relaxed);
     const slam::ScanResult result = slam_->process(points_);
+    previous_pose_ = last_pose;
+    have_previous_pose_ = true;
     slam_latency_.record(elapsed_us(start));
     raycast_latency_.record(static_cast<double>(result.raycast_us));
     registration_latency_.record(static_cast<double>(result.registration_us));
@@ -212,6 +217,7 @@ void Pipeline2d::apply_edits() {
     if (edit->kind == MapEdit::Kind::Reset) {
       // A command, not the per-scan path: a fresh map is allocated here.
       slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
+      have_previous_pose_ = false;
       resets_.fetch_add(1, std::memory_order_relaxed);
     } else if (edit->kind == MapEdit::Kind::ApplyObject) {
       if (edit->update) {

@@ -191,6 +191,9 @@ class Pipeline2d : public scip::ScanSink {
   static constexpr int kMaxKnownMirrors = 32;
   std::array<slam::ReflectiveObject, kMaxKnownMirrors> known_mirrors_{};  // SLAM thread
   int known_mirror_count_ = 0;
+  static constexpr float kKnownMirrorMargin = 0.05f;  // m at each end of a known mirror
+  slam::Pose2 previous_pose_;                          // SLAM thread: the pose before the last
+  bool have_previous_pose_ = false;
   TrajectoryLog trajectory_;
 
   std::atomic<std::shared_ptr<const MapSnapshot>> snapshot_;

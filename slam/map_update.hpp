@@ -61,6 +61,17 @@ struct MapUpdateOptions {
   // Mirror: never erase deeper than this behind the line (m, > 0); also the depth used when no
   // observation brings a behind point. Appendix A: TSD-SLAM max_range 30 m.
   float max_erase_depth_m = 30.0f;
+  // Mirror: beyond that depth, down to max_erase_depth_m, also erase the cells in the shadows
+  // that lie near a surface (|tsd| < 1) whose mirror image across the line lies near a mapped
+  // surface too: the phantoms of scans the Post-Filter kept only as summaries (no echo from the
+  // mirror, so their points are not among the behind points and do not set the depth). A real
+  // room behind a mirror wall keeps its walls unless they mirror onto walls in front.
+  bool erase_far_mirrored_surfaces = true;
+  // Mirror: within the erase depth, keep a mapped surface (and its band) that no phantom
+  // explains: not within 10 cm of a behind point, and its mirror image across the line no
+  // mapped surface. A wall behind a free-standing mirror is real and was seen from elsewhere;
+  // without this, a replay (updates at its end) would lose it for good.
+  bool keep_real_behind_mirror = true;
   ForceSurfaceOptions surface;
 
   // Empty when valid, else the reason.
@@ -73,6 +84,7 @@ struct MapUpdateReport {
   int points_rejected = 0;       // behind points whose beam did not pass through the object
   std::size_t cells_erased = 0;  // mirror: known cells reset behind it
   float erase_depth_m = 0.0f;    // mirror: depth of the erased region behind the line
+  std::size_t far_cells_erased = 0;  // mirror: of cells_erased, mirrored surfaces beyond it
   std::string error;             // non-empty: the grid was left unchanged
 };
 

@@ -167,10 +167,17 @@ void TsdGrid::integrate_beam(const Eigen::Vector2f& o, const Eigen::Vector2f& di
     const Eigen::Vector2f centre = cell_centre(ix, iy);
     const float d = range - (centre - o).norm();  // eq. 4.33
     if (d < -rho_) continue;
+    // Behind the surface the band only assumes the object is at least rho thick; a wall seen
+    // from both sides is thinner. Space another beam saw as free keeps that observation.
+    if (d < -options_.noise && options_.keep_free_behind_surface &&
+        cell.weight > 0.0f && cell.tsd > 0.0f) continue;
     const float f =
         d >= -options_.noise
             ? 1.0f
             : std::exp(-sigma_ * (d + options_.noise) * (d + options_.noise));  // eq. 4.34
+    // The tail of the band carries almost no weight; in a cell no beam has seen it would be
+    // knowledge from an assumption (beside an object's edge: a surface that is not there).
+    if (f < options_.behind_tail_min_factor && cell.weight <= 0.0f) continue;
     fuse(cell, std::min(d / rho_, 1.0f), w_meas * f, max_w);
   }
 }

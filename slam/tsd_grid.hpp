@@ -35,6 +35,13 @@ struct TsdGridOptions {
   // Free space is carved by a subset of beams spaced about this many cells apart at each
   // range (neighbouring beams overlap near the sensor); later scans fill the gaps.
   float free_space_spacing_cells = 2.0f;
+  // The band behind a measured surface (more than `noise` behind it) is written only into cells
+  // not already known as free: walls thinner than rho seen from both sides keep both faces.
+  bool keep_free_behind_surface = true;
+  // Behind the surface a cell never seen before is written only where eq. 4.34's weight factor
+  // is at least this, [0, 1] (0.3: down to 13 cm behind; 0: the whole band to rho). The band
+  // of a beam that hits an object near its edge at an angle reaches past the edge.
+  float behind_tail_min_factor = 0.3f;
   // World position of the corner of cell (0, 0); NaN centres the map on the world origin.
   Eigen::Vector2f origin{std::numeric_limits<float>::quiet_NaN(),
                          std::numeric_limits<float>::quiet_NaN()};

@@ -338,6 +338,122 @@ TEST(MapUpdate, PointsThatMissTheObjectAreRejected) {
   EXPECT_LT(std::abs(c->tsd), 0.2f);
 }
 
+// A wall segment pushed by beams from `sensor` (world) to the points of a -> b, 1 cm apart.
+void push_wall(TsdGrid& grid, const Eigen::Vector2f& sensor, const Eigen::Vector2f& a,
+               const Eigen::Vector2f& b, int times) {
+  const Pose2 pose{sensor.x(), sensor.y(), 0.0};
+  std::vector<Eigen::Vector2f> pts;
+  const int n = static_cast<int>((b - a).norm() / 0.01f);
+  for (int i = 0; i <= n; ++i) pts.push_back(a + (b - a) * (static_cast<float>(i) / n) - sensor);
+  for (int k = 0; k < times; ++k) grid.push(pts, pose, 0.00436f);
+}
+
+bool known_at(const TsdGrid& grid, float x, float y) {
+  const Eigen::Vector2f g = grid.to_grid({x, y});
+  const TsdCell* c = grid.cell(floor_to_int(g.x()), floor_to_int(g.y()));
+  return c != nullptr && c->weight > 0.0f;
+}
+
+TEST(MapUpdate, MirroredSurfacesBeyondTheBehindPointsAreErasedRealOnesStay) {
+  // Mirror x = 3, |y| <= 1, seen from (2, 0). The real wall x = 0 (|y| <= 0.5) shows through it
+  // as a phantom wall at x = 6, 3 m behind the line, mapped by a scan whose points the
+  // Post-Filter did not keep: the one behind point given lies 0.5 m behind the line, so the
+  // erase depth is 1 m. A real wall at x = 8, y in [2.6, 3.4], inside the shadow but mapped
+  // from its own side (from (10, 3)), mirrors onto x = -2 where the map knows nothing.
+  const auto build = [] {
+    TsdGrid grid;
+    push_wall(grid, {2.0f, 0.0f}, {0.0f, -0.5f}, {0.0f, 0.5f}, 20);  // real, seen directly
+    push_wall(grid, {2.0f, 0.0f}, {6.0f, -0.3f}, {6.0f, 0.3f}, 20);  // phantom, via the mirror
+    push_wall(grid, {10.0f, 3.0f}, {8.0f, 2.6f}, {8.0f, 3.4f}, 20);  // real, behind
+    return grid;
+  };
+  const ReflectiveObject mirror{{3.0f, -1.0f}, {3.0f, 1.0f}, ObjectKind::kMirror};
+  const ObjectObservation obs{{2.0, 0.0, 0.0}, {{1.5f, 0.0f}}, 0.00436f};
+
+  TsdGrid grid = build();
+  ASSERT_TRUE(known_at(grid, 6.0f, 0.0f));
+  ASSERT_TRUE(known_at(grid, 7.99f, 3.0f));
+  const MapUpdateReport r = apply_object_update(grid, mirror, std::span(&obs, 1));
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_NEAR(r.erase_depth_m, 1.0f, 0.01f);
+  EXPECT_GT(r.far_cells_erased, 0U);
+  for (float y = -0.25f; y <= 0.25f; y += 0.05f) {
+    for (float x = 5.8f; x <= 6.2f; x += 0.025f) EXPECT_FALSE(known_at(grid, x, y)) << x << ", " << y;
+  }
+  // The real wall behind, its face and the free space in front of it, and the real wall in front.
+  for (float y = 2.7f; y <= 3.3f; y += 0.1f) {
+    EXPECT_TRUE(known_at(grid, 7.99f, y)) << y;
+    EXPECT_TRUE(known_at(grid, 8.1f, y)) << y;
+  }
+  EXPECT_TRUE(known_at(grid, 0.01f, 0.0f));
+  const OccupancyGrid map = to_occupancy(grid);
+  int wall_behind = 0;
+  for (int y = 0; y < map.height; ++y) {
+    for (int x = 0; x < map.width; ++x) {
+      const Eigen::Vector2f c = map.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * map.resolution;
+      if (map.at(x, y) != Occupancy::kOccupied) continue;
+      EXPECT_FALSE(c.x() > 4.0f && c.x() < 7.0f) << "phantom left at " << c.transpose();
+      if (c.x() > 7.9f && c.x() < 8.1f) ++wall_behind;
+    }
+  }
+  EXPECT_GE(wall_behind, 25);  // 0.8 m of wall, 2.5 cm cells
+
+  // Off: only the 1 m behind the line is erased, the phantom wall stays.
+  TsdGrid old_grid = build();
+  MapUpdateOptions off;
+  off.erase_far_mirrored_surfaces = false;
+  const MapUpdateReport r_off = apply_object_update(old_grid, mirror, std::span(&obs, 1), off);
+  EXPECT_EQ(r_off.far_cells_erased, 0U);
+  EXPECT_TRUE(known_at(old_grid, 6.0f, 0.0f));
+}
+
+TEST(MapUpdate, ARealWallBehindAFreeStandingMirrorStaysItsPhantomGoes) {
+  // Mirror x = 3, |y| <= 0.5, seen from (2, 0); it shows the wall x = 0 as a phantom at x = 6.
+  // A real wall 0.5 m behind the mirror (x = 3.5, |y| <= 1) was mapped from (3.2, 3), where no
+  // sight line crosses the mirror; from (2, 0) it lies in the mirror's shadow, inside the erase
+  // depth (3.5 m): the shadow alone cannot tell it from a phantom, its mirror image can (x = 2.5,
+  // where the map knows nothing).
+  const auto build = [] {
+    TsdGrid grid;
+    push_wall(grid, {2.0f, 0.0f}, {0.0f, -0.5f}, {0.0f, 0.5f}, 20);   // real, seen directly
+    push_wall(grid, {2.0f, 0.0f}, {6.0f, -0.3f}, {6.0f, 0.3f}, 20);   // phantom, via the mirror
+    push_wall(grid, {3.2f, 3.0f}, {3.5f, -1.0f}, {3.5f, 1.0f}, 20);   // real, behind the mirror
+    return grid;
+  };
+  const ReflectiveObject mirror{{3.0f, -0.5f}, {3.0f, 0.5f}, ObjectKind::kMirror};
+  std::vector<Eigen::Vector2f> behind;  // the phantom wall, sensor frame
+  for (float y = -0.3f; y <= 0.3f; y += 0.01f) behind.emplace_back(4.0f, y);
+  const ObjectObservation obs{{2.0, 0.0, 0.0}, behind, 0.00436f};
+  const auto occupied_near = [](const OccupancyGrid& map, float x0, float x1, float y0, float y1) {
+    int n = 0;
+    for (int y = 0; y < map.height; ++y) {
+      for (int x = 0; x < map.width; ++x) {
+        const Eigen::Vector2f c = map.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * map.resolution;
+        n += map.at(x, y) == Occupancy::kOccupied && c.x() > x0 && c.x() < x1 && c.y() > y0 && c.y() < y1;
+      }
+    }
+    return n;
+  };
+
+  TsdGrid grid = build();
+  const int wall_before = occupied_near(to_occupancy(grid), 3.4f, 3.6f, -0.4f, 0.4f);
+  ASSERT_GE(wall_before, 15);  // 0.8 m of wall seen at a grazing angle
+  const MapUpdateReport r = apply_object_update(grid, mirror, std::span(&obs, 1));
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_NEAR(r.erase_depth_m, 3.5f, 0.02f);
+  const OccupancyGrid map = to_occupancy(grid);
+  EXPECT_GE(occupied_near(map, 3.4f, 3.6f, -0.4f, 0.4f), wall_before);  // the real wall kept
+  EXPECT_EQ(occupied_near(map, 3.6f, 7.0f, -1.0f, 1.0f), 0);    // the phantom and nothing else
+  EXPECT_EQ(occupied_near(map, 3.05f, 3.4f, -0.4f, 0.4f), 0);   // no double wall in front of it
+
+  // Without the rule the shadow takes the real wall too.
+  TsdGrid plain = build();
+  MapUpdateOptions off;
+  off.keep_real_behind_mirror = false;
+  ASSERT_TRUE(apply_object_update(plain, mirror, std::span(&obs, 1), off).error.empty());
+  EXPECT_LT(occupied_near(to_occupancy(plain), 3.4f, 3.6f, -0.4f, 0.4f), wall_before / 4);
+}
+
 TEST(MapUpdate, BadInputLeavesTheGridAlone) {
   TsdGrid grid;
   const ObjectObservation on_line{{2.0, 0.0, 0.0}, {{1.0f, 0.0f}}, 0.0f};

@@ -1,7 +1,10 @@
 #include "slam/tsd_grid.hpp"
 
+#include "slam/occupancy_export.hpp"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -100,6 +103,49 @@ TEST(TsdGrid, SubRaysFillTheBandBetweenFarBeams) {
   g.push(pts, {}, inc);
   EXPECT_GT(cell_at(g, 4.9625f, 0.0375f).weight, 0.0f);
   EXPECT_GT(cell_at(g, 4.9625f, 0.0625f).weight, 0.0f);
+}
+
+// A wall of no thickness at x = 2 (a partition, or the simulator's walls) seen from both sides:
+// each side's band behind the surface reaches into the space the other side sees as free.
+// Occupied cells of the export near |y| <= 0.4 m: the signed x offset of each from the wall.
+std::vector<float> occupied_offsets_of_a_partition(bool keep_free) {
+  TsdGridOptions o;
+  o.keep_free_behind_surface = keep_free;
+  TsdGrid g(o);
+  std::vector<Eigen::Vector2f> from_left, from_right;  // sensors at (0, 0) yaw 0 and (4, 0) yaw pi
+  for (int i = -60; i <= 60; ++i) {
+    const float y = 0.01f * static_cast<float>(i);
+    from_left.emplace_back(2.0f, y);
+    from_right.emplace_back(2.0f, -y);
+  }
+  const Pose2 left{0.0, 0.0, 0.0}, right{4.0, 0.0, 3.14159265358979};
+  // Left, then right, then left again: the order of a robot driving along a corridor, into the
+  // room behind its wall and back.
+  for (int k = 0; k < 40; ++k) g.push(from_left, left, 0.00436f);
+  for (int k = 0; k < 40; ++k) g.push(from_right, right, 0.00436f);
+  for (int k = 0; k < 40; ++k) g.push(from_left, left, 0.00436f);
+  const OccupancyGrid map = to_occupancy(g);
+  std::vector<float> offsets;
+  for (int y = 0; y < map.height; ++y) {
+    for (int x = 0; x < map.width; ++x) {
+      if (map.at(x, y) != Occupancy::kOccupied) continue;
+      const float cy = map.origin.y() + (static_cast<float>(y) + 0.5f) * map.resolution;
+      if (std::abs(cy) > 0.4f) continue;  // the wall's ends are seen at grazing angles
+      offsets.push_back(map.origin.x() + (static_cast<float>(x) + 0.5f) * map.resolution - 2.0f);
+    }
+  }
+  return offsets;
+}
+
+TEST(TsdGrid, AWallSeenFromBothSidesIsOneSurfaceAndNothingElse) {
+  const std::vector<float> offsets = occupied_offsets_of_a_partition(true);
+  for (float d : offsets) EXPECT_LE(std::abs(d), 0.05f) << "occupied cell " << d << " m off the wall";
+  // 33 rows of |y| <= 0.4 m, the wall in each.
+  EXPECT_GE(offsets.size(), 33U);
+  // Without the rule the last side's band overwrites the other side's free space and the
+  // export finds surfaces inside the band, up to rho = 25 cm off the wall.
+  const std::vector<float> old = occupied_offsets_of_a_partition(false);
+  EXPECT_GT(std::count_if(old.begin(), old.end(), [](float d) { return std::abs(d) > 0.05f; }), 10);
 }
 
 TEST(TsdGrid, InterpolationAndNormalOfAWall) {

@@ -1,6 +1,8 @@
 #include "tools/eval/scene_eval.hpp"
 
+#include <array>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <stdexcept>
 
@@ -62,6 +64,28 @@ nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir) {
       backprojected.push_back(point(p));
     }
   }
+  // Coverage of each seen truth object (its segments summed by length): where a category's
+  // figure comes from.
+  struct ObjectCoverage {
+    double covered = 0.0, length = 0.0;
+    SurfaceCategory category = SurfaceCategory::Wall;
+  };
+  std::map<int, ObjectCoverage> by_object;  // truth index
+  for (std::size_t i = 0; i < seen.size() && i < coverage.per_object.size(); ++i) {
+    const double length = (seen[i].b - seen[i].a).norm();
+    ObjectCoverage& c = by_object[seen[i].id];
+    c.covered += coverage.per_object[i].second * length;
+    c.length += length;
+    c.category = seen[i].category;
+  }
+  constexpr std::array<const char*, 4> kCategory{"mirror", "glass", "behind_glass", "walls"};
+  nlohmann::json coverage_objects = nlohmann::json::array();
+  for (const auto& [index, c] : by_object) {
+    coverage_objects.push_back({{"truth_id", truth.objects[static_cast<std::size_t>(index)].id},
+                                {"category", kCategory[static_cast<std::size_t>(c.category)]},
+                                {"length_m", c.length},
+                                {"coverage", c.length > 0 ? c.covered / c.length : 0.0}});
+  }
   const nlohmann::json object_scores = evaluate_objects(truth, found);
   const auto backprojection = backprojection_error_median(truth, backprojected);
 
@@ -77,6 +101,7 @@ nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir) {
             {"glass", optional_json(coverage.glass)},
             {"behind_glass", optional_json(coverage.behind_glass)},
             {"walls", optional_json(coverage.walls)}}},
+          {"coverage_objects", coverage_objects},
           {"objects", object_scores.at("objects")},
           {"false_objects", object_scores.at("false_objects")},
           {"backprojection_err_median_m", optional_json(backprojection)}};
