@@ -63,6 +63,9 @@ slam2d:                        # TSD-SLAM, thesis section 4.4 (appendix A.7.3)
   icp_converged_rotation_rad: 0.0001   # refmap: ... and this
   coarse_search: on_poor_fit   # refmap: never | on_poor_fit | always
   good_fit: 0.6                # refmap: inlier fraction that skips the coarse search
+  degenerate_ratio: 0.05       # a pose direction constrained less than this times the strongest keeps the prediction (corridors); 0: off
+  degenerate_conflict_margin: 0.02  # ... when the held pose puts at most this share more points into known free space
+  conflict_weight: 1.0         # comparing registrations: inlier share minus this times the share landing in known free space
   min_inlier_fraction: 0.25    # refmap: below this a registration is rejected
   min_correspondences: 20      # refmap
   coarse_window_translation_m: 1.5  # refmap: correlative search window around the prediction, each axis

@@ -10,11 +10,42 @@ namespace {
 
 // Inlier fraction less the coarse search's motion prior relative to the prediction: among
 // near-equal fits (a corridor, a symmetric room) the pose nearer the prediction wins.
-float fit_score(const RegistrationResult& r, const Pose2& prediction,
+float fit_score(float fit, const RegistrationResult& r, const Pose2& prediction,
                 const CorrelativeSearchOptions& search) {
   const Pose2 d = between(prediction, r.pose);
-  return r.inlier_fraction - static_cast<float>(search.prior_translation * (d.x * d.x + d.y * d.y) +
+  return fit - static_cast<float>(search.prior_translation * (d.x * d.x + d.y * d.y) +
                                                 search.prior_rotation * d.yaw * d.yaw);
+}
+
+// Pose difference to - from in yaw-scaled units (x m, y m, yaw * length m).
+Eigen::Vector3d scaled_difference(const Pose2& from, const Pose2& to, double length) {
+  return {to.x - from.x, to.y - from.y, wrap_angle(to.yaw - from.yaw) * length};
+}
+
+Pose2 shifted(const Pose2& p, const Eigen::Vector3d& scaled, double length) {
+  return {p.x + scaled.x(), p.y + scaled.y(), wrap_angle(p.yaw + scaled.z() / length)};
+}
+
+// RegistrationOptions::degenerate_ratio: the projector onto the eigenvectors of a run's normal
+// matrix (yaw scaled by the scan's RMS range) whose stiffness is below `ratio` times the
+// strongest (zero when none), and the weakest / strongest stiffness.
+struct Stiffness {
+  Eigen::Matrix3d weak = Eigen::Matrix3d::Zero();
+  float ratio = 1.0f;
+};
+
+Stiffness stiffness(const RegistrationResult& r, double ratio) {
+  Stiffness out;
+  const Eigen::Vector3d scale(1.0, 1.0, 1.0 / r.weak_length);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scale.asDiagonal() * r.hessian *
+                                                           scale.asDiagonal());
+  const Eigen::Vector3d& values = eig.eigenvalues();  // ascending
+  if (eig.info() != Eigen::Success || !(values(2) > 0.0)) return out;
+  out.ratio = static_cast<float>(values(0) / values(2));
+  for (int i = 0; i < 2 && values(i) < ratio * values(2); ++i) {
+    out.weak.noalias() += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose();
+  }
+  return out;
 }
 
 // How far an ICP run moved from its start (m + rad): what the plausibility limits judge.
@@ -57,7 +88,8 @@ Registration::Registration(const RegistrationOptions& options)
     : options_(options), index_(options.icp.max_correspondence), search_(options.search) {}
 
 RegistrationResult Registration::icp(std::span<const Eigen::Vector2f> points, const Model& model,
-                                     const Pose2& start, const Pose2& prior) const {
+                                     const Pose2& start, const Pose2& prior,
+                                     float weak_ratio) const {
   const IcpOptions& o = options_.icp;
   RegistrationResult r;
   r.pose = start;
@@ -87,11 +119,10 @@ RegistrationResult Registration::icp(std::span<const Eigen::Vector2f> points, co
       g.noalias() += (w * e) * J;
     }
     r.iterations = it + 1;
+    r.hessian = H;
     H.diagonal().array() += 1e-9 + 1e-6 * H.trace();  // damping for degenerate corridors
-    if (o.weak_ratio > 0.0f) {
-      r.weak = hold_weak_directions(H, g, r.pose, prior, o.weak_ratio, length);
-      r.weak_length = length;
-    }
+    r.weak_length = length;
+    if (weak_ratio > 0.0f) r.weak = hold_weak_directions(H, g, r.pose, prior, weak_ratio, length);
     const Eigen::Vector3d delta = -H.ldlt().solve(g);
     if (!delta.allFinite()) break;
     r.pose.x += delta.x();
@@ -131,6 +162,61 @@ RegistrationResult Registration::icp(std::span<const Eigen::Vector2f> points, co
 RegistrationResult Registration::align(std::span<const Eigen::Vector2f> points, const Model& model,
                                        const TsdGrid& grid, const Pose2& prediction) {
   index_.build(model.points);
+  return hold_if_degenerate(points, model, grid, prediction,
+                            choose(points, model, grid, prediction));
+}
+
+float Registration::conflict_fraction(std::span<const Eigen::Vector2f> points,
+                                      const TsdGrid& grid, const Pose2& pose) const {
+  if (points.empty()) return 0.0f;
+  int conflicts = 0;
+  for (const auto& p : points) {
+    const Eigen::Vector2f g = grid.to_grid(pose * p);
+    const TsdCell* c = grid.cell(floor_to_int(g.x()), floor_to_int(g.y()));
+    if (c != nullptr && c->weight > 0.0f && c->tsd >= options_.search.free_tsd) ++conflicts;
+  }
+  return static_cast<float>(conflicts) / static_cast<float>(points.size());
+}
+
+void Registration::score_conflicts(std::span<const Eigen::Vector2f> points, const TsdGrid& grid,
+                                   RegistrationResult& r) const {
+  if (options_.conflict_weight > 0.0f) r.conflict_fraction = conflict_fraction(points, grid, r.pose);
+}
+
+RegistrationResult Registration::hold_if_degenerate(std::span<const Eigen::Vector2f> points,
+                                                    const Model& model, const TsdGrid& grid,
+                                                    const Pose2& prediction,
+                                                    RegistrationResult chosen) const {
+  const Stiffness st = stiffness(chosen, options_.degenerate_ratio);
+  chosen.stiffness_ratio = st.ratio;
+  if (st.weak.isZero()) return chosen;
+  // Start on the chosen pose with its weak components moved to the prediction's.
+  const Pose2 start = shifted(
+      chosen.pose,
+      st.weak * scaled_difference(chosen.pose, prediction, chosen.weak_length),
+      chosen.weak_length);
+  RegistrationResult held = icp(points, model, start, prediction, options_.degenerate_ratio);
+  held.start = chosen.start;  // the limits judge the whole way from the chosen run's start
+  held.total_iterations += chosen.total_iterations;
+  held.coarse_used = chosen.coarse_used;
+  held.coarse_score = chosen.coarse_score;
+  held.stiffness_ratio = chosen.stiffness_ratio;
+  score_conflicts(points, grid, chosen);
+  score_conflicts(points, grid, held);
+  // Along the held direction the inlier count is no evidence (it rewards sliding points onto the
+  // map's known extent); points landing in known free space are.
+  if (!held.valid ||
+      held.conflict_fraction > chosen.conflict_fraction + options_.degenerate_conflict_margin) {
+    chosen.total_iterations = held.total_iterations;
+    return chosen;
+  }
+  held.degenerate_held = true;
+  return held;
+}
+
+RegistrationResult Registration::choose(std::span<const Eigen::Vector2f> points,
+                                        const Model& model, const TsdGrid& grid,
+                                        const Pose2& prediction) {
   RegistrationResult best = icp(points, model, prediction, prediction);
   const bool search = options_.coarse == CoarseSearchMode::kAlways ||
                       (options_.coarse == CoarseSearchMode::kOnPoorFit &&
@@ -158,13 +244,20 @@ RegistrationResult Registration::align(std::span<const Eigen::Vector2f> points, 
   r.coarse_score = candidate.score;
   r.total_iterations += best.total_iterations;
   // Both runs reaching the same pose: the one that moved less from its start wins (the limits
-  // apply to that refinement); otherwise the better fit, ties going to the nearer pose.
-  const Pose2 d = between(best.pose, r.pose);
-  const bool same =
-      std::hypot(d.x, d.y) < options_.same_translation && std::abs(d.yaw) < options_.same_rotation;
+  // apply to that refinement); otherwise the better fit, ties going to the nearer pose. Runs
+  // that differ only along a degenerate direction (degenerate_ratio) reached the same optimum:
+  // the scan does not tell them apart, and hold_if_degenerate() settles that direction.
+  Eigen::Vector3d d = scaled_difference(best.pose, r.pose, r.weak_length);
+  if (options_.degenerate_ratio > 0.0f) d -= stiffness(r, options_.degenerate_ratio).weak * d;
+  const bool same = d.head<2>().norm() < options_.same_translation &&
+                    std::abs(d.z()) / r.weak_length < options_.same_rotation;
+  if (!same) {
+    score_conflicts(points, grid, r);
+    score_conflicts(points, grid, best);
+  }
   const bool take = same ? refinement(r) < refinement(best)
-                         : fit_score(r, prediction, options_.search) >
-                               fit_score(best, prediction, options_.search);
+                         : fit_score(fit(r), r, prediction, options_.search) >
+                               fit_score(fit(best), best, prediction, options_.search);
   if (take) return r;
   best.total_iterations = r.total_iterations;
   return best;

@@ -70,6 +70,8 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
   r.residual = reg.rms;
   r.inlier_fraction = reg.inlier_fraction;
   r.coarse_used = reg.coarse_used;
+  r.degenerate_held = reg.degenerate_held;
+  r.stiffness_ratio = reg.stiffness_ratio;
 
   // Thesis limits on the ICP refinement from its start (the prediction, or the coarse-search
   // pose that replaced it): a large genuine motion found by the search is legal, a runaway ICP

@@ -54,6 +54,8 @@ struct ScanResult {
   bool accepted = false;  // registration passed the residual checks and the limits
   bool pushed = false;
   bool coarse_used = false;
+  bool degenerate_held = false;  // RegistrationOptions::degenerate_ratio: held at the prediction
+  float stiffness_ratio = 1.0f;  // weakest / strongest stiffness of the registration
   bool model_reused = false;  // no raycast: the previous scan's model was still valid
   int iterations = 0;         // ICP iterations, all runs
   float residual = 0.0f;      // m: point-to-line RMS over inliers

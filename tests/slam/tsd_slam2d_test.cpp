@@ -112,6 +112,37 @@ TEST(TsdSlam2d, ALargeGenuineMotionFoundByTheCoarseSearchIsAccepted) {
   EXPECT_EQ(slam.rejected(), 0);
 }
 
+// The Intel log's first motion (refmap-eval carmen): the robot turns on the spot in a corridor
+// whose ends are out of range, 35 deg at the first scan (more than the thesis' sin 0.5 limit
+// from the still prediction), then 30 deg a scan. The young map knows the walls only where the
+// first scan saw them, so the inlier count favours sliding along the corridor; the scans carry
+// no information along it and the motion prior (no translation) must decide: every scan
+// accepted, none rejected, at the true pose (known from the construction).
+TEST(TsdSlam2d, TurningOnTheSpotInACorridorIsNeitherRejectedNorSlid) {
+  const std::vector<testing::Wall> walls{{{-30, -1}, {30, -1}}, {{-30, 1}, {30, 1}}};
+  BeamGeometry beams;  // a CARMEN FLASER scan: 181 beams over 180 deg, 8 m range here
+  beams.angle_min = -1.5707963f;
+  beams.angle_increment = 0.0174533f;
+  beams.count = 181;
+  beams.max_range = 8.0f;
+  TsdSlam2dOptions o;  // as refmap-eval carmen_slam_options()
+  o.registration.coarse = CoarseSearchMode::kAlways;
+  o.model_angle_margin = 0.7f;
+  o.model_oversampling = 2;
+  o.motion_damping = 0.5f;
+  TsdSlam2d slam(o, beams);
+  const double yaws[] = {0.0, -0.61, -1.13, -1.66};  // 0, -35, -65, -95 deg
+  for (const double yaw : yaws) {
+    const Pose2 truth{0.0, 0.0, yaw};
+    const ScanResult r = slam.process(testing::scan(walls, truth, beams));
+    EXPECT_TRUE(r.accepted) << "yaw " << yaw;
+    EXPECT_NEAR(r.pose.x, truth.x, 0.05) << "yaw " << yaw << " held " << r.degenerate_held;
+    EXPECT_NEAR(r.pose.y, truth.y, 0.02) << "yaw " << yaw;
+    EXPECT_NEAR(wrap_angle(r.pose.yaw - truth.yaw), 0.0, 0.01) << "yaw " << yaw;
+  }
+  EXPECT_EQ(slam.rejected(), 0);
+}
+
 TEST(TsdSlam2d, RangeFilterDropsPointsOutsideLimits) {
   TsdSlam2dOptions o;
   o.max_range = 3.0f;

@@ -67,7 +67,7 @@ TEST_F(CheckpointCodec, RoundTripOfARealMapIsBitIdentical) {
   EXPECT_EQ(decoded->metadata, meta);
   EXPECT_EQ(decoded->metadata["mode"], "sim");
   EXPECT_EQ(decoded->metadata["written_at"], "2023-11-14T22:13:20.123Z");
-  EXPECT_EQ(decoded->metadata["grid"]["size_exp"], 11);
+  EXPECT_EQ(decoded->metadata["grid"]["size_exp"], slam::TsdGridOptions{}.size_exp);
   EXPECT_EQ(decoded->metadata["scans"], 80);
   // Encoding the decoded checkpoint gives the same bytes again.
   EXPECT_EQ(encode_checkpoint(decoded->state, decoded->objects, decoded->metadata), bytes);
