@@ -29,6 +29,9 @@ LineSegment extend_by_reflections(const LineSegment& mirror, std::span<const Beh
   for (std::size_t i = 0; i < behind.size(); ++i) {
     if (i > 0 && behind[i].sequence != behind[i - 1].sequence) close_scan();
     const BehindPoint& b = behind[i];
+    // A point this close behind the line is its own mirror image to within the match distance:
+    // a surface just behind the mirror's plane (the cabinet it leans on) would match itself.
+    if (std::abs(line.normal.dot(b.world) - line.offset) < 2.0f * options.match_m) continue;
     const Eigen::Vector2f image = transform * reflect_across(line, b.world);
     const int nearest = valid_index.nearest(image, options.match_m);
     if (nearest < 0) continue;
