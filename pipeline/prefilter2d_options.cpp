@@ -1,6 +1,6 @@
 #include "pipeline/prefilter2d_options.hpp"
 
-#include <sstream>
+#include "pipeline/options_check.hpp"
 
 #include "pipeline/masked_scan.hpp"
 
@@ -8,15 +8,9 @@ namespace refmap::pipeline {
 
 namespace {
 
-// "field = value: must be in [lo, hi]" (open_low: "(lo, hi]"); NaN fails every check.
 template <typename T>
 std::optional<std::string> check(const char* field, T value, T lo, T hi, bool open_low = false) {
-  const bool ok = (open_low ? value > lo : value >= lo) && value <= hi;
-  if (ok) return std::nullopt;
-  std::ostringstream message;
-  message << "prefilter2d." << field << " = " << value << ": must be in " << (open_low ? '(' : '[')
-          << lo << ", " << hi << ']';
-  return message.str();
+  return check_range("prefilter2d", field, value, lo, hi, open_low);
 }
 
 }  // namespace

@@ -1,20 +1,14 @@
 #include "pipeline/postfilter/postfilter_options.hpp"
 
-#include <sstream>
+#include "pipeline/options_check.hpp"
 
 namespace refmap::pipeline::postfilter {
 
 namespace {
 
-// "field = value: must be in [lo, hi]" (open_low: "(lo, hi]"); NaN fails every check.
 template <typename T>
 std::optional<std::string> check(const char* field, T value, T lo, T hi, bool open_low = false) {
-  const bool ok = (open_low ? value > lo : value >= lo) && value <= hi;
-  if (ok) return std::nullopt;
-  std::ostringstream message;
-  message << "postfilter2d." << field << " = " << value << ": must be in " << (open_low ? '(' : '[')
-          << lo << ", " << hi << ']';
-  return message.str();
+  return check_range("postfilter2d", field, value, lo, hi, open_low);
 }
 
 }  // namespace

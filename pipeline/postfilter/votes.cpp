@@ -102,16 +102,4 @@ VariationVote variation_vote(std::span<const IntensitySample> behind,
   return vote;
 }
 
-Decision decide(const Votes& votes) {
-  int mirror = 0, glass = 0;
-  for (const Vote v :
-       {votes.intensity_factor.vote, votes.backprojection.vote, votes.variation.vote}) {
-    mirror += v == Vote::kMirror;
-    glass += v == Vote::kGlass;
-  }
-  if (mirror >= 2) return {ObjectKind::kMirror, static_cast<float>(mirror - glass) / 3.0f};
-  if (glass >= 2) return {ObjectKind::kGlass, static_cast<float>(glass - mirror) / 3.0f};
-  return {};
-}
-
 }  // namespace refmap::pipeline::postfilter

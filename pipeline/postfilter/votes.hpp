@@ -109,7 +109,21 @@ struct Decision {
   float confidence = 0.0f;
 };
 
-// evaluateResults() (eq. 6.8): a kind needs at least two of the three votes; otherwise unknown.
-Decision decide(const Votes& votes);
+// evaluateResults() (eqs. 6.8 and 6.19, 2D and 3D alike): a kind needs at least two of the
+// three votes; otherwise unknown. Inline: the 3D Pre-Filter uses it without this library.
+inline Decision majority(Vote intensity_factor, Vote backprojection, Vote variation) {
+  int mirror = 0, glass = 0;
+  for (const Vote v : {intensity_factor, backprojection, variation}) {
+    mirror += v == Vote::kMirror;
+    glass += v == Vote::kGlass;
+  }
+  if (mirror >= 2) return {ObjectKind::kMirror, static_cast<float>(mirror - glass) / 3.0f};
+  if (glass >= 2) return {ObjectKind::kGlass, static_cast<float>(glass - mirror) / 3.0f};
+  return {};
+}
+
+inline Decision decide(const Votes& votes) {
+  return majority(votes.intensity_factor.vote, votes.backprojection.vote, votes.variation.vote);
+}
 
 }  // namespace refmap::pipeline::postfilter

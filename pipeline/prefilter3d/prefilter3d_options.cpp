@@ -2,19 +2,15 @@
 
 #include <sstream>
 
+#include "pipeline/options_check.hpp"
+
 namespace refmap::pipeline::prefilter3d {
 
 namespace {
 
-// "prefilter3d.field = value: must be in [lo, hi]" (open_low: "(lo, hi]"); NaN fails every check.
 template <typename T>
 std::optional<std::string> check(const char* field, T value, T lo, T hi, bool open_low = false) {
-  const bool ok = (open_low ? value > lo : value >= lo) && value <= hi;
-  if (ok) return std::nullopt;
-  std::ostringstream message;
-  message << "prefilter3d." << field << " = " << value << ": must be in " << (open_low ? '(' : '[')
-          << lo << ", " << hi << ']';
-  return message.str();
+  return check_range("prefilter3d", field, value, lo, hi, open_low);
 }
 
 std::optional<std::string> check_less(const char* field, float value, const char* other,

@@ -112,13 +112,10 @@ class BackprojectionCheck {
   std::unique_ptr<Impl> impl_;
 };
 
-struct Decision {
-  ObjectKind kind = ObjectKind::kUnknown;
-  // (votes for the winner - votes against) / 3, as postfilter::decide(); 0 for unknown.
-  float confidence = 0.0f;
-};
-
-// evaluateResults() (eq. 6.19): a kind needs at least two of the three votes, else unknown.
-Decision decide(const Votes3& votes);
+// evaluateResults() (eq. 6.19): the 2D Post-Filter's majority rule.
+using postfilter::Decision;
+inline Decision decide(const Votes3& votes) {
+  return postfilter::majority(votes.intensity_factor.vote, votes.backprojection.vote, votes.variation.vote);
+}
 
 }  // namespace refmap::pipeline::prefilter3d
