@@ -168,9 +168,11 @@ void TsdGrid::integrate_beam(const Eigen::Vector2f& o, const Eigen::Vector2f& di
     const float d = range - (centre - o).norm();  // eq. 4.33
     if (d < -rho_) continue;
     // Behind the surface the band only assumes the object is at least rho thick; a wall seen
-    // from both sides is thinner. Space another beam saw as free keeps that observation.
+    // from both sides is thinner. Space seen as free with the weight of about one square-on
+    // observation keeps it; a few grazing beams' free space does not (on the sparse Intel log
+    // it reached behind surfaces and cost their bands: 372 rejected registrations).
     if (d < -options_.noise && options_.keep_free_behind_surface &&
-        cell.weight > 0.0f && cell.tsd > 0.0f) continue;
+        cell.weight >= 1.0f && cell.tsd > 0.0f) continue;
     const float f =
         d >= -options_.noise
             ? 1.0f

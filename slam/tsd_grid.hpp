@@ -36,7 +36,8 @@ struct TsdGridOptions {
   // range (neighbouring beams overlap near the sensor); later scans fill the gaps.
   float free_space_spacing_cells = 2.0f;
   // The band behind a measured surface (more than `noise` behind it) is written only into cells
-  // not already known as free: walls thinner than rho seen from both sides keep both faces.
+  // not already known as free with a weight of at least 1 (about one square-on observation):
+  // walls thinner than rho seen from both sides keep both faces.
   bool keep_free_behind_surface = true;
   // Behind the surface a cell never seen before is written only where eq. 4.34's weight factor
   // is at least this, [0, 1] (0.3: down to 13 cm behind; 0: the whole band to rho). The band

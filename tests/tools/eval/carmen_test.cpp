@@ -75,9 +75,9 @@ TEST(Carmen, IntelLabRelativeMotionErrors) {
   ASSERT_EQ(log.scans.size(), 910U);
   const CarmenEvalReport r = evaluate_carmen(log, carmen_slam_options());
   EXPECT_EQ(r.scans, 910);
-  // Issue 4 asks for no rejected registration; refmap rejects one today (scan 1, a 33.5 deg turn
-  // in place whose ICP refinement exceeds sin 0.5). This guards the state reached, not the goal.
-  EXPECT_LE(r.rejected, 1);
+  // Issue 4: no rejected registration (scan 1, a 33.5 deg turn on the spot in a corridor, needs
+  // the degenerate-direction rule of slam/registration).
+  EXPECT_EQ(r.rejected, 0);
   EXPECT_LE(r.trans_m.mean, 0.05);
   EXPECT_LE(r.rot_deg.mean, 1.0);
 }
