@@ -9,35 +9,11 @@
 
 namespace refmap::pipeline::postfilter {
 
-namespace {
-
-float corrected(const IntensitySample& s, const PostFilterOptions& options) {
-  return options.range_corrected_factor ? s.intensity * s.range_m * s.range_m : s.intensity;
-}
-
-double mean_of(std::span<const IntensitySample> samples, const PostFilterOptions& options) {
-  double sum = 0.0;
-  for (const auto& s : samples) sum += corrected(s, options);
-  return samples.empty() ? 0.0 : sum / static_cast<double>(samples.size());
-}
-
-}  // namespace
-
 IntensityFactorVote intensity_factor_vote(std::span<const IntensitySample> surface,
                                           std::span<const IntensitySample> behind,
                                           const PostFilterOptions& options) {
-  IntensityFactorVote vote;
-  vote.surface_points = static_cast<int>(surface.size());
-  vote.behind_points = static_cast<int>(behind.size());
-  vote.mean_surface = static_cast<float>(mean_of(surface, options));
-  vote.mean_behind = static_cast<float>(mean_of(behind, options));
-  if (vote.surface_points < options.min_vote_points ||
-      vote.behind_points < options.min_vote_points || !(vote.mean_surface > 0.0f)) {
-    return vote;
-  }
-  vote.value = vote.mean_behind / vote.mean_surface;
-  vote.vote = vote.value > options.intensity_factor_threshold ? Vote::kGlass : Vote::kMirror;
-  return vote;
+  return intensity_factor(surface, behind, options.range_corrected_factor, options.min_vote_points,
+                          options.intensity_factor_threshold);
 }
 
 BackprojectionVote backprojection_vote(const Line2& line, std::span<const Eigen::Vector2f> behind,

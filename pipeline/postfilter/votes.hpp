@@ -87,6 +87,30 @@ struct Votes {
   VariationVote variation;
 };
 
+// Vote 1's arithmetic for any sample with `intensity` and `range_m` (2D and 3D alike; inline:
+// the 3D Pre-Filter uses it without this library). f = mean behind / mean surface, intensities
+// multiplied by range^2 first when range_corrected; fewer than min_points on a side abstains.
+template <typename Sample>
+IntensityFactorVote intensity_factor(std::span<const Sample> surface, std::span<const Sample> behind,
+                                     bool range_corrected, int min_points, float threshold) {
+  const auto mean = [range_corrected](std::span<const Sample> samples) {
+    double sum = 0.0;
+    for (const Sample& s : samples) sum += range_corrected ? s.intensity * s.range_m * s.range_m : s.intensity;
+    return samples.empty() ? 0.0 : sum / static_cast<double>(samples.size());
+  };
+  IntensityFactorVote vote;
+  vote.surface_points = static_cast<int>(surface.size());
+  vote.behind_points = static_cast<int>(behind.size());
+  vote.mean_surface = static_cast<float>(mean(surface));
+  vote.mean_behind = static_cast<float>(mean(behind));
+  if (vote.surface_points < min_points || vote.behind_points < min_points || !(vote.mean_surface > 0.0f)) {
+    return vote;
+  }
+  vote.value = vote.mean_behind / vote.mean_surface;
+  vote.vote = vote.value > threshold ? Vote::kGlass : Vote::kMirror;
+  return vote;
+}
+
 // Vote 1 (meanIntensFactorCheck(), eq. 6.6, 6.7).
 IntensityFactorVote intensity_factor_vote(std::span<const IntensitySample> surface,
                                           std::span<const IntensitySample> behind,

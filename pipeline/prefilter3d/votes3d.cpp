@@ -11,33 +11,11 @@
 
 namespace refmap::pipeline::prefilter3d {
 
-namespace {
-
-double mean_of(std::span<const IntensitySample3> samples, bool range_corrected) {
-  double sum = 0.0;
-  for (const auto& s : samples) {
-    sum += range_corrected ? double{s.intensity} * s.range_m * s.range_m : double{s.intensity};
-  }
-  return samples.empty() ? 0.0 : sum / static_cast<double>(samples.size());
-}
-
-}  // namespace
-
 IntensityFactorVote3 intensity_factor_vote(std::span<const IntensitySample3> surface,
                                            std::span<const IntensitySample3> behind,
                                            const PreFilter3dOptions& options) {
-  IntensityFactorVote3 vote;
-  vote.surface_points = static_cast<int>(surface.size());
-  vote.behind_points = static_cast<int>(behind.size());
-  vote.mean_surface = static_cast<float>(mean_of(surface, options.range_corrected_factor));
-  vote.mean_behind = static_cast<float>(mean_of(behind, options.range_corrected_factor));
-  if (vote.surface_points < options.min_vote_points ||
-      vote.behind_points < options.min_vote_points || !(vote.mean_surface > 0.0f)) {
-    return vote;
-  }
-  vote.value = vote.mean_behind / vote.mean_surface;
-  vote.vote = vote.value > options.intensity_factor_threshold ? Vote::kGlass : Vote::kMirror;
-  return vote;
+  return postfilter::intensity_factor(surface, behind, options.range_corrected_factor, options.min_vote_points,
+                                      options.intensity_factor_threshold);
 }
 
 VariationVote3 variation_vote(std::span<float> intensities, const PreFilter3dOptions& options) {

@@ -27,12 +27,8 @@ struct IntensitySample3 {
   float range_m = 0.0f;
 };
 
-struct IntensityFactorVote3 {
-  Vote vote = Vote::kAbstain;
-  float value = 0.0f;  // f = mean behind / mean surface
-  float mean_behind = 0.0f, mean_surface = 0.0f;  // range-corrected when the option says so
-  int behind_points = 0, surface_points = 0;
-};
+// f = mean behind / mean surface, the means range-corrected when the option says so.
+using IntensityFactorVote3 = postfilter::IntensityFactorVote;
 
 struct BackprojectionVote3 {
   Vote vote = Vote::kAbstain;
