@@ -17,6 +17,11 @@ struct Viewpoint {
   float side;  // signed_distance(origin, a, b), never 0
 };
 
+// A measured beam through the mirror: from where it crossed the line to its phantom end point.
+struct PhantomBeam {
+  Eigen::Vector2f from, to;
+};
+
 struct EraseCount {
   std::size_t cells = 0, far_cells = 0;  // far: of cells, those beyond `depth`
 };
@@ -33,6 +38,37 @@ constexpr int kPhantomRadiusCells = 4;
 // A surface whose mirror image lies this close to a viewpoint is the robot's own reflection (m;
 // refmap-sim's robot body is a 0.15 m disc around the scanner).
 constexpr float kRobotImageRadius = 0.35f;
+// Direct sight of a surface in a mirror's shadow: viewpoints at least this far apart (m), within
+// this range (m; appendix A: max_range 30); along the sight line every cell before the surface's
+// own truncation band is known and at least this far (fraction of the truncation radius) in
+// front of any surface: a wall crossed on the way has its zero crossing there, even where free
+// space seen from its far side was kept behind it.
+constexpr float kDirectViewSpacing = 0.5f;
+constexpr float kDirectMaxRange = 30.0f;
+constexpr float kDirectMinTsd = 0.3f;
+constexpr float kDirectBandMinTsd = -0.2f;
+constexpr float kDirectBandRise = 0.25f;
+constexpr float kDirectClearance = 0.5f;  // m
+constexpr float kDirectHitTsd = 0.15f;
+constexpr float kDirectHitCells = 2.0f;
+constexpr float kDirectNear = 0.3f;  // m: the robot's own body and the scanner's minimum range
+
+float point_segment_distance(const Eigen::Vector2f& p, const Eigen::Vector2f& a, const Eigen::Vector2f& b) {
+  const Eigen::Vector2f ab = b - a;
+  const float t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12f), 0.0f, 1.0f);
+  return (a + t * ab - p).norm();
+}
+
+// Distance between the segments p-q and a-b (0 when they cross).
+float segment_distance(const Eigen::Vector2f& p, const Eigen::Vector2f& q, const Eigen::Vector2f& a,
+                       const Eigen::Vector2f& b) {
+  const auto cross = [](const Eigen::Vector2f& x, const Eigen::Vector2f& y) { return x.x() * y.y() - x.y() * y.x(); };
+  const float d1 = cross(q - p, a - p), d2 = cross(q - p, b - p);
+  const float d3 = cross(b - a, p - a), d4 = cross(b - a, q - a);
+  if (d1 * d2 < 0.0f && d3 * d4 < 0.0f) return 0.0f;
+  return std::min({point_segment_distance(p, a, b), point_segment_distance(q, a, b),
+                   point_segment_distance(a, p, q), point_segment_distance(b, p, q)});
+}
 
 // Resets to unknown every known cell that some viewpoint sees through the segment a-b
 // (lengthened by margin at each end), down to `depth` behind the line: the union of the
@@ -45,7 +81,7 @@ constexpr float kRobotImageRadius = 0.35f;
 EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eigen::Vector2f& b,
                               std::span<const Viewpoint> views, float depth, float far_depth,
                               float margin, const std::unordered_set<std::int64_t>& phantoms,
-                              bool keep_unexplained) {
+                              std::span<const PhantomBeam> phantom_beams, bool keep_unexplained) {
   const Eigen::Vector2f ab = b - a;
   const float length = ab.norm();
   const Eigen::Vector2f u = ab / length;
@@ -86,6 +122,84 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
     const Eigen::Vector2f image = grid.to_grid(c - 2.0f * s_c * n);
     return near_surface(grid.cell(floor_to_int(image.x()), floor_to_int(image.y())));
   };
+  // A mirror faced squarely shows the robot itself: its image is where the robot stood.
+  const auto robot_image = [&](const Eigen::Vector2f& c, float s_c) {
+    const Eigen::Vector2f image = c - 2.0f * s_c * n;
+    return std::any_of(views.begin(), views.end(), [&](const Viewpoint& v) {
+      return (v.origin - image).squaredNorm() < kRobotImageRadius * kRobotImageRadius;
+    });
+  };
+  // A surface cell a viewpoint saw directly: the sight line misses the segment and crosses only
+  // cells mapped in front of every surface (known, tsd > 0) up to the cell's own band. A real
+  // wall that phantoms happen to overlay (a mirror showing a corridor on the corridor's own end)
+  // was seen so; a phantom behind a wall, or seen only through the mirror, never is. Viewpoints
+  // thinned to one per kDirectViewSpacing: neighbouring poses see the same.
+  std::vector<Eigen::Vector2f> direct_views;
+  for (const Viewpoint& v : views) {
+    if (std::none_of(direct_views.begin(), direct_views.end(), [&](const Eigen::Vector2f& o) {
+          return (o - v.origin).squaredNorm() < kDirectViewSpacing * kDirectViewSpacing;
+        })) {
+      direct_views.push_back(v.origin);
+    }
+  }
+  const float cell_m = grid.cell_size();
+  const float band_m = grid.truncation();
+  // The cells measured beams crossed behind the mirror: free there may be their carving.
+  const int box_w = x1 - x0 + 1, box_h = y1 - y0 + 1;
+  std::vector<std::uint8_t> carved(keep_unexplained ? static_cast<std::size_t>(box_w) * static_cast<std::size_t>(box_h) : 0, 0);
+  const auto carved_at = [&](int ix, int iy) -> std::uint8_t* {
+    if (carved.empty() || ix < x0 || ix > x1 || iy < y0 || iy > y1) return nullptr;
+    return &carved[static_cast<std::size_t>(iy - y0) * static_cast<std::size_t>(box_w) + static_cast<std::size_t>(ix - x0)];
+  };
+  for (const PhantomBeam& beam : phantom_beams) {
+    if (carved.empty()) break;
+    const float len = (beam.to - beam.from).norm();
+    const int n_steps = static_cast<int>(len / (0.5f * cell_m));
+    const Eigen::Vector2f step = n_steps > 0 ? Eigen::Vector2f((beam.to - beam.from) / static_cast<float>(n_steps)) : Eigen::Vector2f::Zero();
+    Eigen::Vector2f q = beam.from;
+    for (int k = 0; k < n_steps; ++k, q += step) {
+      const Eigen::Vector2f g = grid.to_grid(q);
+      if (std::uint8_t* m = carved_at(floor_to_int(g.x()), floor_to_int(g.y()))) *m = 1;
+    }
+  }
+  const auto seen_directly = [&](const Eigen::Vector2f& c) {
+    for (const Eigen::Vector2f& o : direct_views) {
+      const float range = (c - o).norm();
+      if (range > kDirectMaxRange || range <= band_m) continue;
+      // Not through the mirror, nor close by it: free space near a mirror may have been carved
+      // by the beams it reflected (a wall it hides from most poses has holes there).
+      if (segment_distance(o, c, a, b) < kDirectClearance) continue;
+      // Outside the surface's band: free, in front of any surface. Inside it: tsd only falls
+      // towards the surface (a wall crossed just in front would make it rise again behind).
+      const Eigen::Vector2f step = (c - o) / range * (0.5f * cell_m);
+      const int steps = static_cast<int>((range - 1.5f * cell_m) / (0.5f * cell_m));
+      bool clear = true;
+      float lowest = 1.0f;
+      const int first = static_cast<int>(kDirectNear / (0.5f * cell_m));  // free space starts there
+      int known = 0;
+      Eigen::Vector2f p = o + static_cast<float>(first) * step;
+      for (int k = first; k < steps && clear; ++k, p += step) {
+        const Eigen::Vector2f g = grid.to_grid(p);
+        const TsdCell* t = grid.cell(floor_to_int(g.x()), floor_to_int(g.y()));
+        if (t == nullptr || t->weight <= 0.0f) {
+          continue;  // a gap between the beams that carved free space: no evidence either way
+        }
+        ++known;
+        if (range - static_cast<float>(k) * 0.5f * cell_m > band_m) {
+          const std::uint8_t* m = carved_at(floor_to_int(g.x()), floor_to_int(g.y()));
+          clear = t->tsd >= kDirectMinTsd && (m == nullptr || *m == 0);
+        } else {
+          // Falling only, and the first surface reached is this cell's, not one in front of it.
+          const float left = range - static_cast<float>(k) * 0.5f * cell_m;
+          clear = t->tsd >= kDirectBandMinTsd && t->tsd <= lowest + kDirectBandRise &&
+                  (t->tsd >= kDirectHitTsd || left <= kDirectHitCells * cell_m);
+          lowest = std::min(lowest, t->tsd);
+        }
+      }
+      if (clear && known >= (steps - first) / 2) return true;  // mostly mapped, not a guess
+    }
+    return false;
+  };
   // Pass 1: the real surfaces in the near shadow, and their bands, are kept.
   std::unordered_set<std::int64_t> keep;
   if (keep_unexplained) {
@@ -95,13 +209,10 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
         if (cell == nullptr || cell->weight <= 0.0f || std::abs(cell->tsd) >= kRealSurfaceTsd) continue;
         const Eigen::Vector2f c = grid.cell_centre(ix, iy);
         const float s_c = n.dot(c - a);
-        if (std::abs(s_c) > depth || phantoms.contains(key(ix, iy)) || image_near_surface(c, s_c)) continue;
-        // A mirror faced squarely shows the robot itself: its image is where the robot stood.
-        const Eigen::Vector2f image = c - 2.0f * s_c * n;
-        if (std::any_of(views.begin(), views.end(), [&](const Viewpoint& v) {
-              return (v.origin - image).squaredNorm() < kRobotImageRadius * kRobotImageRadius;
-            })) {
-          continue;
+        if (std::abs(s_c) > depth) continue;
+        if (phantoms.contains(key(ix, iy)) || image_near_surface(c, s_c) || robot_image(c, s_c)) {
+          // Explained by a phantom; still real if a viewpoint saw it directly.
+          if (!seen_directly(c)) continue;
         }
         // Its band: the cells on the line through it along the TSD gradient, behind it (tsd <= 0)
         // and in front (tsd > 0), from where it was really seen; free cells on its far side
@@ -230,12 +341,19 @@ MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& objec
                         obs.beam_increment * total / bp->range_beyond});
       }
     }
-    // The cells near the measured phantoms (world frame): never kept as real.
+    // The cells near the measured phantoms (world frame): never kept as real; and the beams
+    // that measured them, behind the line.
     std::unordered_set<std::int64_t> phantoms;
+    std::vector<PhantomBeam> phantom_beams;
     if (options.keep_real_behind_mirror) {
       for (const ObjectObservation& obs : observations) {
+        const Eigen::Vector2f o = obs.world_from_sensor * Eigen::Vector2f::Zero();
+        const float o_side = signed_distance(o, a, b);
         for (const Eigen::Vector2f& p : obs.behind) {
-          const Eigen::Vector2f g = grid.to_grid(obs.world_from_sensor * p);
+          const Eigen::Vector2f w = obs.world_from_sensor * p;
+          const float w_side = signed_distance(w, a, b);
+          if (o_side * w_side < 0.0f) phantom_beams.push_back({o + (w - o) * (o_side / (o_side - w_side)), w});
+          const Eigen::Vector2f g = grid.to_grid(w);
           const int gx = floor_to_int(g.x()), gy = floor_to_int(g.y());
           for (int dy = -kPhantomRadiusCells; dy <= kPhantomRadiusCells; ++dy)
             for (int dx = -kPhantomRadiusCells; dx <= kPhantomRadiusCells; ++dx)
@@ -250,7 +368,7 @@ MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& objec
     const EraseCount erased = erase_seen_through(
         grid, a, b, views, report.erase_depth_m,
         options.erase_far_mirrored_surfaces ? options.max_erase_depth_m : 0.0f, margin, phantoms,
-        options.keep_real_behind_mirror);
+        phantom_beams, options.keep_real_behind_mirror);
     report.cells_erased = erased.cells;
     report.far_cells_erased = erased.far_cells;
     // 3. The true points, along the reflected beams from the mirror on.

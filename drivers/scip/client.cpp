@@ -101,6 +101,7 @@ struct Client::Impl final : ReplySink {
   std::int64_t chunk_ns = 0;  // host time the current chunk was received
   ReplyParser parser;
   bool streaming = false;
+  bool awaiting_start = false;  // the measurement request is sent, its acknowledgement not read
   std::deque<OwnedReply> pending;  // handshake replies
   std::string handshake_bytes;     // for DeviceInfo's raw replies
   std::uint64_t handshake_base = 0;
@@ -241,6 +242,16 @@ struct Client::Impl final : ReplySink {
       if (end != std::string::npos) r.raw = handshake_bytes.substr(begin, end + 2 - begin);
     }
     pending.push_back(std::move(r));
+    // The start acknowledgement: the sensor streams at once, and its first scans may share a
+    // read with it; they are the stream's, not stray replies.
+    if (awaiting_start && reply.echo == request_echo && reply.status == "00") begin_stream();
+  }
+
+  void begin_stream() {
+    awaiting_start = false;
+    streaming = true;
+    have_previous = false;
+    last_scan = Clock::now();
   }
 
   void on_error(const ParseError& error) override {
@@ -388,8 +399,13 @@ struct Client::Impl final : ReplySink {
       if (!co_await command("BM\n")) co_return fail("BM");
       co_return SessionEnd::Ready;
     }
+    awaiting_start = true;
     auto start = co_await command(request_line);
-    if (!start || !start->ok()) co_return fail(request_echo);
+    awaiting_start = false;
+    if (!start || !start->ok()) {
+      streaming = false;
+      co_return fail(request_echo);
+    }
     co_return SessionEnd::Ready;
   }
 
@@ -435,8 +451,7 @@ struct Client::Impl final : ReplySink {
   }
 
   awaitable<SessionEnd> stream() {
-    streaming = true;
-    have_previous = false;
+    if (!streaming) begin_stream();  // a continuous request started it at its acknowledgement
     last_scan = Clock::now();
     ++counters.sessions;
     set_link(LinkState::Streaming);

@@ -454,6 +454,51 @@ TEST(MapUpdate, ARealWallBehindAFreeStandingMirrorStaysItsPhantomGoes) {
   EXPECT_LT(occupied_near(to_occupancy(plain), 3.4f, 3.6f, -0.4f, 0.4f), wall_before / 4);
 }
 
+TEST(MapUpdate, ARealWallAPhantomOverlaysStaysWhereAPoseSawItDirectly) {
+  // Mirror x = 3, |y| <= 0.5, seen from (2, 0): its phantom (behind points at x = 6, |y| <= 0.1)
+  // falls exactly on a real wall x = 6, |y| <= 1, which a pose at (2, 2.5) saw directly, its
+  // sight lines passing the mirror 1.4 m away and meeting the phantom beams' wedge only within
+  // the wall's own truncation band. The corridor-glass scene has this: its mirror shows the
+  // corridor on the corridor's own end wall. The phantom explains the wall there, so only the
+  // direct sight keeps it.
+  const auto occupied_near = [](const OccupancyGrid& map, float x0, float x1, float y0, float y1) {
+    int n = 0;
+    for (int y = 0; y < map.height; ++y) {
+      for (int x = 0; x < map.width; ++x) {
+        const Eigen::Vector2f c = map.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * map.resolution;
+        n += map.at(x, y) == Occupancy::kOccupied && c.x() > x0 && c.x() < x1 && c.y() > y0 && c.y() < y1;
+      }
+    }
+    return n;
+  };
+  const auto build = [] {
+    TsdGrid grid;
+    push_wall(grid, {2.0f, 0.0f}, {0.0f, -0.5f}, {0.0f, 0.5f}, 20);   // real, in front
+    push_wall(grid, {2.0f, 2.5f}, {6.0f, -1.0f}, {6.0f, 1.0f}, 20);   // real, seen directly
+    push_wall(grid, {2.0f, 0.0f}, {6.0f, -0.1f}, {6.0f, 0.1f}, 20);   // the phantom on it
+    return grid;
+  };
+  const ReflectiveObject mirror{{3.0f, -0.5f}, {3.0f, 0.5f}, ObjectKind::kMirror};
+  std::vector<Eigen::Vector2f> behind;  // sensor frame of the pose at (2, 0)
+  for (float y = -0.1f; y <= 0.1f; y += 0.01f) behind.emplace_back(4.0f, y);
+  const std::vector<ObjectObservation> seen_both{{{2.0, 0.0, 0.0}, behind, 0.00436f},
+                                                 {{2.0, 2.5, 0.0}, {}, 0.00436f}};
+
+  TsdGrid grid = build();
+  const int wall_before = occupied_near(to_occupancy(grid), 5.9f, 6.1f, -0.1f, 0.1f);
+  ASSERT_GE(wall_before, 7);  // 0.2 m of wall
+  const MapUpdateReport r = apply_object_update(grid, mirror, seen_both);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_GE(occupied_near(to_occupancy(grid), 5.9f, 6.1f, -0.1f, 0.1f), wall_before * 9 / 10);
+  EXPECT_EQ(occupied_near(to_occupancy(grid), 6.1f, 8.0f, -1.0f, 1.0f), 0);  // no double wall
+
+  // Seen only from (2, 0), through the mirror: it goes with the phantom.
+  TsdGrid through_only = build();
+  const std::vector<ObjectObservation> seen_through{seen_both.front()};
+  ASSERT_TRUE(apply_object_update(through_only, mirror, seen_through).error.empty());
+  EXPECT_LT(occupied_near(to_occupancy(through_only), 5.9f, 6.1f, -0.1f, 0.1f), wall_before / 4);
+}
+
 TEST(MapUpdate, BadInputLeavesTheGridAlone) {
   TsdGrid grid;
   const ObjectObservation on_line{{2.0, 0.0, 0.0}, {{1.0f, 0.0f}}, 0.0f};

@@ -52,6 +52,9 @@ struct ConnectionScript {
   int stall_after_scans = -1;   // then go silent: no scans, no answers, link kept open
   int corrupt_scan = -1;        // this scan's first data line gets a wrong check character
   std::vector<int> skip_scans;  // these scans are not sent, their stamp slot passes (drops)
+  // A continuous request's acknowledgement and this many first scans go out in one write, as a
+  // sensor streaming at once (or refmap-sim at --speed 0) puts them in one TCP segment.
+  int scans_with_start = 0;
 };
 
 struct PeerOptions {
@@ -198,6 +201,10 @@ class ScriptedPeer {
     }
 
     void send(std::string bytes) {
+      if (batching_) {
+        batch_ += bytes;
+        return;
+      }
       out_.push_back(std::move(bytes));
       if (out_.size() == 1) write_front();
     }
@@ -337,10 +344,17 @@ class ScriptedPeer {
         send_scan(line, "00");
         return;
       }
+      batching_ = script_.scans_with_start > 0;
       status(line, "00");
       laser_ = true;
       streaming_ = true;
       scan_in_request_ = 0;
+      for (int i = 0; i < script_.scans_with_start && streaming_; ++i) emit_next();
+      if (batching_) {
+        batching_ = false;
+        send(std::move(batch_));
+        batch_.clear();
+      }
       next_tick_ = std::chrono::steady_clock::now();
       tick();
     }
@@ -402,6 +416,8 @@ class ScriptedPeer {
     std::uint32_t stamp_ = 0;
     int scan_in_connection_ = 0, scan_in_request_ = 0;
     bool streaming_ = false, tm_mode_ = false, laser_ = false, silent_ = false;
+    bool batching_ = false;  // send() appends to batch_ instead of writing
+    std::string batch_;
     std::chrono::steady_clock::time_point next_tick_{};
   };
 

@@ -188,6 +188,24 @@ TEST_F(ClientTest, HandshakesSynchronisesAndStreamsScansAsSent) {
   EXPECT_NE(std::find(links.begin(), links.end(), LinkState::Streaming), links.end());
 }
 
+TEST_F(ClientTest, ScansArrivingWithTheStartAcknowledgementAreDelivered) {
+  // The acknowledgement and the first three scans in one segment: none of them may be taken
+  // for a stray handshake reply (refmap-sim at --speed 0 does this; a lossless run lost 0-2).
+  PeerOptions options;
+  options.connections = {ConnectionScript{}};
+  options.connections[0].scans_with_start = 3;
+  ScriptedPeer peer(options);
+  RecordingSink sink(MeasurementRequest{});
+  RunningClient client(options_for(peer), sink);
+  ASSERT_TRUE(eventually([&] { return sink.scan_count() >= 10; }));
+  client.stop();
+  const auto scans = sink.scans();
+  EXPECT_EQ(scans.front().index, 0);
+  EXPECT_TRUE(missing_indices(scans).empty());
+  for (const auto& s : scans) EXPECT_TRUE(s.matches) << "scan " << s.index;
+  EXPECT_EQ(client.counters().dropped_scans, 0u);
+}
+
 TEST_F(ClientTest, RealUtm30lxInformationRepliesAreAccepted) {
   REFMAP_REQUIRE_SHARED("captures/utm-30lx-session.raw");
   const std::string raw = testing::read_file(testing::shared_path("captures/utm-30lx-session.raw"));
