@@ -1,4 +1,4 @@
-# refmapd configuration: every tunable of the 2D path (docs/configuration.md has units and ranges).
+# refmapd configuration: every tunable of the 2D and 3D paths (docs/configuration.md has units and ranges).
 # Defaults are the thesis' parameters (appendix A) where it gives one; "refmap" marks refmap's own.
 # Unknown keys, wrong types and values out of range stop refmapd with a one-line message.
 # A file may leave keys out (they keep these values); `refmapd --print-config` shows the result.
@@ -162,3 +162,156 @@ watchdog:
 logging:
   target: auto                 # auto (journal under systemd, else terminal) | journal | terminal
   level: info                  # refmap: trace | debug | info | warn | error | critical | off
+
+# Issue 7: the spun scanner (docs/sweep.md, docs/configuration.md "3D"). Off by default: the 2D path
+# runs alone and nothing of the 3D stage exists. On: the scans go to the 3D stage, which hands the
+# near-horizontal ones to the 2D pipeline (its trajectory localises the sweeps).
+rig:
+  enabled: false               # refmap: true turns 3D on (the 2D path alone when false)
+  angle_source: motor          # refmap: motor (the Dynamixel, motor.*) | constant_rate (rig.rpm from the first scan)
+  rpm: 10                      # appendix A.2: speed 10.0 rpm (constant_rate only; the motor turns at motor.rpm)
+  start_angle_rad: 0           # refmap: constant_rate: rig angle at the first scan
+  mount: [0, 0, 0.5]           # refmap: a point of the rotation axis in the robot frame (m; z = axis height)
+  optical_offset: [0, 0, 0]    # refmap: optical centre from that point, rotating frame (m)
+  tilt_rad: 0                  # refmap: scan-plane pitch about the scanner's y axis
+  clock_offset_s: 0            # refmap: added to scan times to get the motor readings' host times
+
+motor:                         # the rig's Dynamixel servo, Protocol 2.0 (docs/motor.md); with rig.angle_source: motor
+  device: /dev/serial/by-id/usb-FTDI_USB__-__Serial_Converter-if00-port0  # refmap: a stable path (by-id, a udev symlink, or refmap-sim's --motor-pty link)
+  baud: 57600                  # XM430 factory baud (address 8)
+  id: 1                        # XM430 factory ID
+  models: [1000, 1010, 1020, 1030]  # XH430-W210, XH430-W350, XM430-W350, XM430-W210 ([]: any)
+  rpm: 10                      # appendix A.2: speed 10.0 rpm (goal velocity 44 x 0.229 rpm)
+  poll_period_ms: 20           # refmap: 50 Hz readings
+  reply_timeout_ms: 30         # refmap
+  retries: 1                   # refmap: resends after a timeout
+  max_consecutive_timeouts: 25 # refmap: then the port is reopened
+  bus_watchdog_ms: 500         # refmap: the servo stops by itself after this silence (multiple of 20)
+  stall_timeout_ms: 1000       # refmap
+  stall_min_advance_ticks: 8   # refmap
+  temperature_period_ms: 1000  # refmap
+  temperature_limit_c: 70      # refmap: torque off at or above
+  temperature_hysteresis_c: 5  # refmap: restart at the limit minus this
+  reboot_on_hardware_error: true  # refmap
+  hardware_error_retry_ms: 2000  # refmap
+  reboot_wait_ms: 600          # refmap
+  backoff_initial_ms: 100      # refmap: first reconnect delay (doubling)
+  backoff_max_ms: 2000         # refmap
+  ring_capacity: 1024          # refmap: readings ring (20 s at 50 Hz)
+
+sweep:                         # sweep assembly (docs/sweep.md)
+  max_lines: 160               # refmap: lines per half turn kept (10 rpm at 40 Hz: 120)
+  min_range_m: 0.1             # refmap: data sheet minimum 0.1 m
+  max_range_m: 30              # appendix A: max_range 30 m
+
+prefilter3d:                   # 3D Pre-Filter, thesis Algorithms 14-17 (appendix A.6.1; docs/prefilter3d.md)
+  range_min_m: 0.3             # appendix A: min_measure_distance
+  range_max_m: 30              # appendix A: max_measure_distance
+  box_min_x_m: -0.3            # appendix A: box_min_x_distance (robot frame)
+  box_min_y_m: -0.3            # appendix A: box_min_y_distance
+  box_min_z_m: -0.1            # appendix A: box_min_z_distance
+  box_max_x_m: 0.3             # appendix A: box_max_x_distance
+  box_max_y_m: 0.3             # appendix A: box_max_y_distance
+  box_max_z_m: 0.3             # appendix A: box_max_z_distance
+  outlier_min_neighbours: 30   # appendix A: outlierFilter_minNeighbours
+  outlier_radius_m: 0.1        # appendix A: outlierFilter_searchRadius
+  echo_difference_m: 0.05      # appendix A: substract_threshold_distance
+  cluster_tolerance_m: 0.1     # refmap (eps_dist_thres has no value)
+  plane_min_points: 100        # appendix A: planeDetection_minAmountPoints
+  plane_threshold_m: 0.05      # appendix A: planeDetection_threshold_distance
+  plane_max_iterations: 200    # refmap
+  max_planes_per_cluster: 3    # refmap
+  max_objects: 16              # refmap: per sweep
+  merge_angle_rad: 0.0872665   # refmap: 5 degrees
+  merge_gap_m: 0.15            # refmap: thres_mirrorcorner
+  vision_cone_threshold_m: 0.05  # appendix A: visionCone_threshold
+  min_vote_points: 10          # refmap
+  range_corrected_factor: true # refmap: I r^2 means (false: the thesis' raw means)
+  intensity_factor_threshold: 1  # appendix A: thres_mean_intens_factor
+  icp_max_translation_m: 0.6   # appendix A: max_Dist_ICP
+  icp_max_rotation_rad: 0.175  # appendix A: max_Rot_ICP
+  icp_max_fitness: 0.1         # appendix A: fitness_Fct_ICP
+  icp_min_points: 100          # refmap
+  icp_max_correspondence_m: 0.3  # refmap
+  icp_max_iterations: 50       # refmap
+  icp_inlier_m: 0.05           # refmap
+  icp_min_matched_share: 0.5   # refmap
+  icp_max_source_points: 2000  # refmap
+  icp_max_target_points: 20000 # refmap
+  icp_min_observed_share: 0.5  # refmap
+  variation_band: 0.2          # appendix A: sizeVarFactor
+  variation_threshold: 0.4     # appendix A: threshold_variation_intensity
+  blind_factor_ratio: 2         # refmap: a blind back-projection and split intensity votes: a factor this clear of its threshold decides (0: unknown)
+
+map3d:                         # the OctoMap (appendix A.6 sensor model; docs/map3d.md)
+  resolution_m: 0.025          # thesis: 2.5 cm voxels
+  prob_hit: 0.8                # appendix A: hit 0.8
+  prob_miss: 0.31              # appendix A: miss 0.31
+  clamp_min: 0.12              # appendix A: clamping 0.12
+  clamp_max: 0.95              # appendix A: clamping 0.95
+  max_range_m: 30              # appendix A: 30 m
+  insertion: fast              # refmap: fast (OctoMap's map, bit masks) | octomap (its insertPointCloud, the reference) | coarse
+  coarse_cell_voxels: 4        # refmap: coarse only: 2, 4 or 8
+  coarse_exact_m: 0.25         # refmap: coarse only: carved along its own ray before each end point
+
+postfilter3d:                  # 3D Post-Filter over the sweep history (appendix A.6.2 = A.6.1's values)
+  range_min_m: 0.3             # appendix A: min_measure_distance
+  range_max_m: 30              # appendix A: max_measure_distance
+  box_min_x_m: -0.3            # appendix A: box_min_x_distance (robot frame)
+  box_min_y_m: -0.3            # appendix A: box_min_y_distance
+  box_min_z_m: -0.1            # appendix A: box_min_z_distance
+  box_max_x_m: 0.3             # appendix A: box_max_x_distance
+  box_max_y_m: 0.3             # appendix A: box_max_y_distance
+  box_max_z_m: 0.3             # appendix A: box_max_z_distance
+  outlier_min_neighbours: 30   # appendix A: outlierFilter_minNeighbours
+  outlier_radius_m: 0.1        # appendix A: outlierFilter_searchRadius
+  echo_difference_m: 0.05      # appendix A: substract_threshold_distance
+  cluster_tolerance_m: 0.1     # refmap (eps_dist_thres has no value)
+  plane_min_points: 100        # appendix A: planeDetection_minAmountPoints
+  plane_threshold_m: 0.05      # appendix A: planeDetection_threshold_distance
+  plane_max_iterations: 200    # refmap
+  max_planes_per_cluster: 3    # refmap
+  vision_cone_threshold_m: 0.05  # appendix A: visionCone_threshold
+  min_vote_points: 10          # refmap
+  range_corrected_factor: true # refmap: I r^2 means (false: the thesis' raw means)
+  intensity_factor_threshold: 1  # appendix A: thres_mean_intens_factor
+  icp_max_translation_m: 0.6   # appendix A: max_Dist_ICP
+  icp_max_rotation_rad: 0.175  # appendix A: max_Rot_ICP
+  icp_max_fitness: 0.1         # appendix A: fitness_Fct_ICP
+  icp_min_points: 100          # refmap
+  icp_max_correspondence_m: 0.3  # refmap
+  icp_max_iterations: 50       # refmap
+  icp_inlier_m: 0.05           # refmap
+  icp_min_matched_share: 0.5   # refmap
+  icp_max_source_points: 2000  # refmap
+  icp_max_target_points: 20000 # refmap
+  icp_min_observed_share: 0.5  # refmap
+  variation_band: 0.2          # appendix A: sizeVarFactor
+  variation_threshold: 0.4     # appendix A: threshold_variation_intensity
+  blind_factor_ratio: 2         # refmap: a blind back-projection and split intensity votes: a factor this clear of its threshold decides (0: unknown)
+  max_sweeps: 200              # refmap: history length (about 10 min at 10 rpm)
+  valid_cell_m: 0.05           # refmap
+  max_valid_cells: 4000000     # refmap: ~64 MB
+  max_object_points_per_sweep: 60000  # refmap
+  keep_margin_m: 0.5           # refmap (as postfilter2d.keep_margin_m)
+  merge_angle_rad: 0.0872665   # refmap: the same plane across sweeps, 5 degrees
+  merge_offset_m: 0.05         # refmap
+  merge_gap_m: 0.15            # refmap: thres_mirrorcorner
+  max_objects: 32              # refmap
+  extent_min_depth_m: 0.15     # refmap
+  clear_depth_m: 30            # refmap: cleared behind a mirror at most this deep
+
+pipeline3d:                    # the 3D stage (pipeline/pipeline3d); overload follows pipeline.overload
+  filters: true                # refmap: false maps every echo in range (also off with pipeline.filters false / --filters off)
+  localisation: horizontal_lines  # refmap: horizontal_lines (2D SLAM on the near-horizontal lines) | fixed (fixed_pose)
+  horizontal_window_deg: 2     # refmap: scans this close to horizontal go to the 2D pipeline
+  fixed_pose: [0, 0, 0]        # refmap: [x, y, yaw] with localisation fixed
+  pose_wait_ms: 5000           # refmap: a sweep waits this long for the 2D trajectory
+  queue_capacity: 64           # refmap: scans in front of the sweep thread
+  live_scan_backlog: 48        # refmap: drop: scans allowed to wait
+  sweep_queue_capacity: 2      # refmap
+  snapshot_every_sweeps: 1     # refmap: 0: at the end only
+  postfilter: true             # refmap: the 3D Post-Filter (with filters)
+  loop_closure_radius_m: 0.5   # appendix A.4 thres_x (over sweep origins)
+  loop_closure_min_pose_gap: 10  # refmap: sweeps (appendix A.4 checkAfterPoses counts 2D poses)
+  loop_closure_rearm_distance_m: 1  # refmap

@@ -3,6 +3,7 @@
 add_subdirectory(http)         # live map server (Boost.Beast): refmap_http
 add_subdirectory(systemd)      # sd_notify, watchdog, journal logging: refmap_systemd
 add_subdirectory(persistence)  # checkpoints, session recording: refmap_persistence
+add_subdirectory(cloud)        # PCD encoding with PCL's io (issue 7): refmap_pcd
 
 # The default scene of mode sim, compiled in (daemon/sim_process.cpp).
 set(REFMAP_EMBEDDED_SCENE corridor-glass)
@@ -23,7 +24,9 @@ target_compile_definitions(refmap_daemon PRIVATE
   REFMAP_SCENES_SOURCE_DIR="${PROJECT_SOURCE_DIR}/config/scenes")
 target_link_libraries(refmap_daemon PUBLIC refmap_pipeline refmap_drivers nlohmann_json::nlohmann_json
                       PUBLIC refmap_postfilter
-                      PRIVATE refmap_http refmap_systemd refmap_persistence yaml-cpp spdlog::spdlog)
+                      # Issue 7: the 3D stage and the rig's motor (created only with rig.enabled).
+                      PUBLIC refmap_motor refmap_pipeline3d
+                      PRIVATE refmap_http refmap_pcd refmap_systemd refmap_persistence yaml-cpp spdlog::spdlog)
 refmap_strict(refmap_daemon)
 
 refmap_executable(refmapd SOURCES refmapd_main.cpp

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pipeline/pipeline2d.hpp"
+#include "pipeline/pipeline3d/pipeline3d.hpp"  // Map3dSnapshot (no PCL, no OctoMap)
 
 namespace refmap::daemon {
 
@@ -28,6 +29,10 @@ class ApiBackend {
   virtual nlohmann::json status() const = 0;
   // The latest published map; nullptr before the first one.
   virtual std::shared_ptr<const pipeline::MapSnapshot> map() const = 0;
+  // Issue 7: whether the 3D stage runs (rig.enabled), and its latest snapshot (nullptr before
+  // the first sweep is mapped, or with 3D off). GET map3d.bt, cloud.pcd, WebSocket "map3d".
+  virtual bool map3d_enabled() const { return false; }
+  virtual std::shared_ptr<const pipeline::Map3dSnapshot> map3d() const { return nullptr; }
   // GET /api/v1/objects: {"version": N, "objects": [...]}; version grows with every change.
   virtual nlohmann::json objects() const = 0;
   virtual std::uint64_t objects_version() const = 0;

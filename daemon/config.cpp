@@ -66,8 +66,26 @@ void set_key(Config& config, const ConfigKey& key, std::string_view value,
   }
 }
 
+// A sequence of plain scalars, as the flow text "[a, b, c]" that a list key's set() parses.
+std::string list_text(const ConfigKey& key, const YAML::Node& node, std::string_view source) {
+  std::string text = "[";
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    const YAML::Node item = node[i];
+    if (!item.IsScalar() || item.Tag() == "!") {
+      fail(source, std::string(key.key) + ": must be " + key.type + " (item " + std::to_string(i + 1) +
+                       " is not a plain number)");
+    }
+    text += (i == 0 ? "" : ", ") + item.Scalar();
+  }
+  return text + "]";
+}
+
 void set_from_node(Config& config, const ConfigKey& key, const YAML::Node& node,
                    std::string_view source) {
+  if (key.list && node.IsSequence()) {
+    set_key(config, key, list_text(key, node, source), source);
+    return;
+  }
   if (!node.IsScalar()) {
     fail(source, std::string(key.key) + ": must be " + std::string(key.type) + ", not " +
                      std::string(kind_of(node)));
@@ -208,6 +226,10 @@ std::vector<std::string> changed_keys(const Config& before, const Config& after)
     if (key.get(before) != key.get(after)) keys.emplace_back(key.key);
   }
   return keys;
+}
+
+const char* to_string(pipeline::RigAngleSource source) {
+  return source == pipeline::RigAngleSource::Motor ? "motor" : "constant_rate";
 }
 
 const char* to_string(Mode mode) {

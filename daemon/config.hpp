@@ -13,9 +13,11 @@
 #include <string_view>
 #include <vector>
 
+#include "drivers/motor/dynamixel_options.hpp"
 #include "drivers/scip/client.hpp"
 #include "pipeline/loop_closure.hpp"
 #include "pipeline/pipeline2d.hpp"
+#include "pipeline/pipeline3d/pipeline3d.hpp"
 #include "pipeline/postfilter/postfilter_options.hpp"
 
 namespace refmap::daemon {
@@ -95,6 +97,14 @@ struct Config {
   // into pipeline.overload by the front end, which knows the source.
   std::optional<pipeline::OverloadPolicy> overload;
   std::string log_level = "info";  // logging.level: an spdlog level name
+
+  // Issue 7: the spun scanner. rig.enabled false (the default): the 2D path runs alone and
+  // nothing of the 3D stage (PCL, OctoMap, the motor) is created.
+  bool rig_enabled = false;       // rig.enabled: scans go to Pipeline3d, which feeds the 2D pipeline
+  motor::DynamixelOptions motor;  // motor.* (docs/motor.md); with rig.angle_source: motor
+  // rig.* (angle source, rpm, extrinsics), sweep.*, prefilter3d.*, map3d.*, pipeline3d.*; its
+  // filters and overload follow pipeline.filters and the resolved pipeline.overload.
+  pipeline::Pipeline3dOptions pipeline3d;
 };
 
 // Where refmapd looks when no --config is given.
@@ -132,5 +142,6 @@ bool reloadable_key(std::string_view dotted_key);
 std::vector<std::string> changed_keys(const Config& before, const Config& after);
 
 const char* to_string(Mode mode);
+const char* to_string(pipeline::RigAngleSource source);
 
 }  // namespace refmap::daemon

@@ -122,14 +122,15 @@ ConfigKey integer(std::string_view key, Field field, std::optional<Bounds> bound
 }
 
 template <typename Field>
-ConfigKey milliseconds(std::string_view key, Field field, Bounds bounds) {
+ConfigKey milliseconds(std::string_view key, Field field, Bounds bounds, std::int64_t step = 1) {
   return {key, "an integer (milliseconds)", false,
-          [field, bounds](Config& c, std::string_view text) -> Problem {
+          [field, bounds, step](Config& c, std::string_view text) -> Problem {
             const auto v = parse_integer<std::int64_t>(text);
             if (!v) return "must be an integer (milliseconds)";
             if (!bounds.contains(static_cast<double>(*v))) {
               return "must be an integer in " + bounds.describe();
             }
+            if (*v % step != 0) return "must be a multiple of " + std::to_string(step);
             field(c) = std::chrono::milliseconds(*v);
             return std::nullopt;
           },
@@ -231,6 +232,131 @@ ConfigKey measurement_request(std::string_view key) {
             if (!line.empty() && line.back() == '\n') line.pop_back();
             return line;
           }};
+}
+
+
+// "[a, b, c]" or "a, b, c" -> the items (trimmed); nullopt for an empty item.
+std::optional<std::vector<std::string_view>> split_list(std::string_view text) {
+  const auto trim = [](std::string_view t) {
+    while (!t.empty() && std::isspace(static_cast<unsigned char>(t.front()))) t.remove_prefix(1);
+    while (!t.empty() && std::isspace(static_cast<unsigned char>(t.back()))) t.remove_suffix(1);
+    return t;
+  };
+  text = trim(text);
+  if (text.size() >= 2 && text.front() == '[' && text.back() == ']') text = trim(text.substr(1, text.size() - 2));
+  std::vector<std::string_view> items;
+  if (text.empty()) return items;
+  for (;;) {
+    const std::size_t comma = text.find(',');
+    const std::string_view item = trim(text.substr(0, comma));
+    if (item.empty()) return std::nullopt;
+    items.push_back(item);
+    if (comma == std::string_view::npos) return items;
+    text.remove_prefix(comma + 1);
+  }
+}
+
+template <typename T>
+std::string list_of(std::initializer_list<T> values) {
+  std::string out = "[";
+  for (const T& v : values) out += (out.size() == 1 ? "" : ", ") + shortest(v);
+  return out + "]";
+}
+
+// Three numbers [x, y, z] (m) whose vector is at most `max_norm` long.
+template <typename Field>
+ConfigKey vector3(std::string_view key, Field field, double max_norm) {
+  const std::string type = "a list of three numbers [x, y, z]";
+  ConfigKey k{key, type, false,
+              [field, max_norm](Config& c, std::string_view text) -> Problem {
+                const auto items = split_list(text);
+                if (!items || items->size() != 3) return "must be a list of three numbers [x, y, z]";
+                Eigen::Vector3d v;
+                for (int i = 0; i < 3; ++i) {
+                  const auto x = parse_real((*items)[static_cast<std::size_t>(i)]);
+                  if (!x) return "must be a list of three numbers [x, y, z]";
+                  v[i] = *x;
+                }
+                if (v.norm() > max_norm) return "must be at most " + Bounds::number(max_norm) + " m long";
+                field(c) = v;
+                return std::nullopt;
+              },
+              [field](const Config& c) {
+                const Eigen::Vector3d& v = field(c);
+                return list_of({v.x(), v.y(), v.z()});
+              }};
+  k.list = true;
+  return k;
+}
+
+// A 2D pose [x, y, yaw] (m, m, rad).
+template <typename Field>
+ConfigKey pose2(std::string_view key, Field field) {
+  ConfigKey k{key, "a list [x, y, yaw]", false,
+              [field](Config& c, std::string_view text) -> Problem {
+                const auto items = split_list(text);
+                if (!items || items->size() != 3) return "must be a list [x, y, yaw] (m, m, rad)";
+                double v[3];
+                for (std::size_t i = 0; i < 3; ++i) {
+                  const auto x = parse_real((*items)[i]);
+                  if (!x) return "must be a list [x, y, yaw] (m, m, rad)";
+                  v[i] = *x;
+                }
+                if (std::abs(v[0]) > 1e6 || std::abs(v[1]) > 1e6) return "x and y must be within 1e6 m";
+                if (std::abs(v[2]) > 7.0) return "yaw must be in [-7, 7] rad";
+                field(c) = slam::Pose2{v[0], v[1], v[2]};
+                return std::nullopt;
+              },
+              [field](const Config& c) {
+                const slam::Pose2& p = field(c);
+                return list_of({p.x, p.y, p.yaw});
+              }};
+  k.list = true;
+  return k;
+}
+
+// A list of at most `max_items` integers, each in [lo, hi] (may be empty: "[]").
+template <typename Field>
+ConfigKey integer_list(std::string_view key, Field field, Bounds bounds, std::size_t max_items) {
+  using T = typename FieldType<Field>::value_type;
+  const std::string type = "a list of integers in " + bounds.describe();
+  ConfigKey k{key, type, false,
+              [field, bounds, max_items, type](Config& c, std::string_view text) -> Problem {
+                const auto items = split_list(text);
+                if (!items) return "must be " + type;
+                if (items->size() > max_items) return "must have at most " + std::to_string(max_items) + " items";
+                FieldType<Field> values;
+                for (const std::string_view item : *items) {
+                  const auto v = parse_integer<long long>(item);
+                  if (!v || !bounds.contains(static_cast<double>(*v))) return "must be " + type;
+                  values.push_back(static_cast<T>(*v));
+                }
+                field(c) = std::move(values);
+                return std::nullopt;
+              },
+              [field](const Config& c) {
+                std::string out = "[";
+                for (const auto v : field(c)) out += (out.size() == 1 ? "" : ", ") + shortest(v);
+                return out + "]";
+              }};
+  k.list = true;
+  return k;
+}
+
+// An integer from a fixed set (e.g. the baud rates a servo supports).
+template <typename Field>
+ConfigKey integer_of(std::string_view key, Field field, std::vector<long long> allowed) {
+  using T = FieldType<Field>;
+  std::string names;
+  for (const long long a : allowed) names += (names.empty() ? "" : ", ") + std::to_string(a);
+  return {key, "one of " + names, false,
+          [field, allowed, names](Config& c, std::string_view text) -> Problem {
+            const auto v = parse_integer<long long>(text);
+            if (!v || std::find(allowed.begin(), allowed.end(), *v) == allowed.end()) return "must be one of " + names;
+            field(c) = static_cast<T>(*v);
+            return std::nullopt;
+          },
+          [field](const Config& c) { return shortest(field(c)); }};
 }
 
 std::vector<ConfigKey> make_registry() {
@@ -440,6 +566,164 @@ std::vector<ConfigKey> make_registry() {
               {"error", "error"},
               {"critical", "critical"},
               {"off", "off"}}),
+
+      // Issue 7: the spun scanner. Ranges of the groups without bounds here: their
+      // components' validate() (RigExtrinsics, SweepOptions, PreFilter3dOptions, Map3dOptions).
+      boolean("rig.enabled", REFMAP_FIELD(rig_enabled)),
+      choice("rig.angle_source", REFMAP_FIELD(pipeline3d.angle_source),
+             {{"motor", pipeline::RigAngleSource::Motor}, {"constant_rate", pipeline::RigAngleSource::ConstantRate}}),
+      real("rig.rpm", REFMAP_FIELD(pipeline3d.constant_rpm), Bounds{-120, 120}),
+      real("rig.start_angle_rad", REFMAP_FIELD(pipeline3d.constant_start_angle_rad), Bounds{-2 * kPi, 2 * kPi}),
+      vector3("rig.mount", REFMAP_FIELD(pipeline3d.rig.mount), 5.0),
+      vector3("rig.optical_offset", REFMAP_FIELD(pipeline3d.rig.optical_offset), 0.5),
+      real("rig.tilt_rad", REFMAP_FIELD(pipeline3d.rig.tilt_rad), Bounds{-0.5, 0.5}),
+      real("rig.clock_offset_s", REFMAP_FIELD(pipeline3d.rig.clock_offset_s), Bounds{-1, 1}),
+
+      // Ranges: docs/motor.md (DynamixelOptions::validate() checks them again).
+      text("motor.device", REFMAP_FIELD(motor.device), "a device path",
+           [](std::string_view v) -> Problem {
+             if (v.empty()) return "must name the serial device, e.g. /dev/serial/by-id/usb-FTDI_...";
+             return std::nullopt;
+           }),
+      integer_of("motor.baud", REFMAP_FIELD(motor.baud), {9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000}),
+      integer("motor.id", REFMAP_FIELD(motor.id), Bounds{0, 252}),
+      integer_list("motor.models", REFMAP_FIELD(motor.models), Bounds{0, 65535}, 64),
+      real("motor.rpm", REFMAP_FIELD(motor.rpm), Bounds{-60, 60}),
+      milliseconds("motor.poll_period_ms", REFMAP_FIELD(motor.poll_period), {5, 100}),
+      milliseconds("motor.reply_timeout_ms", REFMAP_FIELD(motor.reply_timeout), {2, 1000}),
+      integer("motor.retries", REFMAP_FIELD(motor.retries), Bounds{0, 10}),
+      integer("motor.max_consecutive_timeouts", REFMAP_FIELD(motor.max_consecutive_timeouts), Bounds{1, 1000}),
+      milliseconds("motor.bus_watchdog_ms", REFMAP_FIELD(motor.bus_watchdog), {20, 2540}, 20),
+      milliseconds("motor.stall_timeout_ms", REFMAP_FIELD(motor.stall_timeout), {100, 60000}),
+      integer("motor.stall_min_advance_ticks", REFMAP_FIELD(motor.stall_min_advance_ticks), Bounds{1, 4096}),
+      milliseconds("motor.temperature_period_ms", REFMAP_FIELD(motor.temperature_period), {20, 60000}),
+      integer("motor.temperature_limit_c", REFMAP_FIELD(motor.temperature_limit_c), Bounds{20, 100}),
+      integer("motor.temperature_hysteresis_c", REFMAP_FIELD(motor.temperature_hysteresis_c), Bounds{0, 50}),
+      boolean("motor.reboot_on_hardware_error", REFMAP_FIELD(motor.reboot_on_hardware_error)),
+      milliseconds("motor.hardware_error_retry_ms", REFMAP_FIELD(motor.hardware_error_retry), {100, 600000}),
+      milliseconds("motor.reboot_wait_ms", REFMAP_FIELD(motor.reboot_wait), {0, 10000}),
+      milliseconds("motor.backoff_initial_ms", REFMAP_FIELD(motor.backoff_initial), {10, 60000}),
+      milliseconds("motor.backoff_max_ms", REFMAP_FIELD(motor.backoff_max), {10, 600000}),
+      integer("motor.ring_capacity", REFMAP_FIELD(motor.ring_capacity), Bounds{16, 1 << 20}),
+
+      integer("sweep.max_lines", REFMAP_FIELD(pipeline3d.sweep.max_lines), Bounds{1, 4000}),
+      real("sweep.min_range_m", REFMAP_FIELD(pipeline3d.sweep.min_range_m), Bounds{0, 100}),
+      real("sweep.max_range_m", REFMAP_FIELD(pipeline3d.sweep.max_range_m), positive(100)),
+
+      real("prefilter3d.range_min_m", REFMAP_FIELD(pipeline3d.prefilter.range_min_m)),
+      real("prefilter3d.range_max_m", REFMAP_FIELD(pipeline3d.prefilter.range_max_m)),
+      real("prefilter3d.box_min_x_m", REFMAP_FIELD(pipeline3d.prefilter.box_min_x_m)),
+      real("prefilter3d.box_min_y_m", REFMAP_FIELD(pipeline3d.prefilter.box_min_y_m)),
+      real("prefilter3d.box_min_z_m", REFMAP_FIELD(pipeline3d.prefilter.box_min_z_m)),
+      real("prefilter3d.box_max_x_m", REFMAP_FIELD(pipeline3d.prefilter.box_max_x_m)),
+      real("prefilter3d.box_max_y_m", REFMAP_FIELD(pipeline3d.prefilter.box_max_y_m)),
+      real("prefilter3d.box_max_z_m", REFMAP_FIELD(pipeline3d.prefilter.box_max_z_m)),
+      integer("prefilter3d.outlier_min_neighbours", REFMAP_FIELD(pipeline3d.prefilter.outlier_min_neighbours)),
+      real("prefilter3d.outlier_radius_m", REFMAP_FIELD(pipeline3d.prefilter.outlier_radius_m)),
+      real("prefilter3d.echo_difference_m", REFMAP_FIELD(pipeline3d.prefilter.echo_difference_m)),
+      real("prefilter3d.cluster_tolerance_m", REFMAP_FIELD(pipeline3d.prefilter.cluster_tolerance_m)),
+      integer("prefilter3d.plane_min_points", REFMAP_FIELD(pipeline3d.prefilter.plane_min_points)),
+      real("prefilter3d.plane_threshold_m", REFMAP_FIELD(pipeline3d.prefilter.plane_threshold_m)),
+      integer("prefilter3d.plane_max_iterations", REFMAP_FIELD(pipeline3d.prefilter.plane_max_iterations)),
+      integer("prefilter3d.max_planes_per_cluster", REFMAP_FIELD(pipeline3d.prefilter.max_planes_per_cluster)),
+      integer("prefilter3d.max_objects", REFMAP_FIELD(pipeline3d.prefilter.max_objects)),
+      real("prefilter3d.merge_angle_rad", REFMAP_FIELD(pipeline3d.prefilter.merge_angle_rad)),
+      real("prefilter3d.merge_gap_m", REFMAP_FIELD(pipeline3d.prefilter.merge_gap_m)),
+      real("prefilter3d.vision_cone_threshold_m", REFMAP_FIELD(pipeline3d.prefilter.vision_cone_threshold_m)),
+      integer("prefilter3d.min_vote_points", REFMAP_FIELD(pipeline3d.prefilter.min_vote_points)),
+      boolean("prefilter3d.range_corrected_factor", REFMAP_FIELD(pipeline3d.prefilter.range_corrected_factor)),
+      real("prefilter3d.intensity_factor_threshold", REFMAP_FIELD(pipeline3d.prefilter.intensity_factor_threshold)),
+      real("prefilter3d.icp_max_translation_m", REFMAP_FIELD(pipeline3d.prefilter.icp_max_translation_m)),
+      real("prefilter3d.icp_max_rotation_rad", REFMAP_FIELD(pipeline3d.prefilter.icp_max_rotation_rad)),
+      real("prefilter3d.icp_max_fitness", REFMAP_FIELD(pipeline3d.prefilter.icp_max_fitness)),
+      integer("prefilter3d.icp_min_points", REFMAP_FIELD(pipeline3d.prefilter.icp_min_points)),
+      real("prefilter3d.icp_max_correspondence_m", REFMAP_FIELD(pipeline3d.prefilter.icp_max_correspondence_m)),
+      integer("prefilter3d.icp_max_iterations", REFMAP_FIELD(pipeline3d.prefilter.icp_max_iterations)),
+      real("prefilter3d.icp_inlier_m", REFMAP_FIELD(pipeline3d.prefilter.icp_inlier_m)),
+      real("prefilter3d.icp_min_matched_share", REFMAP_FIELD(pipeline3d.prefilter.icp_min_matched_share)),
+      integer("prefilter3d.icp_max_source_points", REFMAP_FIELD(pipeline3d.prefilter.icp_max_source_points)),
+      integer("prefilter3d.icp_max_target_points", REFMAP_FIELD(pipeline3d.prefilter.icp_max_target_points)),
+      real("prefilter3d.icp_min_observed_share", REFMAP_FIELD(pipeline3d.prefilter.icp_min_observed_share)),
+      real("prefilter3d.variation_band", REFMAP_FIELD(pipeline3d.prefilter.variation_band)),
+      real("prefilter3d.variation_threshold", REFMAP_FIELD(pipeline3d.prefilter.variation_threshold)),
+      real("prefilter3d.blind_factor_ratio", REFMAP_FIELD(pipeline3d.prefilter.blind_factor_ratio)),
+
+      real("map3d.resolution_m", REFMAP_FIELD(pipeline3d.map.resolution_m)),
+      real("map3d.prob_hit", REFMAP_FIELD(pipeline3d.map.prob_hit)),
+      real("map3d.prob_miss", REFMAP_FIELD(pipeline3d.map.prob_miss)),
+      real("map3d.clamp_min", REFMAP_FIELD(pipeline3d.map.clamp_min)),
+      real("map3d.clamp_max", REFMAP_FIELD(pipeline3d.map.clamp_max)),
+      real("map3d.max_range_m", REFMAP_FIELD(pipeline3d.map.max_range_m)),
+      choice("map3d.insertion", REFMAP_FIELD(pipeline3d.map.insertion),
+             {{"fast", slam3d::Map3dInsertion::fast},
+              {"octomap", slam3d::Map3dInsertion::octomap},
+              {"coarse", slam3d::Map3dInsertion::coarse}}),
+      integer_of("map3d.coarse_cell_voxels", REFMAP_FIELD(pipeline3d.map.coarse_cell_voxels), {2, 4, 8}),
+      real("map3d.coarse_exact_m", REFMAP_FIELD(pipeline3d.map.coarse_exact_m), Bounds{0, 2}),
+
+      // Ranges: PostFilter3dOptions::validate(). Its classification reuses the Pre-Filter's
+      // fields (appendix A.6.2 = A.6.1); merge_angle_rad, merge_gap_m and max_objects are the
+      // Post-Filter's own (across sweeps); the per-sweep ones keep the Pre-Filter's defaults.
+      real("postfilter3d.range_min_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.range_min_m)),
+      real("postfilter3d.range_max_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.range_max_m)),
+      real("postfilter3d.box_min_x_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.box_min_x_m)),
+      real("postfilter3d.box_min_y_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.box_min_y_m)),
+      real("postfilter3d.box_min_z_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.box_min_z_m)),
+      real("postfilter3d.box_max_x_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.box_max_x_m)),
+      real("postfilter3d.box_max_y_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.box_max_y_m)),
+      real("postfilter3d.box_max_z_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.box_max_z_m)),
+      integer("postfilter3d.outlier_min_neighbours", REFMAP_FIELD(pipeline3d.postfilter_options.classify.outlier_min_neighbours)),
+      real("postfilter3d.outlier_radius_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.outlier_radius_m)),
+      real("postfilter3d.echo_difference_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.echo_difference_m)),
+      real("postfilter3d.cluster_tolerance_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.cluster_tolerance_m)),
+      integer("postfilter3d.plane_min_points", REFMAP_FIELD(pipeline3d.postfilter_options.classify.plane_min_points)),
+      real("postfilter3d.plane_threshold_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.plane_threshold_m)),
+      integer("postfilter3d.plane_max_iterations", REFMAP_FIELD(pipeline3d.postfilter_options.classify.plane_max_iterations)),
+      integer("postfilter3d.max_planes_per_cluster", REFMAP_FIELD(pipeline3d.postfilter_options.classify.max_planes_per_cluster)),
+      real("postfilter3d.vision_cone_threshold_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.vision_cone_threshold_m)),
+      integer("postfilter3d.min_vote_points", REFMAP_FIELD(pipeline3d.postfilter_options.classify.min_vote_points)),
+      boolean("postfilter3d.range_corrected_factor", REFMAP_FIELD(pipeline3d.postfilter_options.classify.range_corrected_factor)),
+      real("postfilter3d.intensity_factor_threshold", REFMAP_FIELD(pipeline3d.postfilter_options.classify.intensity_factor_threshold)),
+      real("postfilter3d.icp_max_translation_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_max_translation_m)),
+      real("postfilter3d.icp_max_rotation_rad", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_max_rotation_rad)),
+      real("postfilter3d.icp_max_fitness", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_max_fitness)),
+      integer("postfilter3d.icp_min_points", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_min_points)),
+      real("postfilter3d.icp_max_correspondence_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_max_correspondence_m)),
+      integer("postfilter3d.icp_max_iterations", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_max_iterations)),
+      real("postfilter3d.icp_inlier_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_inlier_m)),
+      real("postfilter3d.icp_min_matched_share", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_min_matched_share)),
+      integer("postfilter3d.icp_max_source_points", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_max_source_points)),
+      integer("postfilter3d.icp_max_target_points", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_max_target_points)),
+      real("postfilter3d.icp_min_observed_share", REFMAP_FIELD(pipeline3d.postfilter_options.classify.icp_min_observed_share)),
+      real("postfilter3d.variation_band", REFMAP_FIELD(pipeline3d.postfilter_options.classify.variation_band)),
+      real("postfilter3d.variation_threshold", REFMAP_FIELD(pipeline3d.postfilter_options.classify.variation_threshold)),
+      real("postfilter3d.blind_factor_ratio", REFMAP_FIELD(pipeline3d.postfilter_options.classify.blind_factor_ratio)),
+      integer("postfilter3d.max_sweeps", REFMAP_FIELD(pipeline3d.postfilter_options.max_sweeps)),
+      real("postfilter3d.valid_cell_m", REFMAP_FIELD(pipeline3d.postfilter_options.valid_cell_m)),
+      integer("postfilter3d.max_valid_cells", REFMAP_FIELD(pipeline3d.postfilter_options.max_valid_cells)),
+      integer("postfilter3d.max_object_points_per_sweep", REFMAP_FIELD(pipeline3d.postfilter_options.max_object_points_per_sweep)),
+      real("postfilter3d.keep_margin_m", REFMAP_FIELD(pipeline3d.postfilter_options.keep_margin_m)),
+      real("postfilter3d.merge_angle_rad", REFMAP_FIELD(pipeline3d.postfilter_options.merge_angle_rad)),
+      real("postfilter3d.merge_offset_m", REFMAP_FIELD(pipeline3d.postfilter_options.merge_offset_m)),
+      real("postfilter3d.merge_gap_m", REFMAP_FIELD(pipeline3d.postfilter_options.merge_gap_m)),
+      integer("postfilter3d.max_objects", REFMAP_FIELD(pipeline3d.postfilter_options.max_objects)),
+      real("postfilter3d.extent_min_depth_m", REFMAP_FIELD(pipeline3d.postfilter_options.extent_min_depth_m)),
+      real("postfilter3d.clear_depth_m", REFMAP_FIELD(pipeline3d.postfilter_options.clear_depth_m)),
+
+      boolean("pipeline3d.filters", REFMAP_FIELD(pipeline3d.filters)),
+      choice("pipeline3d.localisation", REFMAP_FIELD(pipeline3d.localisation),
+             {{"horizontal_lines", pipeline::Localisation::HorizontalLines}, {"fixed", pipeline::Localisation::Fixed}}),
+      real("pipeline3d.horizontal_window_deg", REFMAP_FIELD(pipeline3d.horizontal_window_deg), Bounds{0.1, 45}),
+      pose2("pipeline3d.fixed_pose", REFMAP_FIELD(pipeline3d.fixed_pose)),
+      integer("pipeline3d.pose_wait_ms", REFMAP_FIELD(pipeline3d.pose_wait_ms), Bounds{1, 60000}),
+      integer("pipeline3d.queue_capacity", REFMAP_FIELD(pipeline3d.queue_capacity), Bounds{4, 4096}),
+      integer("pipeline3d.live_scan_backlog", REFMAP_FIELD(pipeline3d.live_scan_backlog), Bounds{1, 4095}),
+      integer("pipeline3d.sweep_queue_capacity", REFMAP_FIELD(pipeline3d.sweep_queue_capacity), Bounds{1, 16}),
+      integer("pipeline3d.snapshot_every_sweeps", REFMAP_FIELD(pipeline3d.snapshot_every_sweeps), Bounds{0, 1000}),
+      boolean("pipeline3d.postfilter", REFMAP_FIELD(pipeline3d.postfilter)),
+      real("pipeline3d.loop_closure_radius_m", REFMAP_FIELD(pipeline3d.loop_closure.radius_m), Bounds{0.1, 100}),
+      integer("pipeline3d.loop_closure_min_pose_gap", REFMAP_FIELD(pipeline3d.loop_closure.min_pose_gap), Bounds{1, 1e6}),
+      real("pipeline3d.loop_closure_rearm_distance_m", REFMAP_FIELD(pipeline3d.loop_closure.rearm_distance_m), positive(1000)),
   };
 }
 
@@ -454,6 +738,10 @@ constexpr Relation kRelations[] = {
     {"slam2d.max_range_m", "slam2d.min_range_m", true},
     {"slam2d.icp_kernel_start_m", "slam2d.icp_kernel_min_m", false},
     {"pipeline.queue_capacity", "pipeline.live_backlog", true},
+    {"motor.backoff_max_ms", "motor.backoff_initial_ms", false},
+    {"sweep.max_range_m", "sweep.min_range_m", true},
+    {"pipeline3d.queue_capacity", "pipeline3d.live_scan_backlog", true},
+    {"pipeline3d.loop_closure_rearm_distance_m", "pipeline3d.loop_closure_radius_m", false},
 };
 
 std::size_t edit_distance(std::string_view a, std::string_view b) {
@@ -507,6 +795,18 @@ std::optional<std::string> validate_config(const Config& config) {
   if (const std::string problem = config.postfilter.update.validate(); !problem.empty()) {
     return "map_update." + problem;
   }
+  const pipeline::Pipeline3dOptions& p3 = config.pipeline3d;
+  if (const std::string problem = p3.rig.validate(); !problem.empty()) return problem;
+  if (const std::string problem = p3.sweep.validate(); !problem.empty()) return problem;
+  if (auto problem = p3.prefilter.validate()) return problem;
+  if (const std::string problem = p3.map.validate(); !problem.empty()) return problem;
+  if (auto problem = p3.postfilter_options.validate()) return problem;
+  if (p3.angle_source == pipeline::RigAngleSource::ConstantRate && p3.constant_rpm == 0.0) {
+    return "rig.rpm = 0: must not be 0 with rig.angle_source constant_rate";
+  }
+  if (config.rig_enabled && config.mode == Mode::Replay && p3.angle_source == pipeline::RigAngleSource::Motor) {
+    return "rig.angle_source = motor: mode replay has no motor readings (use constant_rate)";
+  }
   for (const Relation& r : kRelations) {
     const std::string lhs = find_key(r.lhs)->get(config), rhs = find_key(r.rhs)->get(config);
     const double a = parse_real(lhs).value_or(0.0), b = parse_real(rhs).value_or(0.0);
@@ -514,6 +814,9 @@ std::optional<std::string> validate_config(const Config& config) {
     return std::string(r.lhs) + " = " + lhs + ": must be " + (r.strict ? "> " : ">= ") +
            std::string(r.rhs) + " (" + rhs + ")";
   }
+  if (const std::string problem = config.motor.validate(); !problem.empty()) return problem;
+  // The 3D stage's own check last (its names are its fields'; the keys above catch first).
+  if (const std::string problem = p3.validate(); !problem.empty()) return problem;
   return std::nullopt;
 }
 

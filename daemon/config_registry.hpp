@@ -20,6 +20,9 @@ struct ConfigKey {
   // Parses and stores `value`; returns what is wrong ("must be in (0, 1]") without storing.
   std::function<std::optional<std::string>(Config&, std::string_view value)> set;
   std::function<std::string(const Config&)> get;  // the value as it would be written
+  // A YAML sequence of numbers ([0, 0, 0.5]); set() and get() use the flow form "[a, b, c]",
+  // which --set also takes.
+  bool list = false;
 };
 
 std::span<const ConfigKey> config_registry();

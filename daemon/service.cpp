@@ -1,11 +1,16 @@
 #include "daemon/service.hpp"
 
+#include <cmath>
 #include <map>
+#include <numbers>
 #include <sstream>
 #include <thread>
 
 #include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
 
+#include "daemon/cloud/pcd_encoding.hpp"
+#include "daemon/http/api_json.hpp"
 #include "daemon/http/api_server.hpp"
 #include "daemon/objects_json.hpp"
 #include "daemon/persistence/checkpoint_store.hpp"
@@ -16,6 +21,7 @@
 #include "daemon/systemd/heartbeat_watchdog.hpp"
 #include "daemon/systemd/logging.hpp"
 #include "daemon/systemd/service_notifier.hpp"
+#include "drivers/motor/dynamixel_motor.hpp"
 #include "pipeline/observer_fanout.hpp"
 #include "pipeline/postfilter/postfilter_stage.hpp"
 
@@ -116,6 +122,59 @@ void prometheus_latency(std::ostringstream& out, const pipeline::PipelineStats& 
         << l->mean_us * 1e-6 * static_cast<double>(l->count) << '\n'
         << "refmap_stage_latency_seconds_count{stage=\"" << stage << "\"} " << l->count << '\n';
   }
+}
+
+// What mode sim needs to know of a scene file: its `dimensions` (2 when absent: the 2D format has
+// no such key; 0 when the file cannot be read, which refmap-sim reports itself) and, in 3D, the
+// rate its rig turns at without a motor (docs/simulator-3d.md: rig.rpm 10, start_angle_deg 0).
+struct SceneFacts {
+  int dimensions = 0;
+  double rig_rpm = 10.0, rig_start_deg = 0.0;
+};
+SceneFacts scene_facts(const fs::path& scene) {
+  SceneFacts f;
+  try {
+    const YAML::Node root = YAML::LoadFile(scene.string());
+    f.dimensions = root["dimensions"] ? root["dimensions"].as<int>() : 2;
+    if (const YAML::Node rig = root["rig"]; rig && rig.IsMap()) {
+      if (rig["rpm"]) f.rig_rpm = rig["rpm"].as<double>();
+      if (rig["start_angle_deg"]) f.rig_start_deg = rig["start_angle_deg"].as<double>();
+    }
+  } catch (const std::exception&) {
+    f.dimensions = 0;
+  }
+  return f;
+}
+
+nlohmann::json motor_health_json(const motor::MotorHealth& h) {
+  return {{"state", std::string(motor::to_string(h.state))},
+          {"readings", h.readings},
+          {"ring_overflows", h.ring_overflows},
+          {"timeouts", h.timeouts},
+          {"retries", h.retries},
+          {"bad_crc", h.bad_crc},
+          {"malformed", h.malformed},
+          {"status_errors", h.status_errors},
+          {"alerts", h.alerts},
+          {"stalls", h.stalls},
+          {"over_temperature", h.over_temperature},
+          {"watchdog_expiries", h.watchdog_expiries},
+          {"sessions", h.sessions},
+          {"reconnects", h.reconnects},
+          {"open_failures", h.open_failures},
+          {"start_failures", h.start_failures},
+          {"hardware_error", h.hardware_error},
+          {"temperature_c", h.temperature_c},
+          {"model_number", h.model_number},
+          {"angle_rad", h.angle_rad}};
+}
+
+// Map3dSnapshot -> the points of a PCD (label 0: a voxel centre carries no echo label).
+std::string occupied_pcd(const std::vector<Eigen::Vector3f>& centres) {
+  std::vector<cloud::CloudPoint> points;
+  points.reserve(centres.size());
+  for (const Eigen::Vector3f& c : centres) points.push_back({c.x(), c.y(), c.z(), 0.0f, 0});
+  return cloud::encode_pcd_binary(points);
 }
 
 }  // namespace
@@ -226,12 +285,24 @@ struct Service::Parts {
   std::unique_ptr<persistence::SessionRecorder> recorder;   // with record: true; outlives source
   std::unique_ptr<ScanSource> source;
   ReplayScanSource* replay = nullptr;  // when mode replay
+  // Issue 7, with rig.enabled. Declared after the source, so destroyed before it: the motor's
+  // torque-off still reaches refmap-sim's pty; the 3D stage goes before the motor it reads.
+  std::atomic<std::uint64_t> objects3d_changes{0};  // the 3D objects changed this often (outlives pipe3d)
+  std::unique_ptr<motor::RotatingRigMotor> motor;  // rig.angle_source: motor
+  std::unique_ptr<pipeline::Pipeline3d> pipe3d;
   std::thread source_thread;
   std::atomic<bool> source_ended{false};
   std::unique_ptr<http::ApiServer> server;
   systemd::ServiceNotifier notifier;
   std::unique_ptr<systemd::HeartbeatWatchdog> watchdog;
   std::string scene;  // mode sim
+  fs::path motor_pty;  // mode sim with the motor: refmap-sim's emulated servo
+
+  // The busiest stage of both pipelines (the systemd watchdog's probe).
+  std::chrono::nanoseconds stalled_for() const {
+    const auto two = pipe->stalled_for();
+    return pipe3d ? std::max(two, pipe3d->stalled_for()) : two;
+  }
 };
 
 Service::Service(Config config, RunOptions run)
@@ -269,9 +340,36 @@ int Service::run(StopSignal& signals) {
     p.observers.add(p.postfilter.get());
   }
 
+  // The 3D stage: its filters follow --filters too, its overload the 2D one's.
+  pipeline::Pipeline3dOptions options3d = config_.pipeline3d;
+  options3d.filters = options3d.filters && options.filters;
+  options3d.overload = options.overload;
+
   try {
     p.pipe = std::make_unique<pipeline::Pipeline2d>(options, &p.observers, load_resume_state(config_));
     p.pipe_for_updates = p.pipe.get();
+    // 3D off: the source feeds the 2D pipeline directly, exactly as without issue 7.
+    scip::ScanSink* sink = p.pipe.get();
+    if (config_.rig_enabled) {
+      if (options3d.angle_source == pipeline::RigAngleSource::Motor) {
+        motor::DynamixelOptions motor_options = config_.motor;
+        if (config_.mode == Mode::Sim) {  // refmap-sim emulates the servo on a pty at this path
+          p.motor_pty = scratch_directory(config_) / "motor.pty";
+          motor_options.device = p.motor_pty.string();
+        }
+        p.motor = std::make_unique<motor::DynamixelMotor>(motor_options);
+      }
+      auto listener = [&p, last = std::make_shared<std::vector<pipeline::Object3dInfo>>()](
+                          const std::shared_ptr<const pipeline::Map3dSnapshot>& snap) {
+        if (http::same_objects3d(*last, snap->objects)) return;
+        *last = snap->objects;
+        p.objects3d_changes.fetch_add(1, std::memory_order_release);
+      };
+      const pipeline::TrajectoryLog* poses =
+          options3d.localisation == pipeline::Localisation::HorizontalLines ? &p.pipe->trajectory_log() : nullptr;
+      p.pipe3d = std::make_unique<pipeline::Pipeline3d>(options3d, p.motor.get(), p.pipe.get(), poses, listener);
+      sink = p.pipe3d.get();
+    }
     if (config_.record) {
       if (config_.state_dir.empty()) throw SimError("record: true needs state_dir (--state-dir)");
       if (config_.mode == Mode::Replay) {
@@ -289,7 +387,7 @@ int Service::run(StopSignal& signals) {
     client.stop_on_disconnect = run_.stop_on_disconnect;
     switch (config_.mode) {
       case Mode::Scanner:
-        p.source = std::make_unique<ScannerSource>(client, *p.pipe, p.recorder.get());
+        p.source = std::make_unique<ScannerSource>(client, *sink, p.recorder.get());
         break;
       case Mode::Replay: {
         if (config_.replay.file.empty()) throw SimError("mode replay needs replay.file (--replay FILE)");
@@ -298,7 +396,7 @@ int Service::run(StopSignal& signals) {
         replay.paced = config_.replay.paced;
         replay.speed = config_.replay.speed;
         replay.loop = config_.replay.loop;
-        auto source = std::make_unique<ReplayScanSource>(config_.replay.file, replay, *p.pipe);
+        auto source = std::make_unique<ReplayScanSource>(config_.replay.file, replay, *sink);
         p.replay = source.get();
         p.source = std::move(source);
         break;
@@ -311,11 +409,38 @@ int Service::run(StopSignal& signals) {
         launch.speed = config_.sim.speed;
         launch.loop = config_.sim.loop;
         p.scene = launch.scene.string();
-        p.source = std::make_unique<SimSource>(launch, client, *p.pipe, p.recorder.get());
-        spdlog::info("refmapd: refmap-sim serves {} on {}", p.scene, p.source->input());
+        const SceneFacts scene = scene_facts(launch.scene);
+        const int dimensions = scene.dimensions;
+        if (dimensions == 3 && config_.rig_enabled && options3d.angle_source == pipeline::RigAngleSource::ConstantRate &&
+            (std::abs(scene.rig_rpm - options3d.constant_rpm) > 1e-9 ||
+             std::abs(scene.rig_start_deg * std::numbers::pi / 180.0 - options3d.constant_start_angle_rad) > 1e-6)) {
+          spdlog::warn("refmapd: the scene's rig turns at {} rpm from {} deg, rig.rpm / rig.start_angle_rad say {} rpm "
+                       "from {} rad: the sweeps will be skewed", scene.rig_rpm, scene.rig_start_deg,
+                       options3d.constant_rpm, options3d.constant_start_angle_rad);
+        }
+        if (dimensions == 3 && !config_.rig_enabled) {
+          spdlog::warn("refmapd: {} is a 3D scene (a spun scanner) but rig.enabled is false: its scans go to the "
+                       "2D pipeline as they are", p.scene);
+        } else if (dimensions == 2 && config_.rig_enabled) {
+          spdlog::warn("refmapd: rig.enabled, but {} is a 2D scene: the scanner does not turn", p.scene);
+        }
+        if (!p.motor_pty.empty()) {
+          std::error_code ec;
+          fs::remove(p.motor_pty, ec);  // a stale link from an earlier run
+          launch.extra_args = {"--motor-pty", p.motor_pty.string()};
+        }
+        p.source = std::make_unique<SimSource>(launch, client, *sink, p.recorder.get());
+        spdlog::info("refmapd: refmap-sim serves {} on {}{}", p.scene, p.source->input(),
+                     p.motor_pty.empty() ? "" : ", its servo on " + p.motor_pty.string());
         break;
       }
     }
+    if (p.pipe3d) {
+      spdlog::info("refmapd: 3D on: rig angle from {}{}, localisation {}", to_string(options3d.angle_source),
+                   p.motor ? " on " + (p.motor_pty.empty() ? config_.motor.device : p.motor_pty.string()) : "",
+                   options3d.localisation == pipeline::Localisation::HorizontalLines ? "horizontal_lines" : "fixed");
+    }
+    if (p.motor) p.motor->start(config_.motor.rpm);
   } catch (const std::exception& e) {
     spdlog::error("refmapd: {}", e.what());
     return 1;
@@ -350,7 +475,7 @@ int Service::run(StopSignal& signals) {
                options.filters ? "on" : "off");
 
   p.watchdog = std::make_unique<systemd::HeartbeatWatchdog>(
-      p.notifier, watchdog_options(config_), [&p] { return p.pipe->stalled_for(); },
+      p.notifier, watchdog_options(config_), [&p] { return p.stalled_for(); },
       [this] { return status_line(); });
   p.watchdog->start();
 
@@ -383,6 +508,11 @@ int Service::run(StopSignal& signals) {
   p.notifier.stopping();
   p.source->stop();
   p.source_thread.join();
+  if (p.pipe3d) p.pipe3d->finish();  // before the 2D pipeline: the last sweeps wait for its poses
+  if (p.motor) {
+    p.motor->stop();  // goal 0, torque off, while refmap-sim's pty (mode sim) still exists
+    spdlog::info("refmapd: motor stopped (torque off)");
+  }
   p.pipe->finish();
   if (p.postfilter) {
     p.postfilter->finish(/*run_at_end=*/true);
@@ -411,16 +541,38 @@ int Service::run(StopSignal& signals) {
                         {"complete", r.complete()}, {"message", r.end_message}};
       if (!r.complete() && !r.stopped) spdlog::warn("refmapd: replay: {}", r.end_message);
     }
+    if (p.pipe3d) {
+      const pipeline::Pipeline3dStats st = p.pipe3d->stats();
+      info["stats3d"] = {{"scans_in", st.scans_in}, {"scans_dropped", st.scans_dropped}, {"sweeps", st.sweeps},
+                         {"sweeps_dropped", st.sweeps_dropped}, {"scans_without_angle", st.scans_without_angle},
+                         {"horizontal_forwarded", st.horizontal_forwarded}, {"pose_timeouts", st.pose_timeouts},
+                         {"postfilter_runs", st.postfilter_runs},
+                         {"latency", {{"assembly", latency_to_json(st.assembly)},
+                                      {"prefilter", latency_to_json(st.prefilter)},
+                                      {"insertion", latency_to_json(st.insertion)},
+                                      {"postfilter", latency_to_json(st.postfilter)}}}};
+      if (p.motor) info["motor"] = motor_health_json(p.motor->health());
+    }
     if (const std::string error = write_run_outputs(run_.output_dir, *p.pipe, info); !error.empty()) {
       spdlog::error("refmapd: {}", error);
       code = 1;
     }
-    if (p.postfilter) {
-      const nlohmann::json objects =
-          objects_to_json(*p.postfilter->objects(), pipeline::postfilter::ObjectsSnapshot::kMaxBackprojected);
+    if (p.postfilter || p.pipe3d) {
+      const nlohmann::json objects = objects_document(pipeline::postfilter::ObjectsSnapshot::kMaxBackprojected);
       if (!slam::write_text(run_.output_dir / "objects.json", objects.dump(1) + "\n")) {
         spdlog::error("refmapd: cannot write {}", (run_.output_dir / "objects.json").string());
         code = 1;
+      }
+    }
+    if (const slam3d::OccupancyMap3d* map3d = p.pipe3d ? p.pipe3d->map() : nullptr) {
+      // The final map (after the last Post-Filter run), and its occupied voxel centres.
+      const std::pair<const char*, std::string> files[] = {{"map3d.bt", map3d->to_bt()},
+                                                           {"cloud.pcd", occupied_pcd(map3d->occupied_centres())}};
+      for (const auto& [name, bytes] : files) {
+        if (!slam::write_text(run_.output_dir / name, bytes)) {
+          spdlog::error("refmapd: cannot write {}", (run_.output_dir / name).string());
+          code = 1;
+        }
       }
     }
   }
@@ -437,7 +589,8 @@ void Service::sample_rate() {
   const auto now = std::chrono::steady_clock::now();
   const double dt = std::chrono::duration<double>(now - rate_time_).count();
   if (dt < 1.0) return;
-  const std::uint64_t scans = parts_->pipe->stats().scans_in;
+  // With 3D on the 2D pipeline sees only the near-horizontal scans: count what the source sends.
+  const std::uint64_t scans = parts_->pipe3d ? parts_->pipe3d->stats().scans_in : parts_->pipe->stats().scans_in;
   scan_rate_hz_.store(static_cast<double>(scans - rate_scans_) / dt, std::memory_order_relaxed);
   rate_scans_ = scans;
   rate_time_ = now;
@@ -510,6 +663,53 @@ nlohmann::json Service::status() const {
                        {"objects_version", snap->version}};
   }
   if (!p.scene.empty()) j["source"]["scene"] = p.scene;
+  j["rig"] = {{"enabled", config_.rig_enabled}};
+  if (p.pipe3d) {
+    const pipeline::Pipeline3dOptions& o = p.pipe3d->options();
+    j["rig"]["angle_source"] = to_string(o.angle_source);
+    j["rig"]["rpm"] = o.angle_source == pipeline::RigAngleSource::Motor ? config_.motor.rpm : o.constant_rpm;
+    if (p.motor) {
+      j["motor"] = motor_health_json(p.motor->health());
+      j["motor"]["device"] = p.motor_pty.empty() ? config_.motor.device : p.motor_pty.string();
+    }
+    const pipeline::Pipeline3dStats st = p.pipe3d->stats();
+    j["map3d"] = {{"scans_in", st.scans_in},
+                  {"scans_dropped", st.scans_dropped},
+                  {"sweeps", st.sweeps},
+                  {"sweeps_dropped", st.sweeps_dropped},
+                  {"scan_queue_depth", st.scan_queue_depth},
+                  {"pending_scans", st.pending_scans},
+                  {"scans_without_angle", st.scans_without_angle},
+                  {"beams_without_angle", st.sweep_counters.beams_without_angle},
+                  {"beams_without_pose", st.sweep_counters.beams_without_pose},
+                  {"motor_readings", st.motor_readings},
+                  {"motor_readings_dropped", st.motor_readings_dropped},
+                  {"motor_sessions", st.motor_sessions},
+                  {"horizontal_forwarded", st.horizontal_forwarded},
+                  {"horizontal_mirrored", st.horizontal_mirrored},
+                  {"pose_timeouts", st.pose_timeouts},
+                  {"postfilter_runs", st.postfilter_runs},
+                  {"loop_closures", st.loop_closures},
+                  {"echoes", {{"total", st.echoes}, {"valid", st.valid}, {"surface", st.surface},
+                              {"affected", st.affected}, {"invalid", st.invalid}, {"out_of_range", st.out_of_range},
+                              {"robot_body", st.robot_body}, {"outliers", st.outliers}}},
+                  {"objects_found", st.objects},
+                  {"latency",
+                   {{"assembly", latency_to_json(st.assembly)},
+                    {"prefilter", latency_to_json(st.prefilter)},
+                    {"insertion", latency_to_json(st.insertion)},
+                    {"postfilter", latency_to_json(st.postfilter)}}}};
+    if (const auto snap = p.pipe3d->snapshot()) {
+      j["map3d"]["version"] = snap->version;
+      j["map3d"]["occupied_voxels"] = snap->occupied.size();
+      j["map3d"]["cloud_points"] = snap->cloud.size();
+      j["map3d"]["resolution"] = snap->resolution_m;
+      j["map3d"]["memory_bytes"] = snap->memory_bytes;
+      j["map3d"]["objects"] = snap->objects.size();
+    } else {
+      j["map3d"]["version"] = 0;
+    }
+  }
   const auto& log = p.pipe->trajectory_log();
   if (const std::size_t n = log.size(); n > 0) {
     const pipeline::TrajectoryEntry& e = log.at(n - 1);
@@ -546,15 +746,35 @@ nlohmann::json Service::status() const {
 
 std::shared_ptr<const pipeline::MapSnapshot> Service::map() const { return parts_->pipe->snapshot(); }
 
-nlohmann::json Service::objects() const {
+nlohmann::json Service::objects_document(std::size_t max_points) const {
+  nlohmann::json j;
   if (!parts_ || !parts_->postfilter) {
-    return {{"version", 0}, {"objects", nlohmann::json::array()}, {"backprojected_points", nlohmann::json::array()}};
+    j = {{"version", 0}, {"objects", nlohmann::json::array()}, {"backprojected_points", nlohmann::json::array()}};
+  } else {
+    j = objects_to_json(*parts_->postfilter->objects(), max_points);
   }
-  return objects_to_json(*parts_->postfilter->objects(), 2000);
+  if (parts_ && parts_->pipe3d) {
+    const auto snap = parts_->pipe3d->snapshot();
+    j["objects3d"] = snap ? http::objects3d_json(snap->objects) : nlohmann::json::array();
+    j["objects3d_map_version"] = snap ? snap->version : 0;
+  }
+  j["version"] = objects_version();
+  return j;
 }
 
+nlohmann::json Service::objects() const { return objects_document(2000); }
+
 std::uint64_t Service::objects_version() const {
-  return parts_ && parts_->postfilter ? parts_->postfilter->objects()->version : 0;
+  if (!parts_) return 0;
+  // Both grow monotonically, so their sum grows with every change of either.
+  const std::uint64_t two = parts_->postfilter ? parts_->postfilter->objects()->version : 0;
+  return two + parts_->objects3d_changes.load(std::memory_order_acquire);
+}
+
+bool Service::map3d_enabled() const { return config_.rig_enabled; }
+
+std::shared_ptr<const pipeline::Map3dSnapshot> Service::map3d() const {
+  return parts_ && parts_->pipe3d ? parts_->pipe3d->snapshot() : nullptr;
 }
 
 std::string Service::metrics() const {
@@ -588,6 +808,45 @@ std::string Service::metrics() const {
     prometheus(out, "refmap_checkpoint_last_bytes", "gauge", "Size of the last checkpoint.", static_cast<double>(cs.last_bytes));
   }
   prometheus_latency(out, s);
+  if (p.motor) {
+    const motor::MotorHealth h = p.motor->health();
+    prometheus(out, "refmap_motor_running", "gauge", "1 while the rig motor turns (state Running).",
+               h.state == motor::MotorState::Running ? 1.0 : 0.0);
+    prometheus(out, "refmap_motor_readings_total", "counter", "Motor readings published.", static_cast<double>(h.readings));
+    prometheus(out, "refmap_motor_timeouts_total", "counter", "Motor requests without a reply in time.", static_cast<double>(h.timeouts));
+    prometheus(out, "refmap_motor_bad_crc_total", "counter", "Motor replies with a wrong CRC.", static_cast<double>(h.bad_crc));
+    prometheus(out, "refmap_motor_reconnects_total", "counter", "Motor links lost and reopened.", static_cast<double>(h.reconnects));
+    prometheus(out, "refmap_motor_stalls_total", "counter", "Rig stall episodes.", static_cast<double>(h.stalls));
+    prometheus(out, "refmap_motor_alerts_total", "counter", "Motor replies with the alert bit.", static_cast<double>(h.alerts));
+    prometheus(out, "refmap_motor_temperature_celsius", "gauge", "Last motor temperature read (-1: none yet).",
+               static_cast<double>(h.temperature_c));
+  }
+  if (p.pipe3d) {
+    const pipeline::Pipeline3dStats st = p.pipe3d->stats();
+    prometheus(out, "refmap_3d_scans_total", "counter", "Scans into the 3D stage.", static_cast<double>(st.scans_in));
+    prometheus(out, "refmap_3d_scans_dropped_total", "counter", "Scans the 3D stage dropped under overload.",
+               static_cast<double>(st.scans_dropped));
+    prometheus(out, "refmap_3d_sweeps_total", "counter", "Sweeps filtered and inserted into the 3D map.",
+               static_cast<double>(st.sweeps));
+    prometheus(out, "refmap_3d_sweeps_dropped_total", "counter", "Sweeps dropped in front of the map thread.",
+               static_cast<double>(st.sweeps_dropped));
+    if (const auto snap = p.pipe3d->snapshot()) {
+      prometheus(out, "refmap_3d_map_version", "gauge", "3D map snapshots published.", static_cast<double>(snap->version));
+      prometheus(out, "refmap_3d_occupied_voxels", "gauge", "Occupied voxels of the 3D map.",
+                 static_cast<double>(snap->occupied.size()));
+      prometheus(out, "refmap_3d_map_memory_bytes", "gauge", "Memory of the OctoMap.", static_cast<double>(snap->memory_bytes));
+    }
+    out << "# HELP refmap_3d_stage_latency_seconds Per-scan (assembly) or per-sweep latency of the 3D stages.\n"
+           "# TYPE refmap_3d_stage_latency_seconds summary\n";
+    const std::pair<const char*, const pipeline::LatencySummary*> stages[] = {
+        {"assembly", &st.assembly}, {"prefilter", &st.prefilter}, {"insertion", &st.insertion}};
+    for (const auto& [stage, l] : stages) {
+      const std::string base = std::string("refmap_3d_stage_latency_seconds{stage=\"") + stage + "\"";
+      out << base << ",quantile=\"0.5\"} " << l->median_us * 1e-6 << '\n'
+          << base << ",quantile=\"0.99\"} " << l->p99_us * 1e-6 << '\n'
+          << "refmap_3d_stage_latency_seconds_count{stage=\"" << stage << "\"} " << l->count << '\n';
+    }
+  }
   return out.str();
 }
 
@@ -610,11 +869,13 @@ CommandReply Service::command(std::string_view name, const nlohmann::json& /*bod
     return {202, {{"accepted", "save"}, {"reason", "a checkpoint is written after the next scan"}}};
   }
   if (name == "postfilter") {
-    if (!p.postfilter) {
+    const bool three_d = p.pipe3d && p.pipe3d->options().postfilter && p.pipe3d->options().filters;
+    if (!p.postfilter && !three_d) {
       return {409, {{"error", "postfilter_off"},
                     {"reason", "the Post-Filter is off (postfilter.enabled false or --filters off)"}}};
     }
-    p.postfilter->request_run();
+    if (p.postfilter) p.postfilter->request_run();
+    if (three_d) p.pipe3d->request_postfilter();
     return {202, {{"accepted", "postfilter"}, {"reason", "the filter chain runs after the next scan"}}};
   }
   return {404, {{"error", "unknown_command"}, {"reason", "no command '" + std::string(name) + "'"}}};
@@ -650,7 +911,7 @@ void Service::reload() {
     } else if (key == "watchdog.stall_limit_s") {
       p.watchdog->stop();
       p.watchdog = std::make_unique<systemd::HeartbeatWatchdog>(
-          p.notifier, watchdog_options(config_), [&p] { return p.pipe->stalled_for(); },
+          p.notifier, watchdog_options(config_), [&p] { return p.stalled_for(); },
           [this] { return status_line(); });
       p.watchdog->start();
     }

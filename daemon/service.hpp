@@ -55,6 +55,8 @@ class Service final : public ApiBackend {
   nlohmann::json objects() const override;
   std::uint64_t objects_version() const override;
   std::string metrics() const override;
+  bool map3d_enabled() const override;
+  std::shared_ptr<const pipeline::Map3dSnapshot> map3d() const override;
   CommandReply command(std::string_view name, const nlohmann::json& body) override;
 
  private:
@@ -62,6 +64,9 @@ class Service final : public ApiBackend {
   void reload();
   void sample_rate();
   std::string status_line() const;
+  // The objects document (2D Post-Filter and, with 3D, "objects3d"), with at most max_points
+  // back-projected points.
+  nlohmann::json objects_document(std::size_t max_points) const;
 
   Config config_;
   RunOptions run_;

@@ -30,3 +30,5 @@ refmap_strict(refmap_sweep)
 
 # Issue 7: the 3D Pre-Filter (PCL only here).
 add_subdirectory(prefilter3d)
+add_subdirectory(pipeline3d)
+add_subdirectory(postfilter3d)

@@ -12,5 +12,5 @@ add_library(refmap_http STATIC
   api_server.cpp)
 target_include_directories(refmap_http PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_http PUBLIC refmap_pipeline Boost::headers nlohmann_json::nlohmann_json
-                      PNG::PNG Threads::Threads)
+                      PNG::PNG Threads::Threads PRIVATE refmap_pcd)
 refmap_strict(refmap_http)

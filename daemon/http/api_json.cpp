@@ -63,4 +63,53 @@ nlohmann::json scan_json(const LiveScanFrame& frame) {
           {"objects", std::move(objects)}};
 }
 
+nlohmann::json object3d_json(const pipeline::Object3dInfo& o) {
+  nlohmann::json corners = nlohmann::json::array();
+  for (const Eigen::Vector3f& c : o.corners) corners.push_back({mm(c.x()), mm(c.y()), mm(c.z())});
+  const auto vote = [](const pipeline::Object3dInfo::VoteValue& v) {
+    return nlohmann::json{{"vote", v.vote}, {"value", v.value}};
+  };
+  return {{"id", o.id},
+          {"kind", o.kind},
+          {"confidence", o.confidence},
+          {"corners", std::move(corners)},
+          {"normal", {o.normal.x(), o.normal.y(), o.normal.z()}},
+          {"width_m", mm(o.width_m)},
+          {"height_m", mm(o.height_m)},
+          {"votes",
+           {{"intensity_factor", vote(o.intensity_factor)},
+            {"backprojection", vote(o.backprojection)},
+            {"variation", vote(o.variation)}}},
+          {"sweeps_seen", o.sweeps_seen},
+          {"last_sweep", o.last_sweep}};
+}
+
+nlohmann::json objects3d_json(const std::vector<pipeline::Object3dInfo>& objects) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const pipeline::Object3dInfo& o : objects) out.push_back(object3d_json(o));
+  return out;
+}
+
+nlohmann::json map3d_frame_json(const pipeline::Map3dSnapshot& s, bool with_objects) {
+  nlohmann::json j = {{"type", "map3d"},
+                      {"version", s.version},
+                      {"sweeps", s.sweeps},
+                      {"sweep_index", s.sweep_index},
+                      {"sweep_origin", {s.sweep_origin.x(), s.sweep_origin.y(), s.sweep_origin.z()}},
+                      {"occupied_voxels", s.occupied.size()},
+                      {"cloud_points", s.cloud.size()},
+                      {"resolution", s.resolution_m},
+                      {"postfilter_runs", s.postfilter_runs}};
+  if (with_objects) j["objects"] = objects3d_json(s.objects);
+  return j;
+}
+
+bool same_objects3d(const std::vector<pipeline::Object3dInfo>& a, const std::vector<pipeline::Object3dInfo>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i].id != b[i].id || a[i].kind != b[i].kind || a[i].corners != b[i].corners) return false;
+  }
+  return true;
+}
+
 }  // namespace refmap::daemon::http

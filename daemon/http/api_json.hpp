@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "daemon/live_feed.hpp"
+#include "pipeline/pipeline3d/pipeline3d.hpp"
 #include "pipeline/trajectory_log.hpp"
 
 namespace refmap::daemon::http {
@@ -28,5 +29,19 @@ nlohmann::json trajectory_json(const pipeline::TrajectoryLog& log, std::size_t s
 // beam_count, points [[x, y, intensity, label]] (mapping then affected points; sensor frame, m
 // rounded to mm), objects [{"a": [x, y], "b": [x, y]}] (sensor frame).
 nlohmann::json scan_json(const LiveScanFrame& frame);
+
+// Issue 7. One classified 3D object: {"id", "kind", "confidence", "corners": [[x, y, z] x 4],
+// "normal", "width_m", "height_m", "votes": {intensity_factor, backprojection, variation: {"vote",
+// "value"}}, "sweeps_seen", "last_sweep"}; world frame, m (corners rounded to mm).
+nlohmann::json object3d_json(const pipeline::Object3dInfo& object);
+nlohmann::json objects3d_json(const std::vector<pipeline::Object3dInfo>& objects);
+
+// The WebSocket "map3d" frame of a 3D snapshot: {"type": "map3d", "version", "sweeps",
+// "sweep_index", "sweep_origin", "occupied_voxels", "cloud_points", "resolution",
+// "postfilter_runs"}, plus "objects" (object3d_json each) when `with_objects`.
+nlohmann::json map3d_frame_json(const pipeline::Map3dSnapshot& snapshot, bool with_objects);
+
+// True when two snapshots' objects are the same (ids, kinds and corners).
+bool same_objects3d(const std::vector<pipeline::Object3dInfo>& a, const std::vector<pipeline::Object3dInfo>& b);
 
 }  // namespace refmap::daemon::http

@@ -6,6 +6,7 @@
 #include <charconv>
 #include <exception>
 
+#include "daemon/cloud/pcd_encoding.hpp"
 #include "daemon/http/api_json.hpp"
 
 namespace refmap::daemon::http {
@@ -35,7 +36,7 @@ struct Route {
   bhttp::verb method;
 };
 
-constexpr std::array<Route, 12> kRoutes{{
+constexpr std::array<Route, 14> kRoutes{{
     {"/api/v1/status", bhttp::verb::get},
     {"/api/v1/map.pgm", bhttp::verb::get},
     {"/api/v1/map.yaml", bhttp::verb::get},
@@ -43,6 +44,8 @@ constexpr std::array<Route, 12> kRoutes{{
     {"/api/v1/trajectory", bhttp::verb::get},
     {"/api/v1/scan", bhttp::verb::get},
     {"/api/v1/objects", bhttp::verb::get},
+    {"/api/v1/map3d.bt", bhttp::verb::get},
+    {"/api/v1/cloud.pcd", bhttp::verb::get},
     {"/api/v1/live", bhttp::verb::get},
     {"/api/v1/postfilter", bhttp::verb::post},
     {"/api/v1/save", bhttp::verb::post},
@@ -167,6 +170,8 @@ Response ApiRouter::dispatch(const Request& request, std::string_view path,
   if (name == "objects") return json_response(backend_.objects(), v);
   if (name == "map.pgm" || name == "map.yaml" || name == "map.png") return serve_map(request, name);
   if (name == "trajectory") return serve_trajectory(request, query);
+  if (name == "map3d.bt") return serve_map3d(request);
+  if (name == "cloud.pcd") return serve_cloud(request, query);
   if (name == "scan") {
     if (scan_.empty()) return error_response(503, "no_scan", "no scan yet", v);
     return make_response(bhttp::status::ok, kJson, scan_.body(), v);
@@ -225,6 +230,89 @@ Response ApiRouter::serve_trajectory(const Request& request, std::string_view qu
     }
   }
   return json_response(trajectory_json(*trajectory_, since), v);
+}
+
+const std::string& CloudCache::pcd(const std::shared_ptr<const pipeline::Map3dSnapshot>& snapshot, Source source) {
+  if (snapshot != snapshot_) {
+    snapshot_ = snapshot;
+    map_.reset();
+    sweep_.reset();
+  }
+  std::optional<std::string>& bytes = source == Source::kMap ? map_ : sweep_;
+  if (!bytes) {
+    std::vector<cloud::CloudPoint> points;
+    if (source == Source::kMap) {
+      points.reserve(snapshot->occupied.size());
+      for (const Eigen::Vector3f& c : snapshot->occupied) points.push_back({c.x(), c.y(), c.z(), 0.0f, 0});
+    } else {
+      points.reserve(snapshot->cloud.size());
+      for (const pipeline::CloudPoint3& p : snapshot->cloud) {
+        points.push_back({p.x, p.y, p.z, p.intensity, static_cast<std::uint32_t>(p.label)});
+      }
+    }
+    bytes = cloud::encode_pcd_binary(points);
+  }
+  return *bytes;
+}
+
+// 404 with 3D off, 503 before the first 3D snapshot; nullopt when there is one to serve.
+std::optional<Response> ApiRouter::no_map3d(const Request& request,
+                                            const std::shared_ptr<const pipeline::Map3dSnapshot>& snapshot) const {
+  if (!backend_.map3d_enabled()) {
+    return error_response(404, "no_3d", "3D is off (rig.enabled: false): there is no 3D map", request.version());
+  }
+  if (!snapshot) {
+    return error_response(503, "no_map3d", "no 3D map yet: the first sweep (half a rig turn) is not mapped",
+                          request.version());
+  }
+  return std::nullopt;
+}
+
+Response ApiRouter::serve_map3d(const Request& request) {
+  const unsigned v = request.version();
+  const auto snapshot = backend_.map3d();
+  if (auto refused = no_map3d(request, snapshot)) return std::move(*refused);
+  const std::string etag = "\"3d-" + std::to_string(snapshot->version) + "\"";
+  const auto inm = request.find(bhttp::field::if_none_match);
+  if (inm != request.end() && etag_matches(sv(inm->value()), etag)) {
+    Response res{bhttp::status::not_modified, v};
+    res.set(bhttp::field::server, "refmapd");
+    res.set(bhttp::field::etag, etag);
+    res.set(bhttp::field::cache_control, "no-cache");
+    return res;
+  }
+  if (!snapshot->octomap_bt) return error_response(503, "no_map3d", "the 3D snapshot carries no map", v);
+  Response res = make_response(bhttp::status::ok, "application/octet-stream", *snapshot->octomap_bt, v);
+  res.set(bhttp::field::etag, etag);
+  res.set(bhttp::field::cache_control, "no-cache");
+  res.set(bhttp::field::content_disposition, "attachment; filename=\"map3d.bt\"");
+  res.set("X-Map3d-Version", std::to_string(snapshot->version));
+  return res;
+}
+
+Response ApiRouter::serve_cloud(const Request& request, std::string_view query) {
+  const unsigned v = request.version();
+  CloudCache::Source source = CloudCache::Source::kMap;
+  if (const auto value = query_value(query, "source")) {
+    if (*value == "sweep") {
+      source = CloudCache::Source::kSweep;
+    } else if (*value != "map") {
+      counters_.count(Rejection::kBadRequest);
+      return error_response(400, "bad_query", "source must be map (the map's occupied voxel centres) or sweep (the "
+                                              "latest filtered sweep)", v);
+    }
+  }
+  const auto snapshot = backend_.map3d();
+  if (auto refused = no_map3d(request, snapshot)) return std::move(*refused);
+  const std::size_t points = source == CloudCache::Source::kMap ? snapshot->occupied.size() : snapshot->cloud.size();
+  Response res = make_response(bhttp::status::ok, "application/octet-stream", clouds_.pcd(snapshot, source), v);
+  res.set(bhttp::field::cache_control, "no-cache");
+  res.set(bhttp::field::etag, "\"3d-" + std::to_string(snapshot->version) +
+                                  (source == CloudCache::Source::kMap ? "-map" : "-sweep") + "\"");
+  res.set(bhttp::field::content_disposition, "attachment; filename=\"cloud.pcd\"");
+  res.set("X-Map3d-Version", std::to_string(snapshot->version));
+  res.set("X-Points", std::to_string(points));
+  return res;
 }
 
 std::optional<Response> ApiRouter::check_token(const Request& request) const {

@@ -51,6 +51,19 @@ class LatestScan {
   std::shared_ptr<const std::string> live_frame_;
 };
 
+// PCD encodings of the latest 3D snapshot (GET /api/v1/cloud.pcd), each made once per snapshot
+// on first request. Server thread only.
+class CloudCache {
+ public:
+  enum class Source : std::uint8_t { kMap, kSweep };
+  // The bytes for `snapshot` (not null); re-encoded when the snapshot changed.
+  const std::string& pcd(const std::shared_ptr<const pipeline::Map3dSnapshot>& snapshot, Source source);
+
+ private:
+  std::shared_ptr<const pipeline::Map3dSnapshot> snapshot_;
+  std::optional<std::string> map_, sweep_;
+};
+
 class ApiRouter {
  public:
   ApiRouter(const HttpOptions& options, ApiBackend& backend,
@@ -67,6 +80,11 @@ class ApiRouter {
   Response dispatch(const Request& request, std::string_view path, std::string_view query);
   Response serve_map(const Request& request, std::string_view format);
   Response serve_trajectory(const Request& request, std::string_view query);
+  // Issue 7: the 3D map's OctoMap binary and point clouds.
+  Response serve_map3d(const Request& request);
+  Response serve_cloud(const Request& request, std::string_view query);
+  std::optional<Response> no_map3d(const Request& request,
+                                   const std::shared_ptr<const pipeline::Map3dSnapshot>& snapshot) const;
   Response serve_command(const Request& request, std::string_view name);
   std::optional<Response> check_token(const Request& request) const;
 
@@ -76,6 +94,7 @@ class ApiRouter {
   HttpCounters& counters_;
   MapCache maps_;
   LatestScan scan_;
+  CloudCache clouds_;
 };
 
 }  // namespace refmap::daemon::http

@@ -85,6 +85,7 @@ struct ApiServer::Impl {
   void shutdown_all();
   void greet(LiveSession& client);  // hello, current map and objects
   LiveQueue::Frame objects_frame();
+  LiveQueue::Frame map3d_frame();  // the latest 3D snapshot's "map3d" frame, or nullptr
 
   HttpOptions options;
   ApiBackend& backend;
@@ -102,6 +103,8 @@ struct ApiServer::Impl {
   std::size_t poses_sent = 0;  // trajectory entries already pushed as "poses"
   std::uint64_t objects_frame_version = 0;
   LiveQueue::Frame objects_frame_cache;
+  std::shared_ptr<const pipeline::Map3dSnapshot> map3d_snapshot;  // of map3d_frame_cache
+  LiveQueue::Frame map3d_frame_cache;
 
   std::atomic<std::uint16_t> bound_port{0};
   std::promise<void> finished;
@@ -183,6 +186,7 @@ class LiveSession final : public Connection {
   std::uint64_t scan_generation_sent = 0;
   Clock::time_point scan_time{};
   std::uint64_t objects_version_sent = 0;
+  std::uint64_t map3d_version_sent = 0;
   std::size_t poses_from = 0;  // trajectory index this client's poses start at
 
   void shutdown() override {
@@ -515,6 +519,18 @@ LiveQueue::Frame ApiServer::Impl::objects_frame() {
   return objects_frame_cache;
 }
 
+LiveQueue::Frame ApiServer::Impl::map3d_frame() {
+  auto snapshot = backend.map3d();
+  if (!snapshot) return nullptr;
+  if (snapshot != map3d_snapshot) {
+    nlohmann::json j = map3d_frame_json(*snapshot, /*with_objects=*/true);
+    j["objects_changed"] = !map3d_snapshot || !same_objects3d(map3d_snapshot->objects, snapshot->objects);
+    map3d_frame_cache = std::make_shared<const std::string>(dump(j));
+    map3d_snapshot = std::move(snapshot);
+  }
+  return map3d_frame_cache;
+}
+
 void ApiServer::Impl::greet(LiveSession& client) {
   // Before the hello can reach the client (a write may go out at once): every pose added after
   // the client has read its hello is pushed to it.
@@ -538,8 +554,12 @@ void ApiServer::Impl::greet(LiveSession& client) {
       client.push(FrameKind::kObjects, objects_frame());
       client.objects_version_sent = v;
     }
+    if (const auto frame = map3d_frame()) {
+      client.push(FrameKind::kMap3d, frame);
+      client.map3d_version_sent = map3d_snapshot->version;
+    }
   } catch (const std::exception&) {
-    // Objects come with the next change.
+    // Objects and the 3D map come with the next change.
   }
 }
 
@@ -563,10 +583,11 @@ void ApiServer::Impl::tick() {
   const LiveQueue::Frame poses = poses_frame(pose_begin, pose_end);
 
   MapEncodings* map = nullptr;
-  LiveQueue::Frame objects;
+  LiveQueue::Frame objects, map3d;
   try {
     map = router.map();
     if (const std::uint64_t v = backend.objects_version(); v > 0) objects = objects_frame();
+    map3d = map3d_frame();
   } catch (const std::exception&) {
     // A backend that throws loses this tick's map and objects, not the server.
   }
@@ -587,6 +608,10 @@ void ApiServer::Impl::tick() {
     if (objects && c->objects_version_sent != objects_frame_version) {
       c->push(FrameKind::kObjects, objects);
       c->objects_version_sent = objects_frame_version;
+    }
+    if (map3d && c->map3d_version_sent != map3d_snapshot->version) {  // one per 3D snapshot
+      c->push(FrameKind::kMap3d, map3d);
+      c->map3d_version_sent = map3d_snapshot->version;
     }
     if (c->poses_from <= pose_begin) {
       if (poses) c->push(FrameKind::kEvent, poses);

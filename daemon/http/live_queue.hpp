@@ -4,7 +4,7 @@
 // - Event frames (pose, scan) are bounded: when `max_events` wait, a new one is dropped and
 //   counted. When the queue runs empty again the client has caught up and is told how many it
 //   missed ({"type":"dropped","frames":N}).
-// - State frames (map, objects) are never dropped: a new one replaces the waiting one of the
+// - State frames (map, objects, map3d) are never dropped: a new one replaces the waiting one of the
 //   same kind, so at most one of each waits.
 // - Control frames (hello, dropped) are always queued.
 // - More than `drop_limit` drops without catching up in between: the client is too slow.
@@ -18,7 +18,7 @@
 
 namespace refmap::daemon::http {
 
-enum class FrameKind : std::uint8_t { kControl, kMap, kObjects, kEvent };
+enum class FrameKind : std::uint8_t { kControl, kMap, kObjects, kEvent, kMap3d };
 
 class LiveQueue {
  public:

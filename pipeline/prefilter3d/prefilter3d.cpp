@@ -103,6 +103,7 @@ struct Prefilter3d::Impl {
   pcl::Indices kept;
   TaggedCloud g3;  // the cleaned echoes (G_3 .. G_5); from: slot
   std::vector<EchoLabel> label;  // per g3 point
+  std::vector<float> beam_nearest, beam_farthest;  // per sweep beam, before the outlier filter
   TaggedCloud surface;           // from: g3 index
   pcl::RadiusOutlierRemoval<Point> surface_outlier;
   TaggedCloud cluster_cloud;     // from: g3 index
@@ -216,32 +217,38 @@ void Prefilter3d::Impl::remove_outliers(Prefilter3dCounters& counters) {
 }
 
 // identifyReflections() (eq. 6.12, 6.13), per beam as the 2D Pre-Filter does: when the farthest
-// remaining echo lies more than echo_difference_m behind the nearest, echoes within it of the
-// nearest are surface, the others affected; otherwise all valid. The points of a beam are
-// consecutive (slot order).
+// echo lies more than echo_difference_m behind the nearest, echoes within it of the nearest are
+// surface, the others affected; otherwise all valid. The per-beam spread is taken over the
+// beam's echoes before the outlier filter (in range, outside the robot's box): what a mirror
+// shows lies far down the folded path where the lines are sparse (a mirror beside the rig
+// shows a wall 5-7 m away, 10-15 cm between lines), and the outlier filter drops those echoes;
+// judged after it, the beam would look single and its mirror echo valid (room-mirror-3d's second
+// mirror was never found). The echoes the outlier filter dropped stay dropped. The points of a
+// beam are consecutive (slot order).
 std::size_t Prefilter3d::Impl::identify_reflections(const sweep::Sweep& sweep,
                                                     Prefilter3dCounters& counters) {
   label.assign(g3.size(), EchoLabel::kValid);
   std::size_t surface_count = 0;
-  const auto beam_of = [&](std::size_t i) { return g3.from[i] / kMaxEchoesPerBeam; };
-  for (std::size_t begin = 0; begin < g3.size();) {
-    std::size_t end = begin + 1;
-    while (end < g3.size() && beam_of(end) == beam_of(begin)) ++end;
-    float nearest = std::numeric_limits<float>::infinity(), farthest = 0.0f;
-    for (std::size_t i = begin; i < end; ++i) {
-      const float r = sweep.points[g3.from[i]].range;
-      nearest = std::min(nearest, r);
-      farthest = std::max(farthest, r);
-    }
-    if (farthest - nearest > options.echo_difference_m) {
-      ++counters.double_echo_beams;
-      for (std::size_t i = begin; i < end; ++i) {
-        const bool on_surface = sweep.points[g3.from[i]].range - nearest <= options.echo_difference_m;
-        label[i] = on_surface ? EchoLabel::kSurface : EchoLabel::kAffected;
-        surface_count += on_surface;
-      }
-    }
-    begin = end;
+  const auto beam_of = [](std::uint32_t slot) { return slot / kMaxEchoesPerBeam; };
+  // Per beam of the sweep: nearest and farthest echo before the outlier filter.
+  const std::size_t beams = sweep.points.size() / kMaxEchoesPerBeam;
+  beam_nearest.assign(beams, std::numeric_limits<float>::infinity());
+  beam_farthest.assign(beams, 0.0f);
+  for (const std::uint32_t slot : outside_box.from) {
+    const float r = sweep.points[slot].range;
+    beam_nearest[beam_of(slot)] = std::min(beam_nearest[beam_of(slot)], r);
+    beam_farthest[beam_of(slot)] = std::max(beam_farthest[beam_of(slot)], r);
+  }
+  std::uint32_t last_split = std::numeric_limits<std::uint32_t>::max();
+  for (std::size_t i = 0; i < g3.size(); ++i) {
+    const std::uint32_t beam = beam_of(g3.from[i]);
+    const float nearest = beam_nearest[beam];
+    if (!(beam_farthest[beam] - nearest > options.echo_difference_m)) continue;
+    if (beam != last_split) ++counters.double_echo_beams;
+    last_split = beam;
+    const bool on_surface = sweep.points[g3.from[i]].range - nearest <= options.echo_difference_m;
+    label[i] = on_surface ? EchoLabel::kSurface : EchoLabel::kAffected;
+    surface_count += on_surface;
   }
   counters.surface_echoes += surface_count;
   return surface_count;
@@ -434,7 +441,7 @@ void Prefilter3d::Impl::vote(const sweep::Sweep& sweep, Prefilter3dResult& out) 
     object.votes.intensity_factor = intensity_factor_vote(surface_samples, behind_samples, options);
     object.votes.backprojection = backprojection.run(object.rect, behind_points, valid_points, viewed);
     object.votes.variation = variation_vote(behind_intensities, options);
-    const Decision decision = decide(object.votes);
+    const Decision decision = decide(object.votes, options);
     object.kind = decision.kind;
     object.confidence = decision.confidence;
   }
@@ -460,6 +467,13 @@ void Prefilter3d::Impl::filter(const sweep::Sweep& sweep, const sweep::RobotPose
     for (std::size_t p = 0; p < plane_count; ++p) {
       const Plane& plane = planes[p];
       if (!plane.alive) continue;
+      // A patch narrower than the inlier slab (2 x plane_threshold_m) does not fix its normal:
+      // RANSAC may tilt the plane freely about the patch's long axis (a few scan lines of a
+      // partial sweep on a pane gave a plane 60 deg off it). Not an object.
+      if (std::min(plane.rect.width_m, plane.rect.height_m) < 2.0f * options.plane_threshold_m) {
+        ++counters.degenerate_planes;
+        continue;
+      }
       if (static_cast<int>(out.objects.size()) >= options.max_objects) {
         ++counters.dropped_planes;
         continue;

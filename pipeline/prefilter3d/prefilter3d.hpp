@@ -44,6 +44,7 @@ struct Prefilter3dCounters {
   std::uint64_t planes = 0;            // RANSAC planes with enough inliers
   std::uint64_t merged_planes = 0;     // planes fused into an earlier one
   std::uint64_t dropped_planes = 0;    // beyond max_objects
+  std::uint64_t degenerate_planes = 0; // narrower than the inlier slab: normal not determined
   std::uint64_t lines_without_pose = 0;  // box filter skipped (no robot pose for the line)
   // Final labels.
   std::uint64_t valid = 0, surface = 0, affected = 0, invalid = 0;

@@ -66,6 +66,7 @@ std::optional<std::string> PreFilter3dOptions::validate() const {
            check("icp_min_observed_share", icp_min_observed_share, 0.0f, 1.0f),
            check("variation_band", variation_band, 0.0f, 10.0f, true),
            check("variation_threshold", variation_threshold, 0.0f, 1.0f),
+           check("blind_factor_ratio", blind_factor_ratio, 0.0f, 100.0f),
        }) {
     if (problem) return problem;
   }

@@ -89,6 +89,10 @@ struct PreFilter3dOptions {
   // through glass) votes glass, otherwise mirror (the 2D rule, from notes/physics.md).
   float variation_band = 0.2f;       // [sizeVarFactor]
   float variation_threshold = 0.4f;  // [threshold_variation_intensity]
+  // [refmap] evaluateResults() for a blind back-projection (votes3d.hpp, decide()): with the
+  // back-projection abstaining and the intensity votes split, an intensity factor at least this
+  // ratio clear of its threshold decides; 0: the plain majority (unknown).
+  float blind_factor_ratio = 2.0f;
 
   // The first problem as "prefilter3d.<field> = <value>: must be ...", or nullopt.
   std::optional<std::string> validate() const;

@@ -108,10 +108,31 @@ class BackprojectionCheck {
   std::unique_ptr<Impl> impl_;
 };
 
-// evaluateResults() (eq. 6.19): the 2D Post-Filter's majority rule.
+// evaluateResults() (eq. 6.19): the 2D Post-Filter's majority rule, with one addition for a view
+// the back-projection cannot judge (it abstained because the mirrored points lie where the
+// sweeps saw nothing, e.g. a mirror facing the rig shows the rig's blind cone): when the two
+// intensity votes then disagree, the intensity factor decides if it is clear of its threshold
+// by `blind_factor_ratio` (f <= threshold / ratio: mirror, f >= threshold * ratio: glass).
+// Why the factor: it compares the surface's own echo with what lies behind, which a mirror
+// (specular peak, second path) and a pane (weak echo, diffuse wall behind) set far apart
+// (notes/physics.md); the variation measures what the mirror happens to show, and a mirror
+// showing one uniform wall looks like glass (the thesis' own mirror scored 38 % against its
+// 40 % threshold). Confidence 1/3, as a 2:1 majority. ratio 0 turns the rule off.
 using postfilter::Decision;
-inline Decision decide(const Votes3& votes) {
-  return postfilter::majority(votes.intensity_factor.vote, votes.backprojection.vote, votes.variation.vote);
+inline Decision decide(const Votes3& votes, float factor_threshold = 1.0f, float blind_factor_ratio = 0.0f) {
+  Decision d = postfilter::majority(votes.intensity_factor.vote, votes.backprojection.vote, votes.variation.vote);
+  if (d.kind != ObjectKind::kUnknown || blind_factor_ratio <= 0.0f) return d;
+  if (votes.backprojection.vote != Vote::kAbstain || votes.intensity_factor.vote == Vote::kAbstain ||
+      votes.variation.vote == Vote::kAbstain || votes.backprojection.source_points == 0) {
+    return d;  // only a blind view (enough behind echoes, none checkable) with a 1:1 split
+  }
+  const float f = votes.intensity_factor.value;
+  if (f <= factor_threshold / blind_factor_ratio) return {ObjectKind::kMirror, 1.0f / 3.0f};
+  if (f >= factor_threshold * blind_factor_ratio) return {ObjectKind::kGlass, 1.0f / 3.0f};
+  return d;
+}
+inline Decision decide(const Votes3& votes, const PreFilter3dOptions& options) {
+  return decide(votes, options.intensity_factor_threshold, options.blind_factor_ratio);
 }
 
 }  // namespace refmap::pipeline::prefilter3d

@@ -1,6 +1,7 @@
 #include "pipeline/sweep/rig_angle_track.hpp"
 
 #include <algorithm>
+#include <numbers>
 
 namespace refmap::pipeline::sweep {
 
@@ -28,6 +29,29 @@ std::optional<double> RigAngleTrack::angle_at(std::int64_t t) const {
   if (span > max_gap_ns_) return std::nullopt;
   const double f = static_cast<double>(t - before->host_time_ns) / static_cast<double>(span);
   return before->angle_rad + f * (after->angle_rad - before->angle_rad);
+}
+
+ConstantRateRigAngle::ConstantRateRigAngle(double rpm, double start_angle_rad)
+    : rate_rad_s_(rpm * 2.0 * std::numbers::pi / 60.0), start_rad_(start_angle_rad) {}
+
+void ConstantRateRigAngle::begin_scan(std::int64_t host_time_ns, std::uint64_t sensor_time_ms) {
+  if (!started_) {
+    first_ms_ = sensor_time_ms;
+    started_ = true;
+  }
+  scan_ms_ = sensor_time_ms;
+  scan_host_ns_ = host_time_ns;
+}
+
+double ConstantRateRigAngle::angle_at_sensor(std::uint64_t sensor_time_ms, double offset_s) const {
+  // Signed: a stamp before the first (a reordered scan) turns the angle back.
+  const double since_s = (static_cast<double>(sensor_time_ms) - static_cast<double>(first_ms_)) * 1e-3;
+  return start_rad_ + rate_rad_s_ * (since_s + offset_s);
+}
+
+std::optional<double> ConstantRateRigAngle::angle_at(std::int64_t host_time_ns) const {
+  if (!started_) return std::nullopt;
+  return angle_at_sensor(scan_ms_, static_cast<double>(host_time_ns - scan_host_ns_) * 1e-9);
 }
 
 }  // namespace refmap::pipeline::sweep

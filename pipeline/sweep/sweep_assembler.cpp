@@ -93,7 +93,7 @@ void SweepAssembler::flush() {
   in_sweep_ = false;
 }
 
-SweepAssembler::Placed SweepAssembler::add(const LaserScan& scan, const RigAngleTrack& angles,
+SweepAssembler::Placed SweepAssembler::add(const LaserScan& scan, const RigAngleProvider& angles,
                                            const RobotPoseSource& poses) {
   auto beam_time = [&](int beam) {
     return scan.host_time_ns +

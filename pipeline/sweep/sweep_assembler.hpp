@@ -118,7 +118,7 @@ class SweepAssembler {
   SweepAssembler(const SweepOptions& options, const RigExtrinsics& extrinsics,
                  std::function<void(const Sweep&)> on_sweep, int beams = kMaxBeams);
 
-  Placed add(const LaserScan& scan, const RigAngleTrack& angles, const RobotPoseSource& poses);
+  Placed add(const LaserScan& scan, const RigAngleProvider& angles, const RobotPoseSource& poses);
   // Emits the sweep in progress, if it has any line (end of stream).
   void flush();
 

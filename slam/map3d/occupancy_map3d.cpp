@@ -4,9 +4,12 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <sstream>
 #include <utility>
+
+#include "slam/map3d/sweep_octree.hpp"
 
 namespace refmap::slam3d {
 
@@ -128,6 +131,11 @@ std::string Map3dOptions::validate() const {
   if (!(clamp_min > 0.0 && clamp_min < 0.5)) return range_error("clamp_min", clamp_min, "(0, 0.5)");
   if (!(clamp_max > 0.5 && clamp_max < 1.0)) return range_error("clamp_max", clamp_max, "(0.5, 1)");
   if (!(max_range_m > 0.0 && max_range_m <= 100.0)) return range_error("max_range_m", max_range_m, "(0, 100]");
+  if (insertion != Map3dInsertion::fast && insertion != Map3dInsertion::octomap && insertion != Map3dInsertion::coarse)
+    return "map3d.insertion = " + std::to_string(static_cast<int>(insertion)) + ": must be fast, octomap or coarse";
+  if (coarse_cell_voxels != 2 && coarse_cell_voxels != 4 && coarse_cell_voxels != 8)
+    return range_error("coarse_cell_voxels", coarse_cell_voxels, "{2, 4, 8}");
+  if (!(coarse_exact_m >= 0.0 && coarse_exact_m <= 2.0)) return range_error("coarse_exact_m", coarse_exact_m, "[0, 2]");
   return {};
 }
 
@@ -165,8 +173,12 @@ struct OccupancyMap3d::Tree {
     octree.setClampingThresMin(o.clamp_min);
     octree.setClampingThresMax(o.clamp_max);
   }
-  octomap::OcTree octree;
-  octomap::Pointcloud cloud;  // reused between sweeps
+  SweepOcTree octree;
+  // Reused between sweeps: once sized, a sweep of the same extent allocates nothing but nodes.
+  VoxelBricks sweep;
+  VoxelBricks coarse_cells;  // the coarse insertion's cells that cast their long ray already
+  octomap::KeyRay ray;
+  octomap::Pointcloud cloud;  // the octomap insertion's input
 };
 
 OccupancyMap3d::OccupancyMap3d(const Map3dOptions& options)
@@ -176,17 +188,29 @@ OccupancyMap3d::OccupancyMap3d(OccupancyMap3d&&) noexcept = default;
 OccupancyMap3d& OccupancyMap3d::operator=(OccupancyMap3d&&) noexcept = default;
 
 void OccupancyMap3d::insert_sweep(std::span<const Eigen::Vector3f> points, const Eigen::Vector3d& origin) {
+  SweepOcTree& tree = tree_->octree;
+  if (options_.insertion == Map3dInsertion::fast) {
+    tree.collect(points, to_octo(origin), options_.max_range_m, tree_->sweep, tree_->ray);
+    tree.apply(tree_->sweep);
+    return;
+  }
+  if (options_.insertion == Map3dInsertion::coarse) {
+    const CoarseCarving coarse{static_cast<unsigned>(std::countr_zero(static_cast<unsigned>(options_.coarse_cell_voxels))),
+                               options_.coarse_exact_m, &tree_->coarse_cells};
+    tree.collect(points, to_octo(origin), options_.max_range_m, tree_->sweep, tree_->ray, &coarse);
+    tree.apply(tree_->sweep);
+    return;
+  }
   octomap::Pointcloud& cloud = tree_->cloud;
   cloud.clear();
   cloud.reserve(points.size());
   for (const Eigen::Vector3f& p : points) cloud.push_back(to_octo(p));
   // discretize: one update per voxel per sweep however many beams end in it (OctoMap's own
   // answer to the many near-duplicate rays of a dense sweep). Lazy: inner nodes are updated and
-  // the tree pruned once per sweep, not once per voxel (2.6 s instead of 3.4 s of one core per
-  // 130000-beam sweep, docs/benchmarks.md).
-  tree_->octree.insertPointCloud(cloud, to_octo(origin), options_.max_range_m, true, true);
-  tree_->octree.updateInnerOccupancy();
-  tree_->octree.prune();
+  // the tree pruned once per sweep, not once per voxel.
+  tree.insertPointCloud(cloud, to_octo(origin), options_.max_range_m, true, true);
+  tree.updateInnerOccupancy();
+  tree.prune();
 }
 
 std::size_t OccupancyMap3d::insert_surface(const PlanarQuad& quad) {
@@ -259,10 +283,62 @@ bool OccupancyMap3d::occupied(const Eigen::Vector3d& p) const {
 }
 
 std::string OccupancyMap3d::to_bt() const {
+  // writeBinaryConst() would write the same, but Debian's liboctomap is built with its debug
+  // output on and prints " done." to stderr after every map: one stray log line per snapshot.
+  // So the five header lines it writes are written here, and OctoMap writes the nodes.
   std::ostringstream out;
-  tree_->octree.writeBinaryConst(out);
+  out << "# Octomap OcTree binary file\n# (feel free to add / change comments, but leave the first "
+         "line as it is!)\n#\n"
+      << "id " << tree_->octree.getTreeType() << '\n'
+      << "size " << tree_->octree.size() << '\n'
+      << "res " << tree_->octree.getResolution() << '\n'
+      << "data\n";
+  tree_->octree.writeBinaryData(out);
   return std::move(out).str();
 }
+
+std::string OccupancyMap3d::to_ot() const {
+  std::ostringstream out;
+  tree_->octree.write(out);
+  return std::move(out).str();
+}
+
+std::optional<OccupancyMap3d> OccupancyMap3d::from_bt(const std::string& bytes, Map3dOptions options) {
+  if (!bytes.starts_with("# Octomap OcTree binary file")) return std::nullopt;
+  OccupancyMap3d map(options);
+  std::istringstream in(bytes);
+  if (!map.tree_->octree.readBinary(in)) return std::nullopt;  // sets the file's resolution
+  map.options_.resolution_m = map.tree_->octree.getResolution();
+  return map;
+}
+
+namespace {
+
+// Every finest voxel centre of the leaves whose occupancy is `occupied`.
+std::vector<Eigen::Vector3f> voxel_centres(const octomap::OcTree& tree, bool occupied) {
+  std::vector<Eigen::Vector3f> centres;
+  const double res = tree.getResolution();
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+    if (tree.isNodeOccupied(*it) != occupied) continue;
+    const int n = 1 << (tree.getTreeDepth() - it.getDepth());
+    const double first = -0.5 * it.getSize() + 0.5 * res;  // the leaf's lowest voxel centre, relative
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        for (int k = 0; k < n; ++k)
+          centres.emplace_back(static_cast<float>(it.getX() + first + i * res),
+                               static_cast<float>(it.getY() + first + j * res),
+                               static_cast<float>(it.getZ() + first + k * res));
+  }
+  return centres;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> OccupancyMap3d::occupied_voxel_centres() const {
+  return voxel_centres(tree_->octree, true);
+}
+
+std::vector<Eigen::Vector3f> OccupancyMap3d::free_voxel_centres() const { return voxel_centres(tree_->octree, false); }
 
 std::vector<Eigen::Vector3f> OccupancyMap3d::occupied_centres() const {
   std::vector<Eigen::Vector3f> centres;

@@ -19,6 +19,16 @@
 
 namespace refmap::slam3d {
 
+// How a sweep goes into the tree (docs/map3d.md, "Insertion"):
+// - fast: the same map as OctoMap's own insertion (the same voxels with the same log-odds,
+//   tested node for node), computed with bit masks and one tree walk: ~10x faster;
+// - octomap: OctoMap's insertPointCloud(discretize, lazy) + updateInnerOccupancy + prune, the
+//   reference;
+// - coarse: fast, but free space is carved along one ray per coarse cell of end voxels (beams
+//   0.25 deg apart pass the same voxels) and only the last coarse_exact_m before each end voxel
+//   along its own ray: the same hits, a subset of the free voxels. Opt-in.
+enum class Map3dInsertion { fast, octomap, coarse };
+
 struct Map3dOptions {
   double resolution_m = 0.025;  // voxel edge (thesis: 2.5 cm)
   double prob_hit = 0.8;        // sensor model (appendix A.6)
@@ -26,6 +36,11 @@ struct Map3dOptions {
   double clamp_min = 0.12;      // clamping thresholds: the map stays updatable
   double clamp_max = 0.95;
   double max_range_m = 30.0;    // longer beams carve free space up to this range only
+  Map3dInsertion insertion = Map3dInsertion::fast;
+  // coarse insertion only: the cell edge in voxels (2, 4 or 8) and the stretch before each end
+  // point carved along its own ray (m).
+  int coarse_cell_voxels = 4;
+  double coarse_exact_m = 0.25;
 
   // Empty when valid, else "map3d.<field> = <value>: must be in <range>".
   std::string validate() const;
@@ -78,9 +93,20 @@ class OccupancyMap3d {
   // OctoMap binary (.bt, what octovis and octomap_server read), written with writeBinaryConst:
   // the live tree is neither pruned nor thresholded by writing it.
   std::string to_bt() const;
+  // OctoMap's full format (.ot): every node with its log-odds, so two maps compare exactly.
+  std::string to_ot() const;
+  // A map read back from to_bt()'s bytes (e.g. a run's map3d.bt): the file's resolution, the
+  // other options from `options`; nullopt when the bytes are not an OcTree binary file. The
+  // binary format holds occupied / free only: voxels come back at the clamping thresholds.
+  static std::optional<OccupancyMap3d> from_bt(const std::string& bytes, Map3dOptions options = {});
   // Centres of the occupied voxels (leaf centres; a pruned leaf counts once, at its centre).
   std::vector<Eigen::Vector3f> occupied_centres() const;
   std::size_t occupied_voxels() const;  // at the finest resolution
+  // The centre of every occupied voxel at the finest resolution (a pruned leaf gives all of its
+  // voxels): occupied_voxels() points.
+  std::vector<Eigen::Vector3f> occupied_voxel_centres() const;
+  // The same for the known free voxels (comparing insertions, docs/map3d.md).
+  std::vector<Eigen::Vector3f> free_voxel_centres() const;
   std::size_t memory_bytes() const;
 
  private:

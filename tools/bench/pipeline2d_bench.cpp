@@ -63,7 +63,8 @@ double resident_mib() {
   return 0;
 }
 
-void BM_Replay2d(benchmark::State& state, const std::string& scene_name, bool filters) {
+// `size_exp`: the map's side, 2^size_exp cells; drive-by's 31.5 m pass needs 12 (docs/benchmarks.md).
+void BM_Replay2d(benchmark::State& state, const std::string& scene_name, bool filters, int size_exp = 11) {
   const SceneCapture capture = capture_of(scene_name);
   pipeline::PipelineStats stats;
   double rss = 0;
@@ -71,6 +72,7 @@ void BM_Replay2d(benchmark::State& state, const std::string& scene_name, bool fi
   for (auto _ : state) {
     pipeline::Pipeline2dOptions options;
     options.filters = filters;
+    options.slam.grid.size_exp = size_exp;
     options.overload = pipeline::OverloadPolicy::Backpressure;
     pipeline::Pipeline2d pipe(options);
     scip::ReplaySource source(capture.file, scip::ReplayOptions{}, pipe);
@@ -102,6 +104,8 @@ BENCHMARK_CAPTURE(BM_Replay2d, office_mirror, std::string("office-mirror"), true
 BENCHMARK_CAPTURE(BM_Replay2d, corridor_glass, std::string("corridor-glass"), true)
     ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Replay2d, drive_by, std::string("drive-by"), true)
+    ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Replay2d, drive_by_size_exp_12, std::string("drive-by"), true, 12)
     ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Replay2d, office_mirror_filters_off, std::string("office-mirror"), false)
     ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);

@@ -2,12 +2,15 @@
 // of 1081 beams, about 130000 beams, 3 s of data) of a 6 x 5 x 3 m room seen from its middle,
 // the rig read every 20 ms. The whole 3D path must keep up at 10 rpm (3 s per sweep) with 5x
 // headroom on one core: these two parts' medians are what they take of that budget.
-// Counters: points per sweep, the map's occupied voxels and memory after the run.
+// Counters: points per sweep, the map's occupied voxels and memory after the run. The insertion
+// runs both ways: fast (arg 0, the default) and OctoMap's own insertPointCloud (arg 1), which
+// give the same map.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include "pipeline/sweep/sweep_assembler.hpp"
@@ -81,26 +84,76 @@ void BM_AssembleSweep(benchmark::State& state) {
 }
 BENCHMARK(BM_AssembleSweep)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
-void BM_InsertSweepIntoOctoMap(benchmark::State& state) {
-  const Recording& rec = half_turn();
-  const FixedPose still({0.0, 0.0, 0.0});
+// The assembled half turn as the map takes it: world-frame points and the sweep's origin.
+struct AssembledSweep {
   std::vector<Eigen::Vector3f> cloud;
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
-  SweepAssembler assembler({}, {}, [&](const Sweep& s) {
-    cloud.clear();
-    for (const SweepPoint& p : s.points)
-      if (p.range > 0.0f) cloud.emplace_back(p.x, p.y, p.z);
-    origin = s.origin;
-  });
-  for (const LaserScan& s : rec.scans) assembler.add(s, rec.track, still);
-  assembler.flush();
-  refmap::slam3d::OccupancyMap3d map;
-  for (auto _ : state) map.insert_sweep(cloud, origin);  // the same room again: a standing robot
-  state.counters["points"] = static_cast<double>(cloud.size());
+};
+
+const AssembledSweep& assembled_sweep() {
+  static const AssembledSweep a = [] {
+    AssembledSweep out;
+    const Recording& rec = half_turn();
+    const FixedPose still({0.0, 0.0, 0.0});
+    SweepAssembler assembler({}, {}, [&](const Sweep& s) {
+      out.cloud.clear();
+      for (const SweepPoint& p : s.points)
+        if (p.range > 0.0f) out.cloud.emplace_back(p.x, p.y, p.z);
+      out.origin = s.origin;
+    });
+    for (const LaserScan& s : rec.scans) assembler.add(s, rec.track, still);
+    assembler.flush();
+    return out;
+  }();
+  return a;
+}
+
+refmap::slam3d::Map3dOptions insertion_options(const benchmark::State& state) {
+  refmap::slam3d::Map3dOptions o;
+  o.insertion = state.range(0) == 0 ? refmap::slam3d::Map3dInsertion::fast : refmap::slam3d::Map3dInsertion::octomap;
+  return o;
+}
+
+void map_counters(benchmark::State& state, const refmap::slam3d::OccupancyMap3d& map, std::size_t points) {
+  state.counters["points"] = static_cast<double>(points);
   state.counters["occupied_voxels"] = static_cast<double>(map.occupied_voxels());
   state.counters["map_MiB"] = static_cast<double>(map.memory_bytes()) / (1024.0 * 1024.0);
 }
-BENCHMARK(BM_InsertSweepIntoOctoMap)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// Arg 0: the fast insertion (default), 1: OctoMap's insertPointCloud (the reference).
+// The same room again and again: a standing robot, the steady state of a mapped place.
+void BM_InsertSweepIntoOctoMap(benchmark::State& state) {
+  const AssembledSweep& sweep = assembled_sweep();
+  refmap::slam3d::OccupancyMap3d map(insertion_options(state));
+  for (auto _ : state) map.insert_sweep(sweep.cloud, sweep.origin);
+  map_counters(state, map, sweep.cloud.size());
+}
+BENCHMARK(BM_InsertSweepIntoOctoMap)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
+// The first sweep into an empty map: a place never seen, every node new.
+void BM_InsertFirstSweepIntoOctoMap(benchmark::State& state) {
+  const AssembledSweep& sweep = assembled_sweep();
+  std::optional<refmap::slam3d::OccupancyMap3d> map;
+  for (auto _ : state) {
+    state.PauseTiming();
+    map.reset();
+    map.emplace(insertion_options(state));
+    state.ResumeTiming();
+    map->insert_sweep(sweep.cloud, sweep.origin);
+  }
+  map_counters(state, *map, sweep.cloud.size());
+}
+BENCHMARK(BM_InsertFirstSweepIntoOctoMap)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 }  // namespace
 

@@ -1,6 +1,7 @@
 // refmap-eval: offline evaluations of refmap's algorithms (docs/eval.md).
 //   refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json]
-//                                      a refmapd run against refmap-sim's ground truth
+//                                      a refmapd run against refmap-sim's ground truth (2D, or
+//                                      3D when TRUTH is a refmap-sim3d-truth file)
 //   refmap-eval carmen FILE [--json] [--max-scans N]
 //                                      2D TSD-SLAM over a CARMEN log vs its reference poses
 #include <boost/program_options.hpp>
@@ -15,6 +16,7 @@
 
 #include "tools/eval/carmen.hpp"
 #include "tools/eval/carmen_eval.hpp"
+#include "tools/eval/scene3d_eval.hpp"
 #include "tools/eval/scene_eval.hpp"
 #include "tools/eval/truth_reader.hpp"
 
@@ -109,12 +111,30 @@ void print_scores(const std::string& title, const nlohmann::json& r) {
               fraction(c["glass"]).c_str(), fraction(c["behind_glass"]).c_str(), fraction(c["walls"]).c_str());
 }
 
+void print_scores3d(const std::string& title, const nlohmann::json& r) {
+  std::printf("%s: %zu occupied voxels, phantom fraction %.4f; mirror coverage %.3f; behind glass kept %.3f (%zu "
+              "samples); %d false objects\n",
+              title.c_str(), r["occupied_voxels"].get<std::size_t>(), r["phantom_fraction"].get<double>(),
+              r["mirror_coverage"].get<double>(), r["behind_glass_kept"].get<double>(),
+              r["behind_glass_samples"].get<std::size_t>(), r["false_objects"].get<int>());
+  for (const auto& o : r["objects"]) {
+    if (o["found_index"].get<int>() < 0) {
+      std::printf("  %s (%s): not found\n", o["truth_id"].get<std::string>().c_str(), o["kind"].get<std::string>().c_str());
+      continue;
+    }
+    std::printf("  %s (%s): found %s, width error %+.3f m, height error %+.3f m\n",
+                o["truth_id"].get<std::string>().c_str(), o["kind"].get<std::string>().c_str(),
+                o["found_kind"].get<std::string>().c_str(), o["width_err_m"].get<double>(),
+                o["height_err_m"].get<double>());
+  }
+}
+
 int run_truth(const std::vector<std::string>& args) {
   std::string truth_file, run_dir, baseline_dir;
   po::options_description opts("refmap-eval --truth TRUTH.json --run DIR [options]");
   opts.add_options()("help,h", "this help")("truth", po::value(&truth_file)->required(),
-                                            "refmap-sim ground truth (--truth of refmap-sim)")(
-      "run", po::value(&run_dir)->required(), "refmapd output directory")(
+                                            "refmap-sim ground truth (--truth of refmap-sim; 2D or 3D)")(
+      "run", po::value(&run_dir)->required(), "refmapd output directory (3D: its map3d.bt and objects.json)")(
       "baseline", po::value(&baseline_dir), "a second run (e.g. --filters off) to compare with")(
       "json", "print the result as one JSON object");
   po::variables_map vm;
@@ -124,6 +144,18 @@ int run_truth(const std::vector<std::string>& args) {
     return 0;
   }
   po::notify(vm);
+  if (refmap::eval::is_truth3d_file(truth_file)) {  // the 3D mode (docs/eval.md, "3D")
+    const refmap::sim3d::Scene3d scene = refmap::eval::read_truth3d(truth_file);
+    nlohmann::json result = refmap::eval::evaluate_run3d(scene, run_dir);
+    if (!baseline_dir.empty()) result["baseline"] = refmap::eval::evaluate_run3d(scene, baseline_dir);
+    if (vm.count("json") != 0U) {
+      std::cout << result.dump(2) << '\n';
+    } else {
+      print_scores3d("run", result);
+      if (result.contains("baseline")) print_scores3d("baseline", result["baseline"]);
+    }
+    return 0;
+  }
   const refmap::eval::Truth truth = refmap::eval::read_truth(truth_file);
   nlohmann::json result = refmap::eval::evaluate_run(truth, run_dir);
   if (!baseline_dir.empty()) result["baseline"] = refmap::eval::evaluate_run(truth, baseline_dir);
@@ -145,7 +177,7 @@ const std::map<std::string, std::function<int(const std::vector<std::string>&)>>
 int usage(std::ostream& out) {
   out << "usage: refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json]\n"
          "       refmap-eval carmen FILE [--json]\n"
-         "  --truth/--run         a refmapd run against refmap-sim's ground truth\n"
+         "  --truth/--run         a refmapd run against refmap-sim's ground truth (2D or 3D)\n"
          "  carmen FILE           2D TSD-SLAM over a CARMEN log against its reference poses\n";
   return 2;
 }

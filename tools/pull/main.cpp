@@ -40,7 +40,7 @@ using tcp = net::ip::tcp;
 namespace {
 
 constexpr std::array<std::string_view, 7> kResources{
-    "map.pgm", "map.yaml", "map.png", "objects", "status", "trajectory", "scan"};
+    "map.pgm", "map.yaml", "map.png", "objects", "status", "trajectory", "scan", "map3d.bt", "cloud.pcd"};
 
 struct Failure {
   int exit_code;
@@ -245,6 +245,12 @@ int follow(Client& client, const std::string& token, const std::string& map_out,
       throw Failure{3, std::string("the stream broke: ") + e.code().message()};
     }
     const auto frame = nlohmann::json::parse(beast::buffers_to_string(buffer.data()), nullptr, false);
+    if (frame.is_object() && frame.value("type", "") == "map3d") {  // a 3D daemon's sweeps
+      std::cout << "map3d version=" << frame.value("version", 0ull) << " sweeps="
+                << frame.value("sweeps", 0ull) << " occupied_voxels="
+                << frame.value("occupied_voxels", 0ull) << std::endl;
+      continue;
+    }
     if (!frame.is_object() || frame.value("type", "") != "map") continue;
     ++maps;
     if (!map_out.empty()) write_atomically(map_out, decode_base64(frame.value("png_base64", "")));
@@ -266,7 +272,7 @@ int main(int argc, char** argv) {
   std::string url = "http://127.0.0.1:8080", token, out, map_out, resource;
   int count = 0, timeout_s = 30;
   double duration_s = 0.0;
-  po::options_description options("refmap-pull [options] map.pgm|map.yaml|map.png|objects|status|trajectory|scan|live");
+  po::options_description options("refmap-pull [options] map.pgm|map.yaml|map.png|objects|status|trajectory|scan|map3d.bt|cloud.pcd|live");
   options.add_options()
       ("help,h", "this help")
       ("url", po::value(&url)->default_value(url), "the server (http://HOST:PORT)")
@@ -294,7 +300,7 @@ int main(int argc, char** argv) {
   const bool live = resource == "live";
   if (!live && std::find(kResources.begin(), kResources.end(), resource) == kResources.end()) {
     std::cerr << "refmap-pull: " << (resource.empty() ? "no resource given" : "unknown resource '" + resource + "'")
-              << "; one of map.pgm map.yaml map.png objects status trajectory scan live\n";
+              << "; one of map.pgm map.yaml map.png objects status trajectory scan map3d.bt cloud.pcd live\n";
     return 2;
   }
   if (count < 0 || duration_s < 0.0 || timeout_s <= 0) {

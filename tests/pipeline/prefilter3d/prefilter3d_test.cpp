@@ -310,6 +310,35 @@ TEST(Votes3d, MajorityDecidesWithConfidence) {
   EXPECT_EQ(decide(v).kind, ObjectKind::kUnknown);
 }
 
+TEST(Votes3d, ABlindBackprojectionLeavesTheSplitToAClearIntensityFactor) {
+  // A mirror facing the rig shows its blind cone: the back-projection abstains (behind echoes
+  // there, none checkable), the factor says mirror, the variation glass (one uniform wall).
+  Votes3 v;
+  v.intensity_factor.vote = Vote::kMirror;
+  v.intensity_factor.value = 0.43f;
+  v.backprojection.vote = Vote::kAbstain;
+  v.backprojection.source_points = 1500;
+  v.variation.vote = Vote::kGlass;
+  PreFilter3dOptions o;  // threshold 1.0, ratio 2.0
+  EXPECT_EQ(decide(v, o).kind, ObjectKind::kMirror);
+  EXPECT_NEAR(decide(v, o).confidence, 1.0f / 3.0f, 1e-6f);
+  EXPECT_EQ(decide(v).kind, ObjectKind::kUnknown);  // the plain majority
+  v.intensity_factor.value = 0.7f;                   // not clear by a factor of 2
+  EXPECT_EQ(decide(v, o).kind, ObjectKind::kUnknown);
+  // A pane the same way round: clear glass.
+  v.intensity_factor = {};
+  v.intensity_factor.vote = Vote::kGlass;
+  v.intensity_factor.value = 23.0f;
+  v.variation.vote = Vote::kMirror;
+  EXPECT_EQ(decide(v, o).kind, ObjectKind::kGlass);
+  // Not blind (too few behind echoes to register: nothing seen behind it): no tie-break.
+  v.backprojection.source_points = 0;
+  EXPECT_EQ(decide(v, o).kind, ObjectKind::kUnknown);
+  o.blind_factor_ratio = 0.0f;  // off
+  v.backprojection.source_points = 1500;
+  EXPECT_EQ(decide(v, o).kind, ObjectKind::kUnknown);
+}
+
 // --- Whole sweeps -------------------------------------------------------------------------------
 
 TEST(Prefilter3d, FindsTheMirrorItsCornersAndClassifiesIt) {

@@ -4,7 +4,9 @@
 
 #include <octomap/OcTree.h>
 
+#include <set>
 #include <sstream>
+#include <tuple>
 
 #include "slam/map3d/occupancy_map3d.hpp"
 
@@ -184,6 +186,9 @@ TEST(OccupancyMap3d, BtFileIsReadByOctoMapWithTheSameVoxels) {
   octomap::OcTree read(0.1);
   ASSERT_TRUE(read.readBinary(in));
   EXPECT_DOUBLE_EQ(read.getResolution(), kVoxel);
+  std::ostringstream again;  // OctoMap's own writer on what it read: byte for byte the same
+  ASSERT_TRUE(read.writeBinaryConst(again));
+  EXPECT_EQ(again.str(), bt);
   std::size_t occupied = 0;
   for (auto it = read.begin_leafs(); it != read.end_leafs(); ++it) occupied += read.isNodeOccupied(*it) ? 1 : 0;
   EXPECT_EQ(occupied, map.occupied_centres().size());
@@ -192,6 +197,43 @@ TEST(OccupancyMap3d, BtFileIsReadByOctoMapWithTheSameVoxels) {
   EXPECT_TRUE(read.isNodeOccupied(node));
   // Writing did not prune or threshold the live tree: the map still holds its probabilities.
   EXPECT_NEAR(*map.occupancy(centre_of(0.5, 0.5, 0.25)), 0.31, 1e-5);
+}
+
+// A 4 x 4 x 4 voxel block aligned with the tree (OctoMap prunes it to one leaf two levels up)
+// and a loose mirror: read back from the .bt, every occupied voxel is there at the finest size.
+TEST(OccupancyMap3d, ReadBackFromBtGivesEveryOccupiedVoxelAtTheFinestResolution) {
+  OccupancyMap3d map;
+  const double o = kVoxel / 4;
+  for (int layer = 0; layer < 4; ++layer) {
+    const double x = (layer + 0.5) * kVoxel;
+    map.insert_surface({{Eigen::Vector3d(x, o, o), Eigen::Vector3d(x, 0.1 - o, o), Eigen::Vector3d(x, 0.1 - o, 0.1 - o),
+                         Eigen::Vector3d(x, o, 0.1 - o)}});
+  }
+  const double x = 2.0125;  // 60 x 40 cm, edges a quarter voxel off the bounds: 25 x 17 voxels
+  map.insert_surface({{Eigen::Vector3d(x, -0.3 + o, -0.2 + o), Eigen::Vector3d(x, 0.3 + o, -0.2 + o),
+                       Eigen::Vector3d(x, 0.3 + o, 0.2 + o), Eigen::Vector3d(x, -0.3 + o, 0.2 + o)}});
+  const std::size_t expected = 64u + 25u * 17u;
+  ASSERT_EQ(map.occupied_voxels(), expected);
+  EXPECT_LT(map.occupied_centres().size(), expected);  // the block is a few pruned leaves
+
+  const auto back = OccupancyMap3d::from_bt(map.to_bt());
+  ASSERT_TRUE(back.has_value());
+  EXPECT_DOUBLE_EQ(back->options().resolution_m, kVoxel);
+  EXPECT_EQ(back->occupied_voxels(), expected);
+  const std::vector<Eigen::Vector3f> centres = back->occupied_voxel_centres();
+  ASSERT_EQ(centres.size(), expected);
+  std::set<std::tuple<long, long, long>> distinct;
+  for (const Eigen::Vector3f& c : centres) {
+    const auto index = [](float v) { return std::lround(v / kVoxel - 0.5); };
+    // Centres lie on the voxel grid ...
+    EXPECT_NEAR(c.x() / kVoxel - 0.5, static_cast<double>(index(c.x())), 1e-3);
+    distinct.emplace(index(c.x()), index(c.y()), index(c.z()));
+  }
+  EXPECT_EQ(distinct.size(), expected);  // ... and each voxel comes once
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      for (int k = 0; k < 4; ++k) EXPECT_TRUE(distinct.contains({i, j, k}));
+  EXPECT_FALSE(OccupancyMap3d::from_bt("not a map").has_value());
 }
 
 }  // namespace
