@@ -146,8 +146,12 @@ int run_truth(const std::vector<std::string>& args) {
   po::notify(vm);
   if (refmap::eval::is_truth3d_file(truth_file)) {  // the 3D mode (docs/eval.md, "3D")
     const refmap::sim3d::Scene3d scene = refmap::eval::read_truth3d(truth_file);
-    nlohmann::json result = refmap::eval::evaluate_run3d(scene, run_dir);
-    if (!baseline_dir.empty()) result["baseline"] = refmap::eval::evaluate_run3d(scene, baseline_dir);
+    nlohmann::json result =
+        refmap::eval::evaluate_run3d(scene, run_dir, refmap::eval::scene_from_run_frame(truth_file, run_dir));
+    if (!baseline_dir.empty()) {
+      result["baseline"] = refmap::eval::evaluate_run3d(
+          scene, baseline_dir, refmap::eval::scene_from_run_frame(truth_file, baseline_dir));
+    }
     if (vm.count("json") != 0U) {
       std::cout << result.dump(2) << '\n';
     } else {

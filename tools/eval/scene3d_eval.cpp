@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -144,11 +145,53 @@ std::vector<eval3d::FoundObject3d> objects3d_from_json(const json& objects_json,
   return out;
 }
 
-json evaluate_run3d(const sim3d::Scene3d& scene, const std::filesystem::path& run_dir) {
+std::optional<Frame2d> scene_from_run_frame(const std::filesystem::path& truth_file,
+                                            const std::filesystem::path& run_dir) {
+  const std::filesystem::path trajectory_file = run_dir / "trajectory.json";
+  if (!std::filesystem::exists(trajectory_file)) return std::nullopt;
+  const json trajectory = json::parse(read_file(trajectory_file), nullptr, false);
+  if (trajectory.is_discarded() || !trajectory.contains("poses")) {
+    throw std::runtime_error(trajectory_file.string() + ": not a refmapd trajectory");
+  }
+  std::map<std::uint32_t, Frame2d> truth_by_stamp;  // the scans' robot poses
+  std::ifstream in(truth_file);
+  std::string line;
+  while (std::getline(in, line)) {
+    const json j = json::parse(line, nullptr, false);
+    if (j.is_discarded() || !j.contains("stamp_ms") || !j.contains("pose")) continue;
+    const json& p = j.at("pose");
+    truth_by_stamp.emplace(j.at("stamp_ms").get<std::uint32_t>() & 0xffffffu,
+                           Frame2d{p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>()});
+  }
+  for (const json& p : trajectory.at("poses")) {
+    const auto stamp = static_cast<std::uint32_t>(p.at("sensor_time_ms").get<std::uint64_t>() & 0xffffffu);
+    const auto it = truth_by_stamp.find(stamp);
+    if (it == truth_by_stamp.end()) continue;
+    // scene_from_map = truth * run^-1 (2D rigid transforms).
+    const double yaw = it->second.yaw - p.at("yaw").get<double>();
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    const double rx = p.at("x").get<double>(), ry = p.at("y").get<double>();
+    return Frame2d{it->second.x - (c * rx - s * ry), it->second.y - (s * rx + c * ry), yaw};
+  }
+  throw std::runtime_error(trajectory_file.string() + ": no pose matches a truth scan by sensor stamp");
+}
+
+json evaluate_run3d(const sim3d::Scene3d& scene, const std::filesystem::path& run_dir,
+                    const std::optional<Frame2d>& scene_from_map) {
   const std::filesystem::path map_file = run_dir / "map3d.bt";
   const auto map = slam3d::OccupancyMap3d::from_bt(read_file(map_file));
   if (!map) throw std::runtime_error(map_file.string() + ": not an OctoMap binary (.bt) file");
-  const std::vector<Eigen::Vector3f> occupied = map->occupied_voxel_centres();
+  std::vector<Eigen::Vector3f> occupied = map->occupied_voxel_centres();
+  const Frame2d f = scene_from_map.value_or(Frame2d{});
+  const auto to_scene = [&](double x, double y) {
+    return Eigen::Vector2d(f.x + std::cos(f.yaw) * x - std::sin(f.yaw) * y,
+                           f.y + std::sin(f.yaw) * x + std::cos(f.yaw) * y);
+  };
+  for (Eigen::Vector3f& v : occupied) {
+    const Eigen::Vector2d p = to_scene(v.x(), v.y());
+    v.x() = static_cast<float>(p.x());
+    v.y() = static_cast<float>(p.y());
+  }
 
   std::vector<eval3d::FoundObject3d> found;
   std::size_t skipped = 0;
@@ -157,6 +200,9 @@ json evaluate_run3d(const sim3d::Scene3d& scene, const std::filesystem::path& ru
     const json objects = json::parse(read_file(objects_file), nullptr, false);
     if (objects.is_discarded()) throw std::runtime_error(objects_file.string() + ": not JSON");
     found = objects3d_from_json(objects, &skipped);
+    for (eval3d::FoundObject3d& o : found) {
+      for (Eigen::Vector3d& c : o.corners) c.head<2>() = to_scene(c.x(), c.y());
+    }
   }
 
   const std::vector<Eigen::Vector3d> origins = eval3d::sweep_origins(scene);
@@ -173,6 +219,7 @@ json evaluate_run3d(const sim3d::Scene3d& scene, const std::filesystem::path& ru
   result["found_objects"] = found.size();
   result["skipped_objects"] = skipped;
   result["sweep_origins"] = origins.size();
+  result["alignment"] = {{"x", f.x}, {"y", f.y}, {"yaw", f.yaw}};
   return result;
 }
 

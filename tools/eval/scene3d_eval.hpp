@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -34,6 +35,18 @@ std::vector<eval3d::FoundObject3d> objects3d_from_json(const nlohmann::json& obj
 // map3d_score's JSON plus, per object, the short keys truth_id, kind, width_err_m, height_err_m,
 // and map_resolution_m, found_objects, skipped_objects. Throws std::runtime_error when the map
 // is missing or not an OctoMap binary file.
-nlohmann::json evaluate_run3d(const sim3d::Scene3d& scene, const std::filesystem::path& run_dir);
+// `scene_from_map` (x, y, yaw): where the run's map frame lies in the scene (refmapd's map frame
+// is the robot's pose at its first 2D scan); absent: the map is in the scene's frame.
+struct Frame2d {
+  double x = 0.0, y = 0.0, yaw = 0.0;
+};
+nlohmann::json evaluate_run3d(const sim3d::Scene3d& scene, const std::filesystem::path& run_dir,
+                              const std::optional<Frame2d>& scene_from_map = std::nullopt);
+
+// The run's map frame in the scene: the truth pose of the scan that gave DIR/trajectory.json's
+// first pose (matched by sensor stamp), composed with that pose's inverse. nullopt when the run
+// has no trajectory.json; throws std::runtime_error when no pose matches a truth scan.
+std::optional<Frame2d> scene_from_run_frame(const std::filesystem::path& truth_file,
+                                            const std::filesystem::path& run_dir);
 
 }  // namespace refmap::eval

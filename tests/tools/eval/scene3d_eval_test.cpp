@@ -176,3 +176,32 @@ TEST(Objects3dFromJson, TakesThe3dEntriesOfAMixedObjectsList) {
 
 }  // namespace
 }  // namespace refmap::eval
+
+namespace refmap::eval {
+namespace {
+
+TEST(Scene3dEvalFrame, TheRunsMapFrameIsPlacedByItsFirstPoseMatchedByStamp) {
+  // refmapd's map frame is the robot's pose at its first 2D scan. Truth: the scan stamped 25 ms
+  // had the robot at (3, 2.5) facing 0.5 rad; the run put that scan at (1, 0) facing 0.2 rad.
+  // So scene_from_map turns by 0.3 rad and takes the run's (1, 0) to the scene's (3, 2.5).
+  const fs::path dir = fs::temp_directory_path() / ("refmap_scene3d_frame_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "run");
+  std::ofstream(dir / "truth.jsonl") << R"({"format":"refmap-sim3d-truth","version":1,"objects":[]})" << '\n'
+                                     << R"({"scan":0,"t":0.0,"stamp_ms":0,"pose":[2.0,2.0,0.0]})" << '\n'
+                                     << R"({"scan":1,"t":0.025,"stamp_ms":25,"pose":[3.0,2.5,0.5]})" << '\n';
+  EXPECT_FALSE(scene_from_run_frame(dir / "truth.jsonl", dir / "run").has_value());  // no trajectory
+  std::ofstream(dir / "run" / "trajectory.json")
+      << R"({"frame":"map","poses":[{"sensor_time_ms":25,"x":1.0,"y":0.0,"yaw":0.2}]})";
+  const auto f = scene_from_run_frame(dir / "truth.jsonl", dir / "run");
+  ASSERT_TRUE(f.has_value());
+  EXPECT_NEAR(f->yaw, 0.3, 1e-12);
+  EXPECT_NEAR(f->x + std::cos(f->yaw) * 1.0, 3.0, 1e-12);
+  EXPECT_NEAR(f->y + std::sin(f->yaw) * 1.0, 2.5, 1e-12);
+  std::ofstream(dir / "run" / "trajectory.json")
+      << R"({"frame":"map","poses":[{"sensor_time_ms":50,"x":1.0,"y":0.0,"yaw":0.2}]})";
+  EXPECT_THROW(scene_from_run_frame(dir / "truth.jsonl", dir / "run"), std::runtime_error);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace refmap::eval
