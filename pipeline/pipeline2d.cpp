@@ -3,31 +3,12 @@
 #include <algorithm>
 #include <chrono>
 
+#include "pipeline/busy_mark.hpp"
 #include "slam/reflection.hpp"
 #include "slam/tsd_edit.hpp"
 
 namespace refmap::pipeline {
 namespace {
-
-std::int64_t steady_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
-// Marks a stage busy for the watchdog while it works on one scan.
-class BusyMark {
- public:
-  explicit BusyMark(std::atomic<std::int64_t>& since) : since_(since) {
-    since_.store(steady_now_ns(), std::memory_order_relaxed);
-  }
-  ~BusyMark() { since_.store(0, std::memory_order_relaxed); }
-  BusyMark(const BusyMark&) = delete;
-  BusyMark& operator=(const BusyMark&) = delete;
-
- private:
-  std::atomic<std::int64_t>& since_;
-};
 
 double elapsed_us(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - since).count();

@@ -9,6 +9,7 @@
 #include <boost/circular_buffer.hpp>
 
 #include "pipeline/buffer_pool.hpp"
+#include "pipeline/busy_mark.hpp"
 #include "pipeline/channel.hpp"
 #include "pipeline/pipeline3d/trajectory_poses.hpp"
 #include "pipeline/prefilter3d/prefilter3d.hpp"
@@ -17,29 +18,9 @@
 namespace refmap::pipeline {
 namespace {
 
-std::int64_t steady_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 double elapsed_us(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - since).count();
 }
-
-// Marks a thread busy for the watchdog while it works on one item.
-class BusyMark {
- public:
-  explicit BusyMark(std::atomic<std::int64_t>& since) : since_(since) {
-    since_.store(steady_now_ns(), std::memory_order_relaxed);
-  }
-  ~BusyMark() { since_.store(0, std::memory_order_relaxed); }
-  BusyMark(const BusyMark&) = delete;
-  BusyMark& operator=(const BusyMark&) = delete;
-
- private:
-  std::atomic<std::int64_t>& since_;
-};
 
 constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::min();
 

@@ -39,7 +39,7 @@ using tcp = net::ip::tcp;
 
 namespace {
 
-constexpr std::array<std::string_view, 7> kResources{
+constexpr std::array<std::string_view, 9> kResources{
     "map.pgm", "map.yaml", "map.png", "objects", "status", "trajectory", "scan", "map3d.bt", "cloud.pcd"};
 
 struct Failure {
