@@ -3,16 +3,12 @@
 #include <algorithm>
 #include <chrono>
 
-#include "pipeline/busy_mark.hpp"
+#include "pipeline/stage_clock.hpp"
 #include "slam/reflection.hpp"
 #include "slam/tsd_edit.hpp"
 
 namespace refmap::pipeline {
 namespace {
-
-double elapsed_us(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - since).count();
-}
 
 // Pools hold what can be in flight: a full channel plus one scan inside each adjacent stage
 // (and one spare), so with Backpressure acquire() never fails.

@@ -9,7 +9,7 @@
 #include <boost/circular_buffer.hpp>
 
 #include "pipeline/buffer_pool.hpp"
-#include "pipeline/busy_mark.hpp"
+#include "pipeline/stage_clock.hpp"
 #include "pipeline/channel.hpp"
 #include "pipeline/pipeline3d/trajectory_poses.hpp"
 #include "pipeline/prefilter3d/prefilter3d.hpp"
@@ -17,10 +17,6 @@
 
 namespace refmap::pipeline {
 namespace {
-
-double elapsed_us(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - since).count();
-}
 
 constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::min();
 
