@@ -85,6 +85,44 @@ void remove_sparse_points(const PrefilterOptions& options, MaskedScan& scan) {
   }
 }
 
+// Step 2b (refmap): mixed pixels. A beam whose footprint straddles an edge returns one echo
+// somewhere between the two surfaces: its range lies between its neighbours' with a gap of more
+// than mixed_pixel_m to each, and neither side's surface, extrapolated linearly over two beams,
+// reaches it. A wall at grazing incidence has large steps too, but extrapolates; a real corner
+// lies on one of its two surfaces. The sparse-point step catches the mixes far from both
+// surfaces; this one the mixes near one of them, which would draw a wall a few cm off.
+void remove_mixed_pixels(float mixed_pixel_m, MaskedScan& scan) {
+  if (mixed_pixel_m <= 0.0f) return;
+  std::array<float, kMaxBeams> nearest{};  // per beam its nearest usable echo, 0: none
+  for (int b = 0; b < scan.beam_count; ++b) {
+    const auto beam = static_cast<std::size_t>(b);
+    for (int e = 0; e < scan.echo_count[beam]; ++e) {
+      const MaskedEcho& echo = scan.echoes[beam][static_cast<std::size_t>(e)];
+      if (echo.label != EchoLabel::kInvalid) {
+        nearest[beam] = echo.range_m;
+        break;
+      }
+    }
+  }
+  const float t = mixed_pixel_m;
+  const auto at = [&](int i) { return nearest[static_cast<std::size_t>(i)]; };
+  for (int b = 2; b + 2 < scan.beam_count; ++b) {
+    const float r = at(b), l1 = at(b - 1), l2 = at(b - 2), r1 = at(b + 1), r2 = at(b + 2);
+    if (r <= 0.0f || l1 <= 0.0f || l2 <= 0.0f || r1 <= 0.0f || r2 <= 0.0f) continue;
+    const bool between = (l1 + t < r && r + t < r1) || (r1 + t < r && r + t < l1);
+    if (!between) continue;
+    if (std::abs(r - (2.0f * l1 - l2)) <= t || std::abs(r - (2.0f * r1 - r2)) <= t) continue;
+    // Decided on `nearest`, taken before any change: independent of the order of the beams.
+    auto& echoes = scan.echoes[static_cast<std::size_t>(b)];
+    for (int e = 0; e < scan.echo_count[static_cast<std::size_t>(b)]; ++e) {
+      if (echoes[static_cast<std::size_t>(e)].label != EchoLabel::kInvalid) {
+        echoes[static_cast<std::size_t>(e)].label = EchoLabel::kInvalid;
+        break;
+      }
+    }
+  }
+}
+
 // Step 3 (Algorithm 9 line 4, eq. 6.2, 6.3): identifyReflection(). Returns n_surface.
 int identify_reflection(float echo_difference_m, MaskedScan& scan) {
   int surface_count = 0;
@@ -189,6 +227,7 @@ void Prefilter2D::filter(const LaserScan& scan, MaskedScan& out) {
   receive_scan(scan, options_.range_min_m, options_.range_max_m, out);
   // Line 3, removeSparsePoints() (eq. 6.1).
   remove_sparse_points(options_, out);
+  remove_mixed_pixels(options_.mixed_pixel_m, out);
   // Line 4, identifyReflection() (eq. 6.2, 6.3).
   const int surface_count = identify_reflection(options_.echo_difference_m, out);
   // Lines 5-6, findLine() on the surface points when there are enough of them.

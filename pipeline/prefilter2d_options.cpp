@@ -25,6 +25,7 @@ std::optional<std::string> PrefilterOptions::validate() const {
            check("sparse_min_neighbours", sparse_min_neighbours, 1,
                  std::max(1, 2 * sparse_window_beams)),
            check("jump_min_m", jump_min_m, 0.0f, 10.0f, true),
+           check("mixed_pixel_m", mixed_pixel_m, 0.0f, 1.0f),
            check("jump_max_incidence_rad", jump_max_incidence_rad, 0.0f, kMaxIncidenceRad),
            check("echo_difference_m", echo_difference_m, 0.0f, 10.0f, true),
            check("min_surface_points", min_surface_points, 2, kMaxScanPoints),

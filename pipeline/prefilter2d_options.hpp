@@ -25,6 +25,9 @@ struct PrefilterOptions {
   int sparse_min_neighbours = 1;
   float jump_min_m = 0.05f;
   float jump_max_incidence_rad = 1.3089969f;  // 75 degrees
+  // Step 2b (refmap), mixed pixels: an echo between its neighbours' ranges, more than this from
+  // each and from both sides' linear extrapolation, is invalid (prefilter2d.cpp). 0 turns it off.
+  float mixed_pixel_m = 0.05f;
 
   // Step 3, identifyReflection() (eq. 6.2, 6.3): the echoes of a beam that lie further than
   // this behind its nearest echo are "affected", that nearest echo (and any echo within this of

@@ -1,6 +1,8 @@
 #include "slam/map_update.hpp"
 
 #include <algorithm>
+#include <array>
+#include <optional>
 #include <cmath>
 #include <cstdint>
 #include <unordered_set>
@@ -33,8 +35,24 @@ constexpr float kRealSurfaceTsd = 0.5f;
 // Kept around a real surface in a mirror's shadow (cells): its zero crossing and the free cells
 // in front of it that make it an occupied cell in the export.
 constexpr int kKeepBandCells = 3;
+// A surface's profile (see surface_front): cells checked in front of it, the share of a measured
+// surface's slope (1 / truncation cells) the tsd must rise over them, the noise it may fall back.
+constexpr int kSurfaceProfileCells = 3;
+constexpr float kSurfaceProfileRise = 0.5f;
+constexpr float kSurfaceProfileSlack = 0.03f;
+// A step of more than kSurfaceSteepStep slopes per cell must land on at least kSurfaceSteepFront
+// slopes of free space (see surface_front).
+constexpr float kSurfaceSteepStep = 3.0f;
+constexpr float kSurfaceFreeTsd = 0.5f;  // a profile that reached this may end in unknown cells
+constexpr float kSurfaceSteepFront = 2.0f;
+// The TSD gradient of a measured surface points to the sensors that measured it (tsd is the
+// range left along each beam): the front lies within this angle (cos, 60 deg) of some pose.
+constexpr float kSurfaceFacing = 0.5f;
 // Behind points mark their surroundings as phantom (cells; 4 = 10 cm at 2.5 cm).
 constexpr int kPhantomRadiusCells = 4;
+// Angle between a fitted mirror line and the true one (rad): end points a few mm off over 0.5 m.
+constexpr float kLineAngleError = 0.01f;
+constexpr int kImageSearchMaxCells = 12;
 // A surface whose mirror image lies this close to a viewpoint is the robot's own reflection (m;
 // refmap-sim's robot body is a 0.15 m disc around the scanner).
 constexpr float kRobotImageRadius = 0.35f;
@@ -118,9 +136,19 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
   };
   const int ts = grid.tile_side();
   const auto key = [&](int ix, int iy) { return static_cast<std::int64_t>(iy) * grid.side() + ix; };
+  // The image of c across the line lies near a mapped surface. The estimated line is off the
+  // true one by a small angle, which moves the image by twice the depth times that angle: the
+  // search disc grows with the depth (a phantom 9 m deep lands up to ~20 cm off its source).
   const auto image_near_surface = [&](const Eigen::Vector2f& c, float s_c) {
     const Eigen::Vector2f image = grid.to_grid(c - 2.0f * s_c * n);
-    return near_surface(grid.cell(floor_to_int(image.x()), floor_to_int(image.y())));
+    const int ix = floor_to_int(image.x()), iy = floor_to_int(image.y());
+    if (near_surface(grid.cell(ix, iy))) return true;
+    const float radius = 2.0f * std::abs(s_c) * kLineAngleError / grid.cell_size();
+    const int r = std::min(static_cast<int>(radius), kImageSearchMaxCells);
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx)
+        if (dx * dx + dy * dy <= r * r && near_surface(grid.cell(ix + dx, iy + dy))) return true;
+    return false;
   };
   // A mirror faced squarely shows the robot itself: its image is where the robot stood.
   const auto robot_image = [&](const Eigen::Vector2f& c, float s_c) {
@@ -200,6 +228,63 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
     }
     return false;
   };
+  // A mapped surface, not a ripple: the cell is a zero crossing (a 4-neighbour has the other
+  // sign), and along its TSD gradient the tsd rises steadily in front of it, by the slope of a
+  // measured surface, and does not rise behind it. Phantom beams carving free space behind a
+  // real wall leave small positive values there that pass |tsd| < kRealSurfaceTsd but no such
+  // profile. Returns the unit direction to the front, zero when it is no surface.
+  const auto surface_front = [&](int ix, int iy, float tsd) -> Eigen::Vector2f {
+    const auto known_tsd = [&](int x, int y, float fallback) {
+      const TsdCell* t = grid.cell(x, y);
+      return t != nullptr && t->weight > 0.0f ? t->tsd : fallback;
+    };
+    bool crossing = false;
+    for (const auto& d : {std::array<int, 2>{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+      const TsdCell* t = grid.cell(ix + d[0], iy + d[1]);
+      if (t != nullptr && t->weight > 0.0f && (t->tsd > 0.0f) != (tsd > 0.0f)) crossing = true;
+    }
+    if (!crossing) return Eigen::Vector2f::Zero();
+    Eigen::Vector2f front(known_tsd(ix + 1, iy, tsd) - known_tsd(ix - 1, iy, tsd),
+                          known_tsd(ix, iy + 1, tsd) - known_tsd(ix, iy - 1, tsd));
+    if (front.squaredNorm() < 1e-12f) return Eigen::Vector2f::Zero();
+    front.normalize();
+    const auto along = [&](int k) {
+      const Eigen::Vector2f q = Eigen::Vector2f(static_cast<float>(ix), static_cast<float>(iy)) + static_cast<float>(k) * front;
+      const TsdCell* t = grid.cell(static_cast<int>(std::lround(q.x())), static_cast<int>(std::lround(q.y())));
+      return t != nullptr && t->weight > 0.0f ? std::optional<float>(t->tsd) : std::nullopt;
+    };
+    const float slope = 1.0f / static_cast<float>(grid.options().truncation_cells);
+    float previous = tsd, first_ahead = tsd;
+    for (int k = 1; k <= kSurfaceProfileCells; ++k) {
+      const std::optional<float> t = along(k);
+      if (!t && k >= 2 && previous >= kSurfaceFreeTsd) break;  // a grazing wall's thin free strip
+      if (!t || *t < previous - kSurfaceProfileSlack) return Eigen::Vector2f::Zero();
+      if (k == 1) first_ahead = *t;
+      previous = *t;
+    }
+    // Still rising past the first cell ahead, by a measured slope or up to free space: carving
+    // behind a wall leaves a plateau near zero there, whatever the step onto it.
+    if (previous - first_ahead < std::min(slope, 1.0f - first_ahead) - kSurfaceProfileSlack) {
+      return Eigen::Vector2f::Zero();
+    }
+    // A steep step is a grazing beam's: its free space in front is full at once. A steep step
+    // onto a value near zero is a wall's back band beside the carving.
+    if (first_ahead - tsd > kSurfaceSteepStep * slope && first_ahead < kSurfaceSteepFront * slope) {
+      return Eigen::Vector2f::Zero();
+    }
+    // Risen by half a measured slope over the cells, and to free space of that much: a ripple
+    // behind a wall may rise steeply from its back band but stays near zero.
+    const float rise = kSurfaceProfileRise * slope * kSurfaceProfileCells;
+    if (previous - tsd < rise || previous < rise) return Eigen::Vector2f::Zero();
+    if (const std::optional<float> t = along(-1); t && *t > tsd + kSurfaceProfileSlack) return Eigen::Vector2f::Zero();
+    // A measured surface faces a pose that measured it; one facing away from every pose (the
+    // far side of a wall, carved by beams through the mirror) was drawn from a virtual sensor.
+    const Eigen::Vector2f c = grid.cell_centre(ix, iy);
+    const bool faces_a_pose = std::any_of(direct_views.begin(), direct_views.end(), [&](const Eigen::Vector2f& o) {
+      return front.dot(o - c) > kSurfaceFacing * (o - c).norm();
+    });
+    return faces_a_pose ? front : Eigen::Vector2f::Zero();
+  };
   // Pass 1: the real surfaces in the near shadow, and their bands, are kept.
   std::unordered_set<std::int64_t> keep;
   if (keep_unexplained) {
@@ -210,6 +295,8 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
         const Eigen::Vector2f c = grid.cell_centre(ix, iy);
         const float s_c = n.dot(c - a);
         if (std::abs(s_c) > depth) continue;
+        const Eigen::Vector2f front = surface_front(ix, iy, cell->tsd);
+        if (front.isZero()) continue;
         if (phantoms.contains(key(ix, iy)) || image_near_surface(c, s_c) || robot_image(c, s_c)) {
           // Explained by a phantom; still real if a viewpoint saw it directly.
           if (!seen_directly(c)) continue;
@@ -217,13 +304,6 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
         // Its band: the cells on the line through it along the TSD gradient, behind it (tsd <= 0)
         // and in front (tsd > 0), from where it was really seen; free cells on its far side
         // were carved by phantom beams and go.
-        const auto tsd_at = [&](int x, int y) {
-          const TsdCell* t = grid.cell(x, y);
-          return t != nullptr && t->weight > 0.0f ? t->tsd : cell->tsd;
-        };
-        Eigen::Vector2f front(tsd_at(ix + 1, iy) - tsd_at(ix - 1, iy), tsd_at(ix, iy + 1) - tsd_at(ix, iy - 1));
-        if (front.squaredNorm() < 1e-12f) continue;
-        front.normalize();
         for (int dy = -kKeepBandCells; dy <= kKeepBandCells; ++dy) {
           for (int dx = -kKeepBandCells; dx <= kKeepBandCells; ++dx) {
             const TsdCell* near = grid.cell(ix + dx, iy + dy);

@@ -265,6 +265,36 @@ TEST(Prefilter2D, JumpingEdgePointsAreRemoved) {
   EXPECT_EQ(out.held_back_count, 0);
 }
 
+TEST(Prefilter2D, MixedPixelsNearOneSurfaceAreRemovedGrazingWallsAndCornersStay) {
+  // A box face 2 m out (x = 2, |y| <= 0.3) 4 m in front of the back wall x = 6. The beam past
+  // the box's edge returns a mix 8 cm behind the box: within the sparse-point step's reach of the
+  // box (eps_jump ~ 8.6 cm at 2.1 m), but on neither surface.
+  World world;
+  world.room(-5.0f, 6.0f, -4.0f, 4.0f);
+  world.wall({2.0f, -0.3f}, {2.0f, 0.3f});
+  LaserScan scan = render(world);
+  int last_on_box = 540;
+  while (scan.echoes[static_cast<std::size_t>(last_on_box + 1)][0].range_m < 3.0f) ++last_on_box;
+  const int mixed = last_on_box + 1;
+  const float box_range = scan.echoes[static_cast<std::size_t>(last_on_box)][0].range_m;
+  scan.echoes[static_cast<std::size_t>(mixed)][0].range_m = box_range + 0.08f;
+
+  PrefilterOptions thesis_only;
+  thesis_only.mixed_pixel_m = 0.0f;
+  Fixture without(thesis_only);
+  EXPECT_EQ(label(without.run(scan), mixed, 0), EchoLabel::kValid);  // the sparse step keeps it
+
+  Fixture fixture;
+  const MaskedScan& out = fixture.run(scan);
+  EXPECT_EQ(label(out, mixed, 0), EchoLabel::kInvalid);
+  EXPECT_EQ(label(out, last_on_box, 0), EchoLabel::kValid);  // the box's edge stays
+  EXPECT_EQ(label(out, mixed + 1, 0), EchoLabel::kValid);    // and the wall beside it
+  // Every echo of the room's walls stays: its side walls are seen at up to 89 degrees'
+  // incidence (steps of many cm between beams, but on a straight line), and its corners lie
+  // on both walls.
+  EXPECT_EQ(out.point_count, kMaxBeams - 1);
+}
+
 TEST(Prefilter2D, UnfilteredBaselineKeepsEchoOneOnly) {
   const LaserScan scan = render(mirror_room());
   auto out = std::make_unique<MaskedScan>();

@@ -499,6 +499,44 @@ TEST(MapUpdate, ARealWallAPhantomOverlaysStaysWhereAPoseSawItDirectly) {
   EXPECT_LT(occupied_near(to_occupancy(through_only), 5.9f, 6.1f, -0.1f, 0.1f), wall_before / 4);
 }
 
+TEST(MapUpdate, FreeSpaceThatPhantomBeamsCarvedBehindARealWallLeavesNoSurfaceThere) {
+  // Mirror x = 3, |y| <= 0.5, seen from (2, 0). A real wall x = 3.5, |y| <= 1, lies 0.5 m behind
+  // it and was seen directly from (2, 2.5). The mirror shows the wall x = 0 as a phantom at
+  // x = 4.3 (behind points), and the phantom beams carve free space through the real wall's
+  // back band. office-mirror has this: the leaning mirror's beams pass the east wall. Only the
+  // wall's front is a surface; the ripples the carving leaves behind it are none and go with
+  // the rest of the shadow.
+  const auto occupied_near = [](const OccupancyGrid& map, float x0, float x1, float y0, float y1) {
+    int n = 0;
+    for (int y = 0; y < map.height; ++y) {
+      for (int x = 0; x < map.width; ++x) {
+        const Eigen::Vector2f c = map.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * map.resolution;
+        n += map.at(x, y) == Occupancy::kOccupied && c.x() > x0 && c.x() < x1 && c.y() > y0 && c.y() < y1;
+      }
+    }
+    return n;
+  };
+  TsdGrid grid;
+  push_wall(grid, {2.0f, 0.0f}, {0.0f, -0.5f}, {0.0f, 0.5f}, 20);  // real, in front
+  push_wall(grid, {2.0f, 2.5f}, {3.5f, -1.0f}, {3.5f, 1.0f}, 20);  // real, seen directly
+  std::vector<Eigen::Vector2f> behind;                              // sensor frame of (2, 0)
+  for (float y = -0.25f; y <= 0.25f; y += 0.005f) behind.emplace_back(2.3f, y);
+  const Pose2 through{2.0, 0.0, 0.0};
+  for (int k = 0; k < 2; ++k) grid.push(behind, through, 0.00436f);  // before the mirror was known
+  const ReflectiveObject mirror{{3.0f, -0.5f}, {3.0f, 0.5f}, ObjectKind::kMirror};
+  const std::vector<ObjectObservation> observations{{through, behind, 0.00436f},
+                                                    {{2.0, 2.5, 0.0}, {}, 0.00436f}};
+  const int wall_before = occupied_near(to_occupancy(grid), 3.45f, 3.55f, -0.2f, 0.2f);
+  ASSERT_GE(wall_before, 14);  // 0.4 m of wall
+  ASSERT_GT(occupied_near(to_occupancy(grid), 3.56f, 4.1f, -0.3f, 0.3f), 0);  // the carving's ripples
+
+  const MapUpdateReport r = apply_object_update(grid, mirror, observations);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const OccupancyGrid map = to_occupancy(grid);
+  EXPECT_GE(occupied_near(map, 3.45f, 3.55f, -0.2f, 0.2f), wall_before * 9 / 10);  // the wall stays
+  EXPECT_EQ(occupied_near(map, 3.56f, 5.0f, -0.6f, 0.6f), 0);  // nothing behind it
+}
+
 TEST(MapUpdate, BadInputLeavesTheGridAlone) {
   TsdGrid grid;
   const ObjectObservation on_line{{2.0, 0.0, 0.0}, {{1.0f, 0.0f}}, 0.0f};
