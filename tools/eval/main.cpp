@@ -1,5 +1,5 @@
 // refmap-eval: offline evaluations of refmap's algorithms (docs/eval.md).
-//   refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json]
+//   refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json] [--unmapped]
 //                                      a refmapd run against refmap-sim's ground truth (2D, or
 //                                      3D when TRUTH is a refmap-sim3d-truth file)
 //   refmap-eval carmen FILE [--json] [--max-scans N]
@@ -109,6 +109,17 @@ void print_scores(const std::string& title, const nlohmann::json& r) {
   const auto& c = r["coverage"];
   std::printf("  coverage: mirror %s, glass %s, behind_glass %s, walls %s\n", fraction(c["mirror"]).c_str(),
               fraction(c["glass"]).c_str(), fraction(c["behind_glass"]).c_str(), fraction(c["walls"]).c_str());
+  const auto& s = r["coverage_seen"];
+  std::printf("  coverage of the seen parts: mirror %s, glass %s, behind_glass %s, walls %s\n",
+              fraction(s["mirror"]).c_str(), fraction(s["glass"]).c_str(), fraction(s["behind_glass"]).c_str(),
+              fraction(s["walls"]).c_str());
+  if (!r.contains("unmapped_seen")) return;
+  for (const auto& p : r["unmapped_seen"]) {
+    std::printf("  unmapped seen part: %s (%s) (%.3f, %.3f) - (%.3f, %.3f), %.3f m\n",
+                p["truth_id"].get<std::string>().c_str(), p["category"].get<std::string>().c_str(),
+                p["a"][0].get<double>(), p["a"][1].get<double>(), p["b"][0].get<double>(), p["b"][1].get<double>(),
+                p["length_m"].get<double>());
+  }
 }
 
 void print_scores3d(const std::string& title, const nlohmann::json& r) {
@@ -136,7 +147,8 @@ int run_truth(const std::vector<std::string>& args) {
                                             "refmap-sim ground truth (--truth of refmap-sim; 2D or 3D)")(
       "run", po::value(&run_dir)->required(), "refmapd output directory (3D: its map3d.bt and objects.json)")(
       "baseline", po::value(&baseline_dir), "a second run (e.g. --filters off) to compare with")(
-      "json", "print the result as one JSON object");
+      "json", "print the result as one JSON object")(
+      "unmapped", "2D: also list the seen parts of the truth no occupied cell covers (unmapped_seen)");
   po::variables_map vm;
   po::store(po::command_line_parser(args).options(opts).run(), vm);
   if (vm.count("help") != 0U) {
@@ -161,8 +173,9 @@ int run_truth(const std::vector<std::string>& args) {
     return 0;
   }
   const refmap::eval::Truth truth = refmap::eval::read_truth(truth_file);
-  nlohmann::json result = refmap::eval::evaluate_run(truth, run_dir);
-  if (!baseline_dir.empty()) result["baseline"] = refmap::eval::evaluate_run(truth, baseline_dir);
+  const refmap::eval::RunEvalOptions options{vm.count("unmapped") != 0U};
+  nlohmann::json result = refmap::eval::evaluate_run(truth, run_dir, options);
+  if (!baseline_dir.empty()) result["baseline"] = refmap::eval::evaluate_run(truth, baseline_dir, options);
   if (vm.count("json") != 0U) {
     std::cout << result.dump(2) << '\n';
   } else {
@@ -179,7 +192,7 @@ const std::map<std::string, std::function<int(const std::vector<std::string>&)>>
 }
 
 int usage(std::ostream& out) {
-  out << "usage: refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json]\n"
+  out << "usage: refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json] [--unmapped]\n"
          "       refmap-eval carmen FILE [--json]\n"
          "  --truth/--run         a refmapd run against refmap-sim's ground truth (2D or 3D)\n"
          "  carmen FILE           2D TSD-SLAM over a CARMEN log against its reference poses\n";

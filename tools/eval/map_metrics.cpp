@@ -121,20 +121,51 @@ MapScores score_map(const OccupancyMap& map, const Rigid2& scene_from_map,
   };
   struct Sum { double covered = 0, length = 0; };
   Sum sums[4];
+  Sum seen_sums[4];
   const double step = std::min(0.01, map.resolution / 2);
   for (const auto& seg : truth) {
     const double length = (seg.b - seg.a).norm();
     const int samples = std::max(1, static_cast<int>(std::ceil(length / step)));
+    const double sample_length = length / samples;
     int hits = 0;
+    SeenScore seen_score;
+    std::size_t part = 0;         // the first seen part not wholly before the sample
+    int unmapped_from = -1;       // first sample of the current seen but unmapped run
+    auto close_unmapped = [&](int end) {
+      if (unmapped_from < 0) return;
+      const Eigen::Vector2d dir = (seg.b - seg.a) / std::max(length, 1e-12);
+      scores.unmapped_seen.push_back({seg.id, seg.category, seg.a + unmapped_from * sample_length * dir,
+                                      seg.a + end * sample_length * dir});
+      unmapped_from = -1;
+    };
     for (int i = 0; i < samples; ++i) {
       const double t = (i + 0.5) / samples;
-      hits += covered(seg.a + t * (seg.b - seg.a)) ? 1 : 0;
+      const bool hit = covered(seg.a + t * (seg.b - seg.a));
+      hits += hit ? 1 : 0;
+      if (!seg.seen) continue;
+      const double at = t * length;
+      while (part < seg.seen->size() && (*seg.seen)[part].to < at) ++part;
+      const bool seen = part < seg.seen->size() && (*seg.seen)[part].from <= at;
+      if (seen) {
+        seen_score.seen_length += sample_length;
+        if (hit) seen_score.covered_length += sample_length;
+      }
+      if (seen && !hit) {
+        if (unmapped_from < 0) unmapped_from = i;
+      } else {
+        close_unmapped(i);
+      }
     }
+    close_unmapped(samples);
     const double fraction = static_cast<double>(hits) / samples;
     scores.per_object.emplace_back(seg.id, fraction);
+    scores.per_segment_seen.push_back(seen_score);
     Sum& sum = sums[static_cast<int>(seg.category)];
     sum.covered += fraction * length;
     sum.length += length;
+    Sum& seen_sum = seen_sums[static_cast<int>(seg.category)];
+    seen_sum.covered += seen_score.covered_length;
+    seen_sum.length += seen_score.seen_length;
   }
   auto ratio = [](const Sum& sum) -> std::optional<double> {
     if (sum.length <= 0) return std::nullopt;
@@ -144,6 +175,10 @@ MapScores score_map(const OccupancyMap& map, const Rigid2& scene_from_map,
   scores.glass = ratio(sums[static_cast<int>(SurfaceCategory::Glass)]);
   scores.behind_glass = ratio(sums[static_cast<int>(SurfaceCategory::BehindGlass)]);
   scores.walls = ratio(sums[static_cast<int>(SurfaceCategory::Wall)]);
+  scores.seen.mirror = ratio(seen_sums[static_cast<int>(SurfaceCategory::Mirror)]);
+  scores.seen.glass = ratio(seen_sums[static_cast<int>(SurfaceCategory::Glass)]);
+  scores.seen.behind_glass = ratio(seen_sums[static_cast<int>(SurfaceCategory::BehindGlass)]);
+  scores.seen.walls = ratio(seen_sums[static_cast<int>(SurfaceCategory::Wall)]);
   return scores;
 }
 

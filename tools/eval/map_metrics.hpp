@@ -34,10 +34,36 @@ OccupancyMap read_occupancy_map(const std::string& yaml_path);
 
 enum class SurfaceCategory { Mirror, Glass, BehindGlass, Wall };
 
+// A stretch along a segment or polyline: [from, to] in metres.
+struct ArcInterval {
+  double from = 0.0;
+  double to = 0.0;
+};
+
 struct TruthSegment {
   int id = 0;
   Eigen::Vector2d a, b;
   SurfaceCategory category = SurfaceCategory::Wall;
+  // The parts of it the scanner saw, sorted, in metres from `a` (truth_reader.hpp); nullopt
+  // where the truth does not say (older truth files): such a segment has no seen coverage.
+  std::optional<std::vector<ArcInterval>> seen = std::nullopt;
+};
+
+// A seen part of a truth segment with no occupied cell within the tolerance (scene frame).
+struct UnmappedPart {
+  int id = 0;  // truth index
+  SurfaceCategory category = SurfaceCategory::Wall;
+  Eigen::Vector2d a, b;
+};
+
+// Coverage of one category's surfaces; nullopt where the scene has none (or none seen).
+struct CategoryCoverage {
+  std::optional<double> mirror, glass, behind_glass, walls;
+};
+
+struct SeenScore {
+  double seen_length = 0.0;     // m of the segment the scanner saw (0 when unknown)
+  double covered_length = 0.0;  // m of those with an occupied cell within the tolerance
 };
 
 struct MapScores {
@@ -47,7 +73,12 @@ struct MapScores {
   // Fraction of each category's length with an occupied cell within the tolerance; nullopt where
   // the scene has no such surface.
   std::optional<double> mirror, glass, behind_glass, walls;
-  std::vector<std::pair<int, double>> per_object;  // truth id, coverage
+  std::vector<std::pair<int, double>> per_object;  // truth id, coverage (one per segment)
+  // The same over the seen parts only (segments whose `seen` is known), per category and per
+  // segment (parallel to the input), and the seen parts left unmapped.
+  CategoryCoverage seen;
+  std::vector<SeenScore> per_segment_seen;
+  std::vector<UnmappedPart> unmapped_seen;
 };
 
 // tolerance: 5 cm in the issue. Every truth segment counts as a real surface for phantoms.

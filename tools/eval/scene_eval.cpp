@@ -1,5 +1,6 @@
 #include "tools/eval/scene_eval.hpp"
 
+#include <algorithm>
 #include <array>
 #include <filesystem>
 #include <map>
@@ -19,7 +20,7 @@ nlohmann::json optional_json(const std::optional<double>& v) {
 
 }  // namespace
 
-nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir) {
+nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir, const RunEvalOptions& options) {
   const std::filesystem::path dir(run_dir);
   std::ifstream in(dir / "trajectory.json");
   if (!in) throw std::runtime_error((dir / "trajectory.json").string() + ": cannot open");
@@ -68,6 +69,7 @@ nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir) {
   // figure comes from.
   struct ObjectCoverage {
     double covered = 0.0, length = 0.0;
+    double seen_covered = 0.0, seen_length = 0.0;
     SurfaceCategory category = SurfaceCategory::Wall;
   };
   std::map<int, ObjectCoverage> by_object;  // truth index
@@ -76,20 +78,27 @@ nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir) {
     ObjectCoverage& c = by_object[seen[i].id];
     c.covered += coverage.per_object[i].second * length;
     c.length += length;
+    c.seen_covered += coverage.per_segment_seen[i].covered_length;
+    c.seen_length += coverage.per_segment_seen[i].seen_length;
     c.category = seen[i].category;
   }
   constexpr std::array<const char*, 4> kCategory{"mirror", "glass", "behind_glass", "walls"};
   nlohmann::json coverage_objects = nlohmann::json::array();
   for (const auto& [index, c] : by_object) {
-    coverage_objects.push_back({{"truth_id", truth.objects[static_cast<std::size_t>(index)].id},
-                                {"category", kCategory[static_cast<std::size_t>(c.category)]},
-                                {"length_m", c.length},
-                                {"coverage", c.length > 0 ? c.covered / c.length : 0.0}});
+    nlohmann::json entry = {{"truth_id", truth.objects[static_cast<std::size_t>(index)].id},
+                            {"category", kCategory[static_cast<std::size_t>(c.category)]},
+                            {"length_m", c.length},
+                            {"coverage", c.length > 0 ? c.covered / c.length : 0.0}};
+    if (truth.has_seen_parts) {
+      entry["seen_length_m"] = c.seen_length;
+      entry["coverage_seen"] = c.seen_length > 0 ? nlohmann::json(c.seen_covered / c.seen_length) : nlohmann::json(nullptr);
+    }
+    coverage_objects.push_back(std::move(entry));
   }
   const nlohmann::json object_scores = evaluate_objects(truth, found);
   const auto backprojection = backprojection_error_median(truth, backprojected);
 
-  return {{"ate_rmse_m", ate.rmse_m},
+  nlohmann::json result = {{"ate_rmse_m", ate.rmse_m},
           {"ate_max_m", ate.max_m},
           {"poses_matched", ate.pairs},
           {"alignment", {{"yaw", scene_from_map.yaw}, {"x", scene_from_map.t.x()}, {"y", scene_from_map.t.y()}}},
@@ -105,6 +114,27 @@ nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir) {
           {"objects", object_scores.at("objects")},
           {"false_objects", object_scores.at("false_objects")},
           {"backprojection_err_median_m", optional_json(backprojection)}};
+  result["coverage_seen"] = {{"mirror", optional_json(coverage.seen.mirror)},
+                             {"glass", optional_json(coverage.seen.glass)},
+                             {"behind_glass", optional_json(coverage.seen.behind_glass)},
+                             {"walls", optional_json(coverage.seen.walls)}};
+  if (options.list_unmapped_seen) {
+    // Longest first: where a map loses most of what the scanner saw.
+    std::vector<UnmappedPart> parts = coverage.unmapped_seen;
+    std::stable_sort(parts.begin(), parts.end(), [](const UnmappedPart& l, const UnmappedPart& r) {
+      return (l.b - l.a).squaredNorm() > (r.b - r.a).squaredNorm();
+    });
+    nlohmann::json unmapped = nlohmann::json::array();
+    for (const UnmappedPart& p : parts) {
+      unmapped.push_back({{"truth_id", truth.objects[static_cast<std::size_t>(p.id)].id},
+                          {"category", kCategory[static_cast<std::size_t>(p.category)]},
+                          {"a", {p.a.x(), p.a.y()}},
+                          {"b", {p.b.x(), p.b.y()}},
+                          {"length_m", (p.b - p.a).norm()}});
+    }
+    result["unmapped_seen"] = std::move(unmapped);
+  }
+  return result;
 }
 
 }  // namespace refmap::eval

@@ -1,11 +1,42 @@
 #include "tools/eval/truth_reader.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
 namespace refmap::eval {
+
+namespace {
+
+// `seen_parts`: per object the stretches reached, by how (docs/simulator.md, "Seen parts").
+// What the scanner saw at its own place counts as seen; what a mirror showed is kept apart.
+void read_seen_parts(const nlohmann::json& doc, const std::string& path, Truth& truth) {
+  if (!doc.contains("seen_parts")) return;
+  try {
+    auto intervals = [](const nlohmann::json& entry, const char* via, std::vector<ArcInterval>& out) {
+      for (const auto& i : entry.value(via, nlohmann::json::array()))
+        out.push_back({i.at(0).get<double>(), i.at(1).get<double>()});
+    };
+    for (const auto& entry : doc.at("seen_parts")) {
+      const int index = entry.at("index").get<int>();
+      if (index < 0 || static_cast<std::size_t>(index) >= truth.objects.size()) continue;
+      TruthObject& obj = truth.objects[static_cast<std::size_t>(index)];
+      intervals(entry, "direct", obj.seen);
+      intervals(entry, "through_glass", obj.seen);
+      intervals(entry, "crossed", obj.seen);
+      intervals(entry, "mirrored", obj.seen_mirrored);
+      obj.seen = union_of(std::move(obj.seen));
+      obj.seen_mirrored = union_of(std::move(obj.seen_mirrored));
+    }
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": bad seen_parts (" + e.what() + ")");
+  }
+  truth.has_seen_parts = true;
+}
+
+}  // namespace
 
 Truth read_truth(const std::string& path) {
   std::ifstream in(path);
@@ -56,7 +87,22 @@ Truth read_truth(const std::string& path) {
       if (c == 't') ++obj.through_glass_hits;
     }
   }
+  read_seen_parts(doc, path, truth);
   return truth;
+}
+
+std::vector<ArcInterval> union_of(std::vector<ArcInterval> intervals) {
+  std::sort(intervals.begin(), intervals.end(),
+            [](const ArcInterval& a, const ArcInterval& b) { return a.from < b.from; });
+  std::vector<ArcInterval> out;
+  for (const ArcInterval& i : intervals) {
+    if (!out.empty() && i.from <= out.back().to) {
+      out.back().to = std::max(out.back().to, i.to);
+    } else {
+      out.push_back(i);
+    }
+  }
+  return out;
 }
 
 std::vector<TruthSegment> truth_segments(const Truth& truth, bool include_unseen) {
@@ -68,8 +114,19 @@ std::vector<TruthSegment> truth_segments(const Truth& truth, bool include_unseen
     if (obj.kind == "mirror" || obj.kind == "metal") category = SurfaceCategory::Mirror;
     else if (obj.kind == "glass") category = SurfaceCategory::Glass;
     else if (obj.direct_hits == 0 && obj.through_glass_hits > 0) category = SurfaceCategory::BehindGlass;
+    double arc = 0.0;  // of the segment's start along the polyline
     for (std::size_t i = 1; i < obj.points.size(); ++i) {
-      segments.push_back({obj.index, obj.points[i - 1], obj.points[i], category});
+      TruthSegment segment{obj.index, obj.points[i - 1], obj.points[i], category, std::nullopt};
+      const double length = (segment.b - segment.a).norm();
+      if (truth.has_seen_parts) {
+        segment.seen.emplace();
+        for (const ArcInterval& part : obj.seen) {
+          const double from = std::max(part.from, arc) - arc, to = std::min(part.to, arc + length) - arc;
+          if (to > from) segment.seen->push_back({from, to});
+        }
+      }
+      segments.push_back(std::move(segment));
+      arc += length;
     }
   }
   return segments;

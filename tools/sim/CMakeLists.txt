@@ -8,6 +8,7 @@ add_library(refmap_sim STATIC
   beam_tracer.cpp
   raytracer.cpp
   truth_json.cpp
+  seen_parts.cpp
   truth.cpp)
 target_include_directories(refmap_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_sim PUBLIC yaml-cpp nlohmann_json::nlohmann_json)

@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "tools/sim/echo.hpp"
 #include "tools/sim/scene.hpp"
@@ -99,6 +100,8 @@ class TruthStream {
 
   std::ostream& out() { return *out_; }
   bool finished() const { return finished_; }
+  // Replaces the trailer (a format that closes with data gathered while writing).
+  void set_trailer(std::string trailer) { trailer_ = std::move(trailer); }
   // Writes the trailer, flushes and closes (idempotent); throws std::runtime_error if writing
   // failed.
   void finish();
