@@ -25,6 +25,7 @@ prefilter2d:                   # 2D Pre-Filter, thesis Algorithm 9 (appendix A.5
   sparse_min_neighbours: 1     # refmap
   jump_min_m: 0.05             # refmap
   jump_max_incidence_rad: 1.3089969  # refmap: 75 degrees
+  mixed_pixel_m: 0.05          # refmap: mixed pixels near one surface (0: off)
   echo_difference_m: 0.05      # appendix A: substract_threshold_dist
   min_surface_points: 30       # appendix A: ransac_points2fit
   ransac_iterations: 100       # appendix A: ransac_iterations
@@ -107,6 +108,7 @@ http:                          # live map server, docs/api.md
   live_map_rate_hz: 1          # WebSocket map updates at most this often
   live_queue_frames: 64        # frames waiting per WebSocket client before frames are dropped
   live_drop_limit: 256         # frames dropped before a slow client is disconnected
+  map3d_wait_s: 10             # 3D: map3d.bt / cloud.pcd?source=map wait this long for the next sweep's encoding (0: newest at once)
 
 postfilter:                    # thesis 6.1.3-6.1.5 (docs/postfilter.md)
   enabled: true                # keep the scan history, find and classify mirrors and glass
@@ -215,6 +217,11 @@ prefilter3d:                   # 3D Pre-Filter, thesis Algorithms 14-17 (appendi
   box_max_z_m: 0.3             # appendix A: box_max_z_distance
   outlier_min_neighbours: 30   # appendix A: outlierFilter_minNeighbours
   outlier_radius_m: 0.1        # appendix A: outlierFilter_searchRadius
+  outlier_range_aware: true    # refmap: radius and count follow the rig's point spacing (false: the thesis' fixed rule)
+  outlier_expected_share: 0.25 # refmap: share of the expected grid neighbours an echo needs
+  outlier_floor_neighbours: 3  # refmap: least neighbours asked at any range
+  outlier_radius_beam_steps: 4.0  # refmap: the radius grows to this many beam spacings
+  beam_step_rad: 0.0043633231 # refmap: the scanner's angular step (2 pi / 1440)
   echo_difference_m: 0.05      # appendix A: substract_threshold_distance
   cluster_tolerance_m: 0.1     # refmap (eps_dist_thres has no value)
   plane_min_points: 100        # appendix A: planeDetection_minAmountPoints
@@ -298,8 +305,19 @@ postfilter3d:                  # 3D Post-Filter over the sweep history (appendix
   merge_offset_m: 0.05         # refmap
   merge_gap_m: 0.15            # refmap: thres_mirrorcorner
   max_objects: 32              # refmap
+  classify:                    # the per-sweep plane search inside the Post-Filter's classification (the Pre-Filter's defaults)
+    merge_angle_rad: 0.0872665 # refmap: as prefilter3d.merge_angle_rad (5 degrees)
+    merge_gap_m: 0.15          # refmap: as prefilter3d.merge_gap_m
+    max_objects: 16            # refmap: as prefilter3d.max_objects (per sweep)
   extent_min_depth_m: 0.15     # refmap
   clear_depth_m: 30            # refmap: cleared behind a mirror at most this deep
+  refit_inlier_m: 0.02         # refmap: merged plane refitted on the surface echoes this near it (0: off)
+  reflect_fit: true            # refmap: fold mirrored echoes across the plane fitted to the direct view
+  reflect_pair_m: 0.15         # refmap: pairing gate to the nearest point seen directly
+  reflect_min_pairs: 50        # refmap: fewer pairs keep the mirror's own plane
+  reflect_max_angle_rad: 0.0524  # refmap: largest turn of the normal by that fit (3 deg)
+  reflect_max_offset_m: 0.05   # refmap: largest shift of the plane by that fit
+  self_radius_m: 0.3           # refmap: a folded echo this near its optical centre is the robot: not mapped
 
 pipeline3d:                    # the 3D stage (pipeline/pipeline3d); overload follows pipeline.overload
   filters: true                # refmap: false maps every echo in range (also off with pipeline.filters false / --filters off)
@@ -310,7 +328,7 @@ pipeline3d:                    # the 3D stage (pipeline/pipeline3d); overload fo
   queue_capacity: 64           # refmap: scans in front of the sweep thread
   live_scan_backlog: 48        # refmap: drop: scans allowed to wait
   sweep_queue_capacity: 2      # refmap
-  snapshot_every_sweeps: 1     # refmap: 0: at the end only
+  snapshot_every_sweeps: 1     # refmap: 0: at the end only; the map's .bt and centres are made only when pulled
   postfilter: true             # refmap: the 3D Post-Filter (with filters)
   loop_closure_radius_m: 0.5   # appendix A.4 thres_x (over sweep origins)
   loop_closure_min_pose_gap: 10  # refmap: sweeps (appendix A.4 checkAfterPoses counts 2D poses)

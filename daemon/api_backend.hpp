@@ -33,6 +33,9 @@ class ApiBackend {
   // the first sweep is mapped, or with 3D off). GET map3d.bt, cloud.pcd, WebSocket "map3d".
   virtual bool map3d_enabled() const { return false; }
   virtual std::shared_ptr<const pipeline::Map3dSnapshot> map3d() const { return nullptr; }
+  // Asks the 3D stage to make these pipeline::Map3dParts for its next publication (they are
+  // made only on request: GET map3d.bt, cloud.pcd?source=map, status, metrics, live clients).
+  virtual void request_map3d(unsigned /*parts*/) {}
   // GET /api/v1/objects: {"version": N, "objects": [...]}; version grows with every change.
   virtual nlohmann::json objects() const = 0;
   virtual std::uint64_t objects_version() const = 0;

@@ -58,6 +58,9 @@ struct HttpConfig {  // http.*: the live map server (docs/api.md)
   double live_map_rate_hz = 1.0;  // WebSocket map updates
   std::uint32_t live_queue_frames = 64;
   std::uint32_t live_drop_limit = 256;
+  // GET map3d.bt / cloud.pcd?source=map wait at most this long for the 3D stage's next
+  // publication to carry the map's encoding (s, [0, 60]; 0: serve the newest one made at once).
+  double map3d_wait_s = 10.0;
 };
 
 struct PostFilterConfig {  // postfilter.* (issue 6)

@@ -390,6 +390,7 @@ std::vector<ConfigKey> make_registry() {
       real("prefilter2d.jump_min_m", REFMAP_FIELD(pipeline.prefilter.jump_min_m)),
       real("prefilter2d.jump_max_incidence_rad",
            REFMAP_FIELD(pipeline.prefilter.jump_max_incidence_rad)),
+      real("prefilter2d.mixed_pixel_m", REFMAP_FIELD(pipeline.prefilter.mixed_pixel_m)),
       real("prefilter2d.echo_difference_m", REFMAP_FIELD(pipeline.prefilter.echo_difference_m)),
       integer("prefilter2d.min_surface_points",
               REFMAP_FIELD(pipeline.prefilter.min_surface_points)),
@@ -508,6 +509,7 @@ std::vector<ConfigKey> make_registry() {
       real("http.live_map_rate_hz", REFMAP_FIELD(http.live_map_rate_hz), positive(50)),
       integer("http.live_queue_frames", REFMAP_FIELD(http.live_queue_frames), Bounds{1, 100000}),
       integer("http.live_drop_limit", REFMAP_FIELD(http.live_drop_limit), Bounds{1, 1e9}),
+      real("http.map3d_wait_s", REFMAP_FIELD(http.map3d_wait_s), Bounds{0, 60}),
 
       boolean("postfilter.enabled", REFMAP_FIELD(postfilter.enabled)),
       boolean("postfilter.loop_closure", REFMAP_FIELD(postfilter.loop_closure)),
@@ -620,6 +622,11 @@ std::vector<ConfigKey> make_registry() {
       real("prefilter3d.box_max_z_m", REFMAP_FIELD(pipeline3d.prefilter.box_max_z_m)),
       integer("prefilter3d.outlier_min_neighbours", REFMAP_FIELD(pipeline3d.prefilter.outlier_min_neighbours)),
       real("prefilter3d.outlier_radius_m", REFMAP_FIELD(pipeline3d.prefilter.outlier_radius_m)),
+      boolean("prefilter3d.outlier_range_aware", REFMAP_FIELD(pipeline3d.prefilter.outlier_range_aware)),
+      real("prefilter3d.outlier_expected_share", REFMAP_FIELD(pipeline3d.prefilter.outlier_expected_share)),
+      integer("prefilter3d.outlier_floor_neighbours", REFMAP_FIELD(pipeline3d.prefilter.outlier_floor_neighbours)),
+      real("prefilter3d.outlier_radius_beam_steps", REFMAP_FIELD(pipeline3d.prefilter.outlier_radius_beam_steps)),
+      real("prefilter3d.beam_step_rad", REFMAP_FIELD(pipeline3d.prefilter.beam_step_rad)),
       real("prefilter3d.echo_difference_m", REFMAP_FIELD(pipeline3d.prefilter.echo_difference_m)),
       real("prefilter3d.cluster_tolerance_m", REFMAP_FIELD(pipeline3d.prefilter.cluster_tolerance_m)),
       integer("prefilter3d.plane_min_points", REFMAP_FIELD(pipeline3d.prefilter.plane_min_points)),
@@ -663,7 +670,8 @@ std::vector<ConfigKey> make_registry() {
 
       // Ranges: PostFilter3dOptions::validate(). Its classification reuses the Pre-Filter's
       // fields (appendix A.6.2 = A.6.1); merge_angle_rad, merge_gap_m and max_objects are the
-      // Post-Filter's own (across sweeps); the per-sweep ones keep the Pre-Filter's defaults.
+      // Post-Filter's own (across sweeps), so the classification's three of those names go under
+      // postfilter3d.classify.* (bounds here, so an error names that key, not the other one).
       real("postfilter3d.range_min_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.range_min_m)),
       real("postfilter3d.range_max_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.range_max_m)),
       real("postfilter3d.box_min_x_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.box_min_x_m)),
@@ -707,8 +715,21 @@ std::vector<ConfigKey> make_registry() {
       real("postfilter3d.merge_offset_m", REFMAP_FIELD(pipeline3d.postfilter_options.merge_offset_m)),
       real("postfilter3d.merge_gap_m", REFMAP_FIELD(pipeline3d.postfilter_options.merge_gap_m)),
       integer("postfilter3d.max_objects", REFMAP_FIELD(pipeline3d.postfilter_options.max_objects)),
+      real("postfilter3d.classify.merge_angle_rad", REFMAP_FIELD(pipeline3d.postfilter_options.classify.merge_angle_rad),
+           Bounds{0, 1.5707963}),
+      real("postfilter3d.classify.merge_gap_m", REFMAP_FIELD(pipeline3d.postfilter_options.classify.merge_gap_m),
+           Bounds{0, 10}),
+      integer("postfilter3d.classify.max_objects", REFMAP_FIELD(pipeline3d.postfilter_options.classify.max_objects),
+              Bounds{1, 1024}),
       real("postfilter3d.extent_min_depth_m", REFMAP_FIELD(pipeline3d.postfilter_options.extent_min_depth_m)),
       real("postfilter3d.clear_depth_m", REFMAP_FIELD(pipeline3d.postfilter_options.clear_depth_m)),
+      real("postfilter3d.refit_inlier_m", REFMAP_FIELD(pipeline3d.postfilter_options.refit_inlier_m)),
+      boolean("postfilter3d.reflect_fit", REFMAP_FIELD(pipeline3d.postfilter_options.reflect_fit)),
+      real("postfilter3d.reflect_pair_m", REFMAP_FIELD(pipeline3d.postfilter_options.reflect_pair_m)),
+      integer("postfilter3d.reflect_min_pairs", REFMAP_FIELD(pipeline3d.postfilter_options.reflect_min_pairs)),
+      real("postfilter3d.reflect_max_angle_rad", REFMAP_FIELD(pipeline3d.postfilter_options.reflect_max_angle_rad)),
+      real("postfilter3d.reflect_max_offset_m", REFMAP_FIELD(pipeline3d.postfilter_options.reflect_max_offset_m)),
+      real("postfilter3d.self_radius_m", REFMAP_FIELD(pipeline3d.postfilter_options.self_radius_m)),
 
       boolean("pipeline3d.filters", REFMAP_FIELD(pipeline3d.filters)),
       choice("pipeline3d.localisation", REFMAP_FIELD(pipeline3d.localisation),

@@ -80,6 +80,7 @@ http::HttpOptions to_http_options(const HttpConfig& c) {
   o.live_map_rate_hz = c.live_map_rate_hz;
   o.live_queue_frames = static_cast<int>(c.live_queue_frames);
   o.live_drop_limit = static_cast<int>(c.live_drop_limit);
+  o.map3d_wait_s = c.map3d_wait_s;
   return o;
 }
 
@@ -292,6 +293,7 @@ struct Service::Parts {
   std::unique_ptr<pipeline::Pipeline3d> pipe3d;
   std::thread source_thread;
   std::atomic<bool> source_ended{false};
+  std::atomic<bool> finished{false};  // the pipelines finished and the outputs written
   std::unique_ptr<http::ApiServer> server;
   systemd::ServiceNotifier notifier;
   std::unique_ptr<systemd::HeartbeatWatchdog> watchdog;
@@ -479,12 +481,95 @@ int Service::run(StopSignal& signals) {
       [this] { return status_line(); });
   p.watchdog->start();
 
+  // The end of the run: the source stopped, the pipelines finished in order (the 3D stage
+  // first: its last sweeps wait for the 2D poses), the final Post-Filter runs, the outputs. With
+  // --keep-serving this runs when the source ends, and the final maps are served afterwards.
+  auto finish_run = [&](const std::string& reason) -> int {
+    p.source->stop();
+    p.source_thread.join();
+    if (p.pipe3d) p.pipe3d->finish();  // before the 2D pipeline: the last sweeps wait for its poses
+    if (p.motor) {
+      p.motor->stop();  // goal 0, torque off, while refmap-sim's pty (mode sim) still exists
+      spdlog::info("refmapd: motor stopped (torque off)");
+    }
+    p.pipe->finish();
+    if (p.postfilter) {
+      p.postfilter->finish(/*run_at_end=*/true);
+      if (const std::size_t n = p.pipe->apply_pending_edits(); n > 0) {
+        spdlog::info("refmapd: {} map update(s) from the Post-Filter applied", n);
+      }
+    }
+    running_ = false;
+    p.finished = true;
+
+    int code = 0;
+    if (p.checkpointer && !p.checkpointer->final(*p.pipe)) {
+      spdlog::error("refmapd: final checkpoint failed: {}", p.checkpointer->stats().last_error);
+      code = 1;
+    }
+    if (p.recorder) p.recorder->close();
+    if (!run_.output_dir.empty()) {
+      nlohmann::json info = {{"source", to_string(config_.mode)},
+                             {"input", p.source->input()},
+                             {"filters", options.filters ? "on" : "off"},
+                             {"overload", options.overload == pipeline::OverloadPolicy::DropOldest ? "drop" : "wait"},
+                             {"stop_reason", reason},
+                             {"command_line", run_.flags_summary}};
+      if (p.replay) {
+        const scip::ReplayReport& r = p.replay->report();
+        info["replay"] = {{"scans", r.scans}, {"parse_errors", r.parse_errors},
+                          {"complete", r.complete()}, {"message", r.end_message}};
+        if (!r.complete() && !r.stopped) spdlog::warn("refmapd: replay: {}", r.end_message);
+      }
+      if (p.pipe3d) {
+        const pipeline::Pipeline3dStats st = p.pipe3d->stats();
+        info["stats3d"] = {{"scans_in", st.scans_in}, {"scans_dropped", st.scans_dropped}, {"sweeps", st.sweeps},
+                           {"sweeps_dropped", st.sweeps_dropped}, {"scans_without_angle", st.scans_without_angle},
+                           {"horizontal_forwarded", st.horizontal_forwarded}, {"pose_timeouts", st.pose_timeouts},
+                           {"postfilter_runs", st.postfilter_runs},
+                           {"latency", {{"assembly", latency_to_json(st.assembly)},
+                                        {"prefilter", latency_to_json(st.prefilter)},
+                                        {"insertion", latency_to_json(st.insertion)},
+                                        {"postfilter", latency_to_json(st.postfilter)}}}};
+        if (p.motor) info["motor"] = motor_health_json(p.motor->health());
+      }
+      if (const std::string error = write_run_outputs(run_.output_dir, *p.pipe, info); !error.empty()) {
+        spdlog::error("refmapd: {}", error);
+        code = 1;
+      }
+      if (p.postfilter || p.pipe3d) {
+        const nlohmann::json objects = objects_document(pipeline::postfilter::ObjectsSnapshot::kMaxBackprojected);
+        if (!slam::write_text(run_.output_dir / "objects.json", objects.dump(1) + "\n")) {
+          spdlog::error("refmapd: cannot write {}", (run_.output_dir / "objects.json").string());
+          code = 1;
+        }
+      }
+      if (const slam3d::OccupancyMap3d* map3d = p.pipe3d ? p.pipe3d->map() : nullptr) {
+        // The final map (after the last Post-Filter run), and its occupied voxel centres.
+        const std::pair<const char*, std::string> files[] = {{"map3d.bt", map3d->to_bt()},
+                                                             {"cloud.pcd", occupied_pcd(map3d->occupied_centres())}};
+        for (const auto& [name, bytes] : files) {
+          if (!slam::write_text(run_.output_dir / name, bytes)) {
+            spdlog::error("refmapd: cannot write {}", (run_.output_dir / name).string());
+            code = 1;
+          }
+        }
+      }
+    }
+    return code;
+  };
+
   rate_time_ = std::chrono::steady_clock::now();
   bool ready = false;
   std::string reason;
+  int code = 0;
   for (;;) {
     const StopSignal::Event event = signals.wait_event(0.25);
     sample_rate();
+    if (run_.keep_serving && p.source_ended && !p.finished) {
+      spdlog::info("refmapd: the source ended: finishing the pipelines, then serving the final maps until a signal");
+      code = finish_run("source ended");
+    }
     if (!ready) {
       const std::string link = p.source->link();
       if (link == "streaming" || link == "replaying" || link == "ended") {
@@ -506,76 +591,7 @@ int Service::run(StopSignal& signals) {
 
   spdlog::info("refmapd: stopping ({})", reason);
   p.notifier.stopping();
-  p.source->stop();
-  p.source_thread.join();
-  if (p.pipe3d) p.pipe3d->finish();  // before the 2D pipeline: the last sweeps wait for its poses
-  if (p.motor) {
-    p.motor->stop();  // goal 0, torque off, while refmap-sim's pty (mode sim) still exists
-    spdlog::info("refmapd: motor stopped (torque off)");
-  }
-  p.pipe->finish();
-  if (p.postfilter) {
-    p.postfilter->finish(/*run_at_end=*/true);
-    if (const std::size_t n = p.pipe->apply_pending_edits(); n > 0) {
-      spdlog::info("refmapd: {} map update(s) from the Post-Filter applied", n);
-    }
-  }
-  running_ = false;
-
-  int code = 0;
-  if (p.checkpointer && !p.checkpointer->final(*p.pipe)) {
-    spdlog::error("refmapd: final checkpoint failed: {}", p.checkpointer->stats().last_error);
-    code = 1;
-  }
-  if (p.recorder) p.recorder->close();
-  if (!run_.output_dir.empty()) {
-    nlohmann::json info = {{"source", to_string(config_.mode)},
-                           {"input", p.source->input()},
-                           {"filters", options.filters ? "on" : "off"},
-                           {"overload", options.overload == pipeline::OverloadPolicy::DropOldest ? "drop" : "wait"},
-                           {"stop_reason", reason},
-                           {"command_line", run_.flags_summary}};
-    if (p.replay) {
-      const scip::ReplayReport& r = p.replay->report();
-      info["replay"] = {{"scans", r.scans}, {"parse_errors", r.parse_errors},
-                        {"complete", r.complete()}, {"message", r.end_message}};
-      if (!r.complete() && !r.stopped) spdlog::warn("refmapd: replay: {}", r.end_message);
-    }
-    if (p.pipe3d) {
-      const pipeline::Pipeline3dStats st = p.pipe3d->stats();
-      info["stats3d"] = {{"scans_in", st.scans_in}, {"scans_dropped", st.scans_dropped}, {"sweeps", st.sweeps},
-                         {"sweeps_dropped", st.sweeps_dropped}, {"scans_without_angle", st.scans_without_angle},
-                         {"horizontal_forwarded", st.horizontal_forwarded}, {"pose_timeouts", st.pose_timeouts},
-                         {"postfilter_runs", st.postfilter_runs},
-                         {"latency", {{"assembly", latency_to_json(st.assembly)},
-                                      {"prefilter", latency_to_json(st.prefilter)},
-                                      {"insertion", latency_to_json(st.insertion)},
-                                      {"postfilter", latency_to_json(st.postfilter)}}}};
-      if (p.motor) info["motor"] = motor_health_json(p.motor->health());
-    }
-    if (const std::string error = write_run_outputs(run_.output_dir, *p.pipe, info); !error.empty()) {
-      spdlog::error("refmapd: {}", error);
-      code = 1;
-    }
-    if (p.postfilter || p.pipe3d) {
-      const nlohmann::json objects = objects_document(pipeline::postfilter::ObjectsSnapshot::kMaxBackprojected);
-      if (!slam::write_text(run_.output_dir / "objects.json", objects.dump(1) + "\n")) {
-        spdlog::error("refmapd: cannot write {}", (run_.output_dir / "objects.json").string());
-        code = 1;
-      }
-    }
-    if (const slam3d::OccupancyMap3d* map3d = p.pipe3d ? p.pipe3d->map() : nullptr) {
-      // The final map (after the last Post-Filter run), and its occupied voxel centres.
-      const std::pair<const char*, std::string> files[] = {{"map3d.bt", map3d->to_bt()},
-                                                           {"cloud.pcd", occupied_pcd(map3d->occupied_centres())}};
-      for (const auto& [name, bytes] : files) {
-        if (!slam::write_text(run_.output_dir / name, bytes)) {
-          spdlog::error("refmapd: cannot write {}", (run_.output_dir / name).string());
-          code = 1;
-        }
-      }
-    }
-  }
+  if (!p.finished) code = finish_run(reason);
   const auto stats = p.pipe->stats();
   spdlog::info("refmapd: {} scans processed, {} dropped, {} rejected registrations{}",
                stats.slam.processed, stats.dropped_total(), stats.rejected_registrations,
@@ -616,6 +632,7 @@ nlohmann::json Service::status() const {
       {"mode", to_string(config_.mode)},
       {"uptime_s", seconds_since(started_)},
       {"running", running_.load()},
+      {"finished", p.finished.load()},  // --keep-serving: the pipelines finished, the final maps served
       {"source",
        {{"input", p.source->input()},
         {"link", p.source->link()},
@@ -699,13 +716,18 @@ nlohmann::json Service::status() const {
                     {"prefilter", latency_to_json(st.prefilter)},
                     {"insertion", latency_to_json(st.insertion)},
                     {"postfilter", latency_to_json(st.postfilter)}}}};
+    // The map-wide counts are made on request: this read asks for the next sweep's.
+    p.pipe3d->request_map_parts(pipeline::kMap3dOccupied);
     if (const auto snap = p.pipe3d->snapshot()) {
       j["map3d"]["version"] = snap->version;
-      j["map3d"]["occupied_voxels"] = snap->occupied.size();
+      j["map3d"]["final"] = snap->final;
+      j["map3d"]["occupied_voxels"] = snap->occupied_voxels();
+      j["map3d"]["occupied_version"] = snap->occupied.version;  // the snapshot they were counted in
       j["map3d"]["cloud_points"] = snap->cloud.size();
       j["map3d"]["resolution"] = snap->resolution_m;
       j["map3d"]["memory_bytes"] = snap->memory_bytes;
       j["map3d"]["objects"] = snap->objects.size();
+      j["map3d"]["encodings"] = {{"binary", st.binary_encodings}, {"occupied", st.occupied_encodings}};
     } else {
       j["map3d"]["version"] = 0;
     }
@@ -777,6 +799,10 @@ std::shared_ptr<const pipeline::Map3dSnapshot> Service::map3d() const {
   return parts_ && parts_->pipe3d ? parts_->pipe3d->snapshot() : nullptr;
 }
 
+void Service::request_map3d(unsigned parts) {
+  if (parts_ && parts_->pipe3d) parts_->pipe3d->request_map_parts(parts);
+}
+
 std::string Service::metrics() const {
   const Parts& p = *parts_;
   const auto s = p.pipe->stats();
@@ -830,10 +856,11 @@ std::string Service::metrics() const {
                static_cast<double>(st.sweeps));
     prometheus(out, "refmap_3d_sweeps_dropped_total", "counter", "Sweeps dropped in front of the map thread.",
                static_cast<double>(st.sweeps_dropped));
+    p.pipe3d->request_map_parts(pipeline::kMap3dOccupied);  // the counts, for the next scrape
     if (const auto snap = p.pipe3d->snapshot()) {
       prometheus(out, "refmap_3d_map_version", "gauge", "3D map snapshots published.", static_cast<double>(snap->version));
-      prometheus(out, "refmap_3d_occupied_voxels", "gauge", "Occupied voxels of the 3D map.",
-                 static_cast<double>(snap->occupied.size()));
+      prometheus(out, "refmap_3d_occupied_voxels", "gauge", "Occupied voxels of the 3D map (as of the snapshot they were counted in).",
+                 static_cast<double>(snap->occupied_voxels()));
       prometheus(out, "refmap_3d_map_memory_bytes", "gauge", "Memory of the OctoMap.", static_cast<double>(snap->memory_bytes));
     }
     out << "# HELP refmap_3d_stage_latency_seconds Per-scan (assembly) or per-sweep latency of the 3D stages.\n"
@@ -852,6 +879,10 @@ std::string Service::metrics() const {
 
 CommandReply Service::command(std::string_view name, const nlohmann::json& /*body*/) {
   Parts& p = *parts_;
+  if (p.finished) {
+    return {409, {{"error", "finished"},
+                  {"reason", "the source ended and the pipelines are finished (--keep-serving): the final maps are served"}}};
+  }
   if (name == "reset") {
     pipeline::MapEdit edit;
     edit.kind = pipeline::MapEdit::Kind::Reset;

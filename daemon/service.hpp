@@ -57,6 +57,7 @@ class Service final : public ApiBackend {
   std::string metrics() const override;
   bool map3d_enabled() const override;
   std::shared_ptr<const pipeline::Map3dSnapshot> map3d() const override;
+  void request_map3d(unsigned parts) override;
   CommandReply command(std::string_view name, const nlohmann::json& body) override;
 
  private:

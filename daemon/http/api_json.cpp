@@ -96,7 +96,8 @@ nlohmann::json map3d_frame_json(const pipeline::Map3dSnapshot& s, bool with_obje
                       {"sweeps", s.sweeps},
                       {"sweep_index", s.sweep_index},
                       {"sweep_origin", {s.sweep_origin.x(), s.sweep_origin.y(), s.sweep_origin.z()}},
-                      {"occupied_voxels", s.occupied.size()},
+                      {"occupied_voxels", s.occupied_voxels()},
+                      {"occupied_version", s.occupied.version},
                       {"cloud_points", s.cloud.size()},
                       {"resolution", s.resolution_m},
                       {"postfilter_runs", s.postfilter_runs}};

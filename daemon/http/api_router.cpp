@@ -146,6 +146,28 @@ Response ApiRouter::handle(const Request& request) {
   }
 }
 
+unsigned ApiRouter::map3d_part(std::string_view path, std::string_view query) {
+  if (path == "/api/v1/map3d.bt") return pipeline::kMap3dBinary;
+  if (path == "/api/v1/cloud.pcd") {
+    const auto source = query_value(query, "source");
+    return !source || *source == "map" ? pipeline::kMap3dOccupied : 0u;
+  }
+  return 0u;
+}
+
+bool ApiRouter::map3d_pending(const Request& request) {
+  if (request.method() != bhttp::verb::get) return false;
+  const std::string_view target = sv(request.target());
+  const std::size_t q = target.find('?');
+  const unsigned part =
+      map3d_part(target.substr(0, q), q == std::string_view::npos ? "" : target.substr(q + 1));
+  if (part == 0 || !backend_.map3d_enabled()) return false;
+  const auto snapshot = backend_.map3d();
+  if (!snapshot) return false;  // 503 no_map3d at once
+  backend_.request_map3d(part);
+  return !snapshot->final && !snapshot->fresh(static_cast<pipeline::Map3dPart>(part));
+}
+
 Response ApiRouter::dispatch(const Request& request, std::string_view path,
                              std::string_view query) {
   const unsigned v = request.version();
@@ -233,17 +255,20 @@ Response ApiRouter::serve_trajectory(const Request& request, std::string_view qu
 }
 
 const std::string& CloudCache::pcd(const std::shared_ptr<const pipeline::Map3dSnapshot>& snapshot, Source source) {
-  if (snapshot != snapshot_) {
-    snapshot_ = snapshot;
+  if (source == Source::kMap && snapshot->occupied.value != centres_) {
+    centres_ = snapshot->occupied.value;
     map_.reset();
+  }
+  if (source == Source::kSweep && snapshot != sweep_snapshot_) {
+    sweep_snapshot_ = snapshot;
     sweep_.reset();
   }
   std::optional<std::string>& bytes = source == Source::kMap ? map_ : sweep_;
   if (!bytes) {
     std::vector<cloud::CloudPoint> points;
     if (source == Source::kMap) {
-      points.reserve(snapshot->occupied.size());
-      for (const Eigen::Vector3f& c : snapshot->occupied) points.push_back({c.x(), c.y(), c.z(), 0.0f, 0});
+      points.reserve(centres_->size());
+      for (const Eigen::Vector3f& c : *centres_) points.push_back({c.x(), c.y(), c.z(), 0.0f, 0});
     } else {
       points.reserve(snapshot->cloud.size());
       for (const pipeline::CloudPoint3& p : snapshot->cloud) {
@@ -268,11 +293,22 @@ std::optional<Response> ApiRouter::no_map3d(const Request& request,
   return std::nullopt;
 }
 
+// A 3D snapshot whose map encoding is not there yet (none made so far): retry shortly.
+static Response not_encoded_yet(unsigned v) {
+  Response res = error_response(503, "no_map3d", "the 3D map is being encoded for the next sweep: try again", v);
+  res.set(bhttp::field::retry_after, "1");
+  return res;
+}
+
+// The map's encodings carry the version of the snapshot they were made for (it may be older
+// than the newest snapshot when the wait for the next one ran out): ETag and version say which.
 Response ApiRouter::serve_map3d(const Request& request) {
   const unsigned v = request.version();
   const auto snapshot = backend_.map3d();
   if (auto refused = no_map3d(request, snapshot)) return std::move(*refused);
-  const std::string etag = "\"3d-" + std::to_string(snapshot->version) + "\"";
+  if (!snapshot->octomap_bt.value) return not_encoded_yet(v);
+  const std::uint64_t version = snapshot->octomap_bt.version;
+  const std::string etag = "\"3d-" + std::to_string(version) + "\"";
   const auto inm = request.find(bhttp::field::if_none_match);
   if (inm != request.end() && etag_matches(sv(inm->value()), etag)) {
     Response res{bhttp::status::not_modified, v};
@@ -281,12 +317,11 @@ Response ApiRouter::serve_map3d(const Request& request) {
     res.set(bhttp::field::cache_control, "no-cache");
     return res;
   }
-  if (!snapshot->octomap_bt) return error_response(503, "no_map3d", "the 3D snapshot carries no map", v);
-  Response res = make_response(bhttp::status::ok, "application/octet-stream", *snapshot->octomap_bt, v);
+  Response res = make_response(bhttp::status::ok, "application/octet-stream", *snapshot->octomap_bt.value, v);
   res.set(bhttp::field::etag, etag);
   res.set(bhttp::field::cache_control, "no-cache");
   res.set(bhttp::field::content_disposition, "attachment; filename=\"map3d.bt\"");
-  res.set("X-Map3d-Version", std::to_string(snapshot->version));
+  res.set("X-Map3d-Version", std::to_string(version));
   return res;
 }
 
@@ -304,13 +339,15 @@ Response ApiRouter::serve_cloud(const Request& request, std::string_view query) 
   }
   const auto snapshot = backend_.map3d();
   if (auto refused = no_map3d(request, snapshot)) return std::move(*refused);
-  const std::size_t points = source == CloudCache::Source::kMap ? snapshot->occupied.size() : snapshot->cloud.size();
+  const bool map = source == CloudCache::Source::kMap;
+  if (map && !snapshot->occupied.value) return not_encoded_yet(v);
+  const std::size_t points = map ? snapshot->occupied.value->size() : snapshot->cloud.size();
+  const std::uint64_t version = map ? snapshot->occupied.version : snapshot->version;
   Response res = make_response(bhttp::status::ok, "application/octet-stream", clouds_.pcd(snapshot, source), v);
   res.set(bhttp::field::cache_control, "no-cache");
-  res.set(bhttp::field::etag, "\"3d-" + std::to_string(snapshot->version) +
-                                  (source == CloudCache::Source::kMap ? "-map" : "-sweep") + "\"");
+  res.set(bhttp::field::etag, "\"3d-" + std::to_string(version) + (map ? "-map" : "-sweep") + "\"");
   res.set(bhttp::field::content_disposition, "attachment; filename=\"cloud.pcd\"");
-  res.set("X-Map3d-Version", std::to_string(snapshot->version));
+  res.set("X-Map3d-Version", std::to_string(version));
   res.set("X-Points", std::to_string(points));
   return res;
 }

@@ -52,15 +52,16 @@ class LatestScan {
 };
 
 // PCD encodings of the latest 3D snapshot (GET /api/v1/cloud.pcd), each made once per snapshot
-// on first request. Server thread only.
+// (the map's: once per set of occupied centres) on first request. Server thread only.
 class CloudCache {
  public:
   enum class Source : std::uint8_t { kMap, kSweep };
-  // The bytes for `snapshot` (not null); re-encoded when the snapshot changed.
+  // The bytes for `snapshot` (not null; kMap: with occupied centres); re-encoded when they changed.
   const std::string& pcd(const std::shared_ptr<const pipeline::Map3dSnapshot>& snapshot, Source source);
 
  private:
-  std::shared_ptr<const pipeline::Map3dSnapshot> snapshot_;
+  std::shared_ptr<const pipeline::Map3dSnapshot> sweep_snapshot_;
+  std::shared_ptr<const std::vector<Eigen::Vector3f>> centres_;
   std::optional<std::string> map_, sweep_;
 };
 
@@ -70,6 +71,12 @@ class ApiRouter {
             const pipeline::TrajectoryLog* trajectory, HttpCounters& counters);
 
   Response handle(const Request& request);
+
+  // GET map3d.bt and cloud.pcd?source=map serve an encoding of the whole map that the 3D stage
+  // makes only on request. For those this asks for it for the next publication (a client that
+  // pulls every sweep is then answered at once) and says whether the request should wait for
+  // it: the newest snapshot's encoding is older than the snapshot and more snapshots will come.
+  bool map3d_pending(const Request& request);
 
   // The current map's encodings (nullptr before the first snapshot).
   MapEncodings* map();
@@ -83,6 +90,8 @@ class ApiRouter {
   // Issue 7: the 3D map's OctoMap binary and point clouds.
   Response serve_map3d(const Request& request);
   Response serve_cloud(const Request& request, std::string_view query);
+  // The Map3dPart a GET needs (0: none).
+  static unsigned map3d_part(std::string_view path, std::string_view query);
   std::optional<Response> no_map3d(const Request& request,
                                    const std::shared_ptr<const pipeline::Map3dSnapshot>& snapshot) const;
   Response serve_command(const Request& request, std::string_view name);

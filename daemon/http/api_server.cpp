@@ -36,6 +36,8 @@ constexpr auto kCloseGrace = std::chrono::seconds(10);
 constexpr auto kLingerTime = std::chrono::seconds(2);
 constexpr std::size_t kLingerBytes = 1 << 20;
 constexpr int kMaxRejecting = 64;  // connections being turned away with 503 at once
+// A GET waiting for the 3D stage's next encoding of the map looks again this often.
+constexpr auto kMap3dPoll = std::chrono::milliseconds(20);
 
 std::chrono::nanoseconds period(double hz) {
   return std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / hz));
@@ -295,7 +297,7 @@ class LiveSession final : public Connection {
 class HttpSession final : public Connection {
  public:
   HttpSession(ApiServer::Impl& server, tcp::socket&& socket, bool reject)
-      : Connection(server), stream_(std::move(socket)), reject_(reject) {
+      : Connection(server), stream_(std::move(socket)), wait_timer_(stream_.get_executor()), reject_(reject) {
     beast::error_code ec;
     const auto remote = stream_.socket().remote_endpoint(ec);
     if (!ec) remote_ = remote.address();
@@ -381,9 +383,29 @@ class HttpSession final : public Connection {
       live->start(std::move(request));
       return;  // the stream is the live session's now
     }
+    // The map's 3D encodings are made on request, for the 3D stage's next publication.
+    if (server_.router.map3d_pending(request) && server_.options.map3d_wait_s > 0.0) {
+      waiting_ = std::move(request);
+      wait_deadline_ = Clock::now() + millis(server_.options.map3d_wait_s);
+      return wait_for_map3d();
+    }
     Response res = server_.router.handle(request);
     const bool close = !request.keep_alive();
     respond(std::move(res), close);
+  }
+
+  // Until the newest 3D snapshot carries a fresh encoding, or the wait runs out: then the newest
+  // encoding there is (its version in the ETag), or 503 with Retry-After when none was made yet.
+  void wait_for_map3d() {
+    wait_timer_.expires_after(kMap3dPoll);
+    wait_timer_.async_wait([self = self<HttpSession>()](beast::error_code ec) {
+      if (ec || self->server_.stopping) return self->cut();
+      if (Clock::now() < self->wait_deadline_ && self->server_.router.map3d_pending(self->waiting_)) {
+        return self->wait_for_map3d();
+      }
+      Response res = self->server_.router.handle(self->waiting_);
+      self->respond(std::move(res), !self->waiting_.keep_alive());
+    });
   }
 
   void respond(Response&& res, bool close) {
@@ -420,9 +442,13 @@ class HttpSession final : public Connection {
   void cut() {
     beast::error_code ignored;
     stream_.socket().close(ignored);
+    wait_timer_.cancel();
   }
 
   beast::tcp_stream stream_;
+  net::steady_timer wait_timer_;
+  Request waiting_;  // a GET waiting for the 3D map's encoding
+  Clock::time_point wait_deadline_{};
   beast::flat_buffer buffer_;
   std::optional<bhttp::request_parser<bhttp::string_body>> parser_;
   Response response_;
@@ -580,6 +606,8 @@ void ApiServer::Impl::tick() {
   const std::size_t pose_begin = poses_sent;
   poses_sent = pose_end;
   if (live_clients.empty()) return;
+  // Their map3d frames carry the map's counts, made on request.
+  if (backend.map3d_enabled()) backend.request_map3d(pipeline::kMap3dOccupied);
   const LiveQueue::Frame poses = poses_frame(pose_begin, pose_end);
 
   MapEncodings* map = nullptr;

@@ -42,6 +42,8 @@ std::string HttpOptions::validate() const {
     return out_of_range("live_drop_limit", live_drop_limit, "must be in [1, 1000000]");
   if (!(feed_poll_hz > 0.0 && feed_poll_hz <= 1000.0))
     return out_of_range("feed_poll_hz", feed_poll_hz, "must be in (0, 1000]");
+  if (!(map3d_wait_s >= 0.0 && map3d_wait_s <= 60.0))
+    return out_of_range("map3d_wait_s", map3d_wait_s, "must be in [0, 60]");
   return {};
 }
 

@@ -24,6 +24,10 @@ struct HttpOptions {
   int live_queue_frames = 64;      // frames waiting per WebSocket client          [1, 65536]
   int live_drop_limit = 256;  // frames dropped without catching up, beyond: close 1008  [1, 1e6]
   double feed_poll_hz = 25.0;  // the server drains the live feed and trajectory this often (0, 1000]
+  // 3D: the 3D stage encodes the map (.bt, occupied centres) only when asked; a GET that finds
+  // the newest snapshot without a fresh encoding asks and waits at most this long for the next
+  // publication, then serves the newest encoding there is. (s, [0, 60]; 0: no wait)
+  double map3d_wait_s = 10.0;
 
   // Empty when every field is in range, else "<field> = <value>: <allowed>".
   std::string validate() const;

@@ -137,7 +137,7 @@ struct Pipeline3d::Impl {
   // Map thread.
   void run_map();
   void run_postfilter();
-  void publish();
+  void publish(bool final = false);
 
   Pipeline3d& owner;
   Pipeline3dOptions options;
@@ -194,12 +194,15 @@ struct Pipeline3d::Impl {
   std::int64_t last_index = 0, last_end_ns = 0;
   Eigen::Vector3d last_origin{0, 0, 0};
   std::uint64_t versions = 0;
+  Map3dEncoded<std::string> last_binary;  // the newest encodings, carried by later snapshots
+  Map3dEncoded<std::vector<Eigen::Vector3f>> last_occupied;
+  std::size_t last_memory_bytes = 0;
 
   // --- counters ---
   std::atomic<std::uint64_t> scans_in{0}, no_buffer{0}, motor_readings{0},
       motor_sessions{0}, scans_without_angle{0}, forwarded{0}, mirrored_count{0}, pose_timeouts{0},
       pose_extrapolated{0}, sweeps_done{0}, sweeps_no_buffer{0}, postfilter_runs{0}, loop_closures{0},
-      postfilter_objects{0}, history_bytes{0}, map_bytes{0};
+      postfilter_objects{0}, history_bytes{0}, map_bytes{0}, binary_encodings{0}, occupied_encodings{0};
   std::atomic<std::uint64_t> echoes{0}, out_of_range{0}, robot_body{0}, outliers{0}, surface{0},
       affected{0}, valid{0}, invalid{0}, objects{0};
   std::atomic<std::uint64_t> sc_scans{0}, sc_sweeps{0}, sc_no_angle{0}, sc_no_pose{0}, sc_over{0};
@@ -525,7 +528,7 @@ void Pipeline3d::Impl::run_postfilter() {
   history_bytes.store(history.memory().total_bytes(), std::memory_order_relaxed);
 }
 
-void Pipeline3d::Impl::publish() {
+void Pipeline3d::Impl::publish(bool final) {
   const auto start = std::chrono::steady_clock::now();
   auto snap = std::make_shared<Map3dSnapshot>();
   snap->version = ++versions;
@@ -533,18 +536,30 @@ void Pipeline3d::Impl::publish() {
   snap->sweep_index = last_index;
   snap->sweep_origin = last_origin;
   snap->sweep_end_ns = last_end_ns;
-  snap->octomap_bt = std::make_shared<const std::string>(map.to_bt());
   snap->cloud = last_cloud;
-  snap->occupied = map.occupied_centres();
   if (have_classified) {
     for (const postfilter3d::Classified3d& o : classified) snap->objects.push_back(info_of(o));
   } else {
     snap->objects = live_objects;
   }
   snap->resolution_m = options.map.resolution_m;
-  snap->memory_bytes = map.memory_bytes();
   snap->postfilter_runs = postfilter_runs.load(std::memory_order_relaxed);
-  map_bytes.store(snap->memory_bytes, std::memory_order_relaxed);
+  snap->final = final;
+  // The costly parts only when asked for (a request waits for this publication) or at the end.
+  const unsigned wanted = final ? kMap3dAllParts : owner.map_parts_requested_.exchange(0, std::memory_order_acq_rel);
+  if (wanted & kMap3dBinary) {
+    last_binary = {std::make_shared<const std::string>(map.to_bt()), snap->version};
+    binary_encodings.fetch_add(1, std::memory_order_relaxed);
+  }
+  if (wanted & kMap3dOccupied) {
+    last_occupied = {std::make_shared<const std::vector<Eigen::Vector3f>>(map.occupied_centres()), snap->version};
+    last_memory_bytes = map.memory_bytes();  // a walk of the whole tree in OctoMap: with the centres
+    occupied_encodings.fetch_add(1, std::memory_order_relaxed);
+    map_bytes.store(last_memory_bytes, std::memory_order_relaxed);
+  }
+  snap->octomap_bt = last_binary;
+  snap->occupied = last_occupied;
+  snap->memory_bytes = last_memory_bytes;
   std::shared_ptr<const Map3dSnapshot> published = std::move(snap);
   publish_latency.record(elapsed_us(start));
   owner.snapshot_.store(published);
@@ -602,7 +617,7 @@ void Pipeline3d::Impl::run_map() {
   const BusyMark busy(map_busy_since);
   owner.postfilter_requested_.store(false, std::memory_order_relaxed);
   run_postfilter();  // the final run (also what a replay's requests waited for)
-  if (sweeps_done.load(std::memory_order_relaxed) > 0 || versions == 0) publish();
+  if (sweeps_done.load(std::memory_order_relaxed) > 0 || versions == 0) publish(/*final=*/true);
 }
 
 // --------------------------------------------------------------------------------------------
@@ -697,6 +712,8 @@ Pipeline3dStats Pipeline3d::stats() const {
   s.postfilter = d.postfilter_latency.summary();
   s.handoff = d.handoff_latency.summary();
   s.publish = d.publish_latency.summary();
+  s.binary_encodings = get(d.binary_encodings);
+  s.occupied_encodings = get(d.occupied_encodings);
   s.sweep_counters = {get(d.sc_scans), get(d.sc_sweeps), get(d.sc_no_angle), get(d.sc_no_pose), get(d.sc_over)};
   s.echoes = get(d.echoes);
   s.out_of_range = get(d.out_of_range);

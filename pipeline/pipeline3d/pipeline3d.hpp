@@ -122,6 +122,22 @@ struct CloudPoint3 {
   EchoLabel label = EchoLabel::kValid;  // valid / surface / affected (invalid ones are left out)
 };
 
+// The whole map's encodings, tens of milliseconds each on a map of a few sweeps (the OctoMap
+// binary, the occupied leaf centres): the map thread makes them only for a publication someone
+// asked for (Pipeline3d::request_map_parts) and always for the final one. A snapshot nobody asked
+// for carries the newest ones made before it: `version` says which snapshot they belong to.
+enum Map3dPart : unsigned {
+  kMap3dBinary = 1u,    // octomap_bt: GET /api/v1/map3d.bt
+  kMap3dOccupied = 2u,  // occupied (and the map's memory): cloud.pcd?source=map, status, metrics, live
+  kMap3dAllParts = 3u,
+};
+
+template <typename T>
+struct Map3dEncoded {
+  std::shared_ptr<const T> value;  // null until first made
+  std::uint64_t version = 0;       // the snapshot it was made for (0: never)
+};
+
 // Immutable; published by the map thread, swapped atomically, read by anyone.
 struct Map3dSnapshot {
   std::uint64_t version = 0;  // 1, 2, ... per publication
@@ -129,13 +145,21 @@ struct Map3dSnapshot {
   std::int64_t sweep_index = 0;             // half-turn index of the latest sweep
   Eigen::Vector3d sweep_origin{0, 0, 0};    // its optical centre (world)
   std::int64_t sweep_end_ns = 0;            // host time of its last beam
-  std::shared_ptr<const std::string> octomap_bt;  // OccupancyMap3d::to_bt(), live tree not pruned
-  std::vector<CloudPoint3> cloud;                 // the latest sweep's filtered cloud
-  std::vector<Eigen::Vector3f> occupied;          // the map's occupied voxel centres
+  std::vector<CloudPoint3> cloud;           // the latest sweep's filtered cloud
   std::vector<Object3dInfo> objects;
   double resolution_m = 0.0;
-  std::size_t memory_bytes = 0;  // the OctoMap's
   std::uint64_t postfilter_runs = 0;
+  bool final = false;  // the last one (after finish()): every part is fresh, none will follow
+  // Made on request (above).
+  Map3dEncoded<std::string> octomap_bt;                    // OccupancyMap3d::to_bt(), live tree not pruned
+  Map3dEncoded<std::vector<Eigen::Vector3f>> occupied;     // the map's occupied voxel centres
+  std::size_t memory_bytes = 0;  // the OctoMap's, measured with `occupied`
+
+  // Whether `part` (one Map3dPart) was made for this very snapshot.
+  bool fresh(Map3dPart part) const {
+    return (part == kMap3dBinary ? octomap_bt.version : occupied.version) == version;
+  }
+  std::size_t occupied_voxels() const { return occupied.value ? occupied.value->size() : 0; }
 };
 
 struct Pipeline3dStats {
@@ -150,7 +174,9 @@ struct Pipeline3dStats {
   LatencySummary insertion;   // per sweep (us)
   LatencySummary postfilter;  // per run (us)
   LatencySummary handoff;     // per sweep (us): the filtered sweep built for the map thread
-  LatencySummary publish;     // per snapshot (us)
+  LatencySummary publish;     // per snapshot (us), the encodings it was asked for included
+  std::uint64_t binary_encodings = 0;    // snapshots that carried a newly made .bt
+  std::uint64_t occupied_encodings = 0;  // ... newly made occupied centres
   sweep::SweepCounters sweep_counters;
   // Summed over all sweeps.
   std::uint64_t echoes = 0, out_of_range = 0, robot_body = 0, outliers = 0, surface = 0,
@@ -207,6 +233,10 @@ class Pipeline3d : public scip::ScanSink {
   // /api/v1/postfilter). In Backpressure the run waits for finish().
   void request_postfilter() { postfilter_requested_.store(true, std::memory_order_release); }
 
+  // Any thread: the next publication (after the sweep in progress) makes these Map3dParts,
+  // at most once per publication however often asked (GET /api/v1/map3d.bt, a status read...).
+  void request_map_parts(unsigned parts) { map_parts_requested_.fetch_or(parts, std::memory_order_acq_rel); }
+
   std::shared_ptr<const Map3dSnapshot> snapshot() const { return snapshot_.load(); }
   Pipeline3dStats stats() const;
   const Pipeline3dOptions& options() const { return options_; }
@@ -223,6 +253,7 @@ class Pipeline3d : public scip::ScanSink {
   Pipeline3dOptions options_;
   std::atomic<std::shared_ptr<const Map3dSnapshot>> snapshot_;
   std::atomic<bool> postfilter_requested_{false};
+  std::atomic<unsigned> map_parts_requested_{0};
   std::atomic<bool> finished_{false};
 };
 

@@ -9,7 +9,8 @@ add_library(refmap_postfilter3d STATIC
   postfilter3d_options.cpp
   sweep_history3d.cpp
   postfilter3d.cpp
-  map_update3d.cpp)
+  map_update3d.cpp
+  reflection_plane.cpp)
 target_include_directories(refmap_postfilter3d PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(refmap_postfilter3d SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(refmap_postfilter3d PRIVATE ${PCL_DEFINITIONS})

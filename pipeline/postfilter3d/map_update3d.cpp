@@ -8,6 +8,7 @@
 #include "pipeline/postfilter3d/direction_cells.hpp"
 #include "pipeline/postfilter3d/postfilter3d.hpp"
 #include "pipeline/postfilter3d/ray_geometry.hpp"
+#include "pipeline/postfilter3d/reflection_plane.hpp"
 #include "slam/map3d/occupancy_map3d.hpp"
 
 namespace refmap::pipeline::postfilter3d {
@@ -42,6 +43,15 @@ std::vector<Eigen::Vector3d> viewpoints_of(const Classified3d& o, const SweepHis
   return out;
 }
 
+ReflectionFitOptions reflection_fit_options(const PostFilter3dOptions& options) {
+  ReflectionFitOptions f;
+  f.pair_m = options.reflect_pair_m;
+  f.min_pairs = options.reflect_min_pairs;
+  f.max_angle_rad = options.reflect_max_angle_rad;
+  f.max_offset_m = options.reflect_max_offset_m;
+  return f;
+}
+
 }  // namespace
 
 MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects, const SweepHistory3d& history,
@@ -60,24 +70,53 @@ MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects, cons
 
   // 2. The echoes behind each object, as its beams went: mirrored ones put back where they really
   //    are (free space along the reflected path), those behind a pane inserted from their origin.
+  const bool any_mirror = std::any_of(objects.begin(), objects.end(),
+                                      [](const Classified3d& o) { return o.kind == ObjectKind::kMirror; });
+  const std::vector<Eigen::Vector3f> valid =
+      any_mirror && options.reflect_fit ? history.valid_centroids() : std::vector<Eigen::Vector3f>{};
   for (const Classified3d& o : objects) {
     if (o.kind == ObjectKind::kUnknown) continue;
-    std::vector<Eigen::Vector3f> hits, real;
+    std::vector<Eigen::Vector3f> behind, origins;
     std::map<std::tuple<float, float, float>, std::vector<Eigen::Vector3f>> through_glass;  // by origin
     for (const HistorySweep3& s : history.sweeps()) {
       for (const HistoryPoint3& p : s.points) {
         const auto c = cross_plane(o.rect, p.origin, p.point);
         if (!c || c->behind_m <= eps || !inside(o.rect, c->uv, 0.0f)) continue;
         if (o.kind == ObjectKind::kMirror) {
-          hits.push_back(c->at);
-          real.push_back(prefilter3d::reflect_across(o.rect, p.point));
+          behind.push_back(p.point);
+          origins.push_back(p.origin);
         } else {
           through_glass[{p.origin.x(), p.origin.y(), p.origin.z()}].push_back(p.point);
         }
       }
     }
-    if (!hits.empty()) map.insert_reflected(hits, real);
-    stats.reflected_points += hits.size();
+    if (!behind.empty()) {
+      // Folded across the plane that puts them onto what the sweeps saw directly, if one fits.
+      PlaneRect fold = o.rect;
+      if (options.reflect_fit) {
+        const ReflectionFit fit = fit_reflection_plane(o.rect, behind, valid, reflection_fit_options(options));
+        if (fit.refined) {
+          fold = fit.rect;
+          ++stats.refitted_mirrors;
+        }
+      }
+      std::vector<Eigen::Vector3f> hits, real;
+      hits.reserve(behind.size());
+      real.reserve(behind.size());
+      for (std::size_t i = 0; i < behind.size(); ++i) {
+        const Eigen::Vector3f r = prefilter3d::reflect_across(fold, behind[i]);
+        if ((r - origins[i]).norm() < options.self_radius_m) {
+          ++stats.self_points;
+          continue;
+        }
+        const auto c = cross_plane(fold, origins[i], behind[i]);
+        if (!c) continue;
+        hits.push_back(c->at);
+        real.push_back(r);
+      }
+      map.insert_reflected(hits, real);
+      stats.reflected_points += hits.size();
+    }
     for (const auto& [origin, points] : through_glass) {
       map.insert_sweep(points, Eigen::Vector3d(std::get<0>(origin), std::get<1>(origin), std::get<2>(origin)));
       stats.glass_points += points.size();

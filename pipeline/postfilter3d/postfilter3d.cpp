@@ -114,6 +114,32 @@ Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std:
     rect.centre = mean.cast<float>();
     rect.normal = normal;
   }
+  // Refit on the echoes within refit_inlier_m of that plane, twice: a sweep whose pose was off
+  // (room-mirror-3d in refmapd: one sweep while driving, its mirror 4 deg and 4.5 cm off the
+  // other four's) still merges (same_plane's 5 deg, 5 cm) but must not tilt the plane: a mirror
+  // folds a point 6 m down the path 2 x 6 m x its error away.
+  for (int round = 0; round < 2 && n >= 3 && options.refit_inlier_m > 0.0f; ++round) {
+    Eigen::Vector3d s = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d oo = Eigen::Matrix3d::Zero();
+    std::size_t k = 0;
+    for (const Member& m : members) {
+      for (const HistoryPoint3& p : sweeps[m.sweep].points) {
+        if (p.label != EchoLabel::kSurface || p.object != m.object) continue;
+        if (std::abs(rect.signed_distance(p.point)) > options.refit_inlier_m) continue;
+        const Eigen::Vector3d q = p.point.cast<double>();
+        s += q;
+        oo += q * q.transpose();
+        ++k;
+      }
+    }
+    if (k < 3 || 2 * k < n) break;  // not a majority: keep the plane of all of them
+    const Eigen::Vector3d mean = s / static_cast<double>(k);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(oo / static_cast<double>(k) - mean * mean.transpose());
+    Eigen::Vector3f normal = eig.eigenvectors().col(0).cast<float>().normalized();
+    if (normal.dot(rect.normal) < 0.0f) normal = -normal;
+    rect.centre = mean.cast<float>();
+    rect.normal = normal;
+  }
   axes_for(rect.normal, first, rect.u, rect.v);
 
   // The members' rectangles in the new frame, grown by keep_margin_m: where extent evidence may

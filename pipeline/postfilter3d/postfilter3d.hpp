@@ -66,6 +66,9 @@ struct PostFilter3dOptions {
   float merge_angle_rad = 0.0872665f;
   float merge_offset_m = 0.05f;
   float merge_gap_m = 0.15f;
+  // The merged plane is refitted on its members' surface echoes within this of the plane of all
+  // of them (twice): one member whose sweep pose was off does not tilt it. 0: off.
+  float refit_inlier_m = 0.02f;
   int max_objects = 32;
   // An echo behind an object is evidence of its extent (where its beam crossed the plane) only
   // when it lies deeper than this behind the plane: the wall or door a mirror leans on lies a
@@ -78,6 +81,20 @@ struct PostFilter3dOptions {
   // --- Map update [refmap] ---------------------------------------------------------------------
   // What is cleared behind a mirror lies at most this far behind its plane (the map's range).
   float clear_depth_m = 30.0f;
+  // Mirrored echoes are folded back across the plane fitted to them (reflection_plane.hpp): the
+  // one across which they land on what the sweeps saw directly, within reflect_max_angle_rad
+  // and reflect_max_offset_m of the mirror's own plane (from its surface echoes, a patch of a few
+  // cm: a 1 deg error there put room-mirror-3d's folded wall 5-9 cm off the real one). Pairs:
+  // the nearest valid point within reflect_pair_m; fewer than reflect_min_pairs: the mirror's
+  // own plane. false: always the mirror's own plane.
+  bool reflect_fit = true;
+  float reflect_pair_m = 0.15f;
+  int reflect_min_pairs = 50;
+  float reflect_max_angle_rad = 0.0524f;  // 3 deg
+  float reflect_max_offset_m = 0.05f;
+  // A mirrored echo that lands within this of its own line's optical centre is the robot seen
+  // in the mirror (the Pre-Filter's box filter drops its direct echoes): not mapped.
+  float self_radius_m = 0.3f;
 
   // The first problem as "postfilter3d.<field> = <value>: must be ...", or nullopt.
   std::optional<std::string> validate() const;
@@ -199,6 +216,8 @@ struct MapUpdate3dStats {
   std::size_t reflected_points = 0;   // mirrored echoes inserted where they really are
   std::size_t glass_points = 0;       // held-back echoes behind panes inserted
   std::size_t viewpoints = 0;         // line origins that looked through a mirror
+  std::size_t refitted_mirrors = 0;   // mirrors whose echoes were folded across a fitted plane
+  std::size_t self_points = 0;        // mirrored echoes of the robot itself, not mapped
 };
 
 // The map edits after a run: a mirror's surface is inserted, what lies behind it as seen from

@@ -34,9 +34,15 @@ std::optional<std::string> PostFilter3dOptions::validate() const {
            check("merge_offset_m", merge_offset_m, 0.0f, 1.0f),
            check("merge_gap_m", merge_gap_m, 0.0f, 5.0f),
            check("max_objects", max_objects, 1, 1000),
+           check("refit_inlier_m", refit_inlier_m, 0.0f, 1.0f),
            check("keep_margin_m", keep_margin_m, 0.0f, 5.0f),
            check("extent_min_depth_m", extent_min_depth_m, 0.0f, 5.0f),
            check("clear_depth_m", clear_depth_m, 0.0f, 100.0f, true),
+           check("reflect_pair_m", reflect_pair_m, 0.0f, 1.0f, true),
+           check("reflect_min_pairs", reflect_min_pairs, 3, 1'000'000),
+           check("reflect_max_angle_rad", reflect_max_angle_rad, 0.0f, 0.35f),
+           check("reflect_max_offset_m", reflect_max_offset_m, 0.0f, 0.5f),
+           check("self_radius_m", self_radius_m, 0.0f, 2.0f),
        }) {
     if (problem) return problem;
   }

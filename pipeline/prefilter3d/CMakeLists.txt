@@ -11,6 +11,8 @@ add_library(refmap_prefilter3d STATIC
   prefilter3d_options.cpp
   plane_geometry.cpp
   votes3d.cpp
+  outlier_rule.cpp
+  organised_outlier_filter.cpp
   prefilter3d.cpp)
 target_include_directories(refmap_prefilter3d PUBLIC ${PROJECT_SOURCE_DIR})
 # SYSTEM: PCL's and FLANN's headers do not pass refmap's warnings.

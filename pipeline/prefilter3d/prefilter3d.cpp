@@ -1,9 +1,10 @@
 #include "pipeline/prefilter3d/prefilter3d.hpp"
 
+#include "pipeline/prefilter3d/organised_outlier_filter.hpp"
+
 #include <pcl/common/common.h>
 #include <pcl/common/pca.h>
 #include <pcl/filters/crop_box.h>
-#include <pcl/filters/radius_outlier_removal.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/ransac.h>
@@ -13,6 +14,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -26,6 +28,33 @@ using Cloud = pcl::PointCloud<Point>;
 using PlaneModel = pcl::SampleConsensusModelPlane<Point>;
 
 Eigen::Vector3f position(const Point& p) { return {p.x, p.y, p.z}; }
+
+OutlierRule outlier_rule(const PreFilter3dOptions& o) {
+  OutlierRule rule;
+  rule.range_aware = o.outlier_range_aware;
+  rule.min_neighbours = o.outlier_min_neighbours;
+  rule.radius_m = o.outlier_radius_m;
+  rule.expected_share = o.outlier_expected_share;
+  rule.floor_neighbours = o.outlier_floor_neighbours;
+  rule.radius_beam_steps = o.outlier_radius_beam_steps;
+  rule.beam_step_rad = o.beam_step_rad;
+  return rule;
+}
+
+// CPU time of the calling thread (ms): a step's own cost, not the shared machine's load.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+// Milliseconds since `since`, and `since` moved to now: one step's share of filter().
+double lap_ms(double& since) {
+  const double now = thread_cpu_ms();
+  const double ms = now - since;
+  since = now;
+  return ms;
+}
 
 // A cloud of a subset of the points, with where each came from (slot of the sweep, or index of
 // the cloud it was cut from). The clouds are kept between sweeps: clear() keeps the capacity.
@@ -60,12 +89,10 @@ struct Plane {
 }  // namespace
 
 struct Prefilter3d::Impl {
-  explicit Impl(const PreFilter3dOptions& o) : options(o), backprojection(o) {
+  explicit Impl(const PreFilter3dOptions& o) : options(o), outlier(outlier_rule(o)), backprojection(o) {
     crop.setMin(Eigen::Vector4f(o.box_min_x_m, o.box_min_y_m, o.box_min_z_m, 1.0f));
     crop.setMax(Eigen::Vector4f(o.box_max_x_m, o.box_max_y_m, o.box_max_z_m, 1.0f));
     crop.setNegative(true);  // keep what is outside the robot's box
-    outlier.setRadiusSearch(o.outlier_radius_m);
-    outlier.setMinNeighborsInRadius(o.outlier_min_neighbours);
     clustering.setClusterTolerance(o.cluster_tolerance_m);
     clustering.setMinClusterSize(static_cast<pcl::uindex_t>(o.plane_min_points));
     clustering.setMaxClusterSize(std::numeric_limits<pcl::uindex_t>::max());
@@ -83,7 +110,7 @@ struct Prefilter3d::Impl {
   // Line 5 (eq. 6.12, 6.13): returns the number of surface echoes.
   std::size_t identify_reflections(const sweep::Sweep& sweep, Prefilter3dCounters& counters);
   // Lines 7-8 (Algorithm 15, identifyPlanes()).
-  void find_planes(const Eigen::Vector3f& sensor, Prefilter3dCounters& counters);
+  void find_planes(const Eigen::Vector3f& sensor, Prefilter3dCounters& counters, Prefilter3dTimings& timings);
   bool fit_plane(const pcl::Indices& candidates, const Eigen::Vector3f& sensor, Plane& plane);
   void refit(Plane& plane, const Eigen::Vector3f& sensor);
   void merge_planes(const Eigen::Vector3f& sensor, Prefilter3dCounters& counters);
@@ -99,13 +126,13 @@ struct Prefilter3d::Impl {
   pcl::Indices batch_kept;
   pcl::CropBox<Point> crop;
   TaggedCloud outside_box;  // from: slot
-  pcl::RadiusOutlierRemoval<Point> outlier;
+  OrganisedOutlierFilter outlier;  // both passes: the range-aware rule (or the thesis' fixed one)
   pcl::Indices kept;
   TaggedCloud g3;  // the cleaned echoes (G_3 .. G_5); from: slot
   std::vector<EchoLabel> label;  // per g3 point
   std::vector<float> beam_nearest, beam_farthest;  // per sweep beam, before the outlier filter
   TaggedCloud surface;           // from: g3 index
-  pcl::RadiusOutlierRemoval<Point> surface_outlier;
+  std::vector<std::uint32_t> surface_slots;  // per surface echo, its sweep slot
   TaggedCloud cluster_cloud;     // from: g3 index
   // Unsorted radius results: clustering only needs the set, and sorting the thousands of
   // neighbours of a dense patch near the rig axis tripled its time.
@@ -198,12 +225,12 @@ void Prefilter3d::Impl::box_filter(const sweep::Sweep& sweep, const sweep::Robot
   outside_box.seal();
 }
 
-// outlierFilter() on all echoes: PCL's RadiusOutlierRemoval (jumping edges, dust).
+// outlierFilter() on all echoes (jumping edges, dust), by the per-echo rule (outlier_rule.hpp).
 void Prefilter3d::Impl::remove_outliers(Prefilter3dCounters& counters) {
   g3.clear();
   if (options.outlier_min_neighbours > 0 && !outside_box.cloud->empty()) {
-    outlier.setInputCloud(outside_box.cloud);
-    outlier.filter(kept);
+    outlier.filter(outside_box.cloud, outside_box.from, kept);
+    counters.outlier_tree_queries += outlier.tree_queries();
   } else {
     kept.resize(outside_box.size());
     for (std::size_t i = 0; i < kept.size(); ++i) kept[i] = static_cast<pcl::index_t>(i);
@@ -299,18 +326,21 @@ void Prefilter3d::Impl::refit(Plane& plane, const Eigen::Vector3f& sensor) {
 
 // identifyPlanes() (Algorithm 15): outlierFilter() on the surface echoes, Euclidean clusters of
 // what remains, and per cluster up to max_planes_per_cluster RANSAC planes.
-void Prefilter3d::Impl::find_planes(const Eigen::Vector3f& sensor, Prefilter3dCounters& counters) {
+void Prefilter3d::Impl::find_planes(const Eigen::Vector3f& sensor, Prefilter3dCounters& counters,
+                                    Prefilter3dTimings& timings) {
+  double clock = thread_cpu_ms();
   plane_count = 0;
   surface.clear();
+  surface_slots.clear();
   for (std::size_t i = 0; i < g3.size(); ++i) {
-    if (label[i] == EchoLabel::kSurface) surface.add((*g3.cloud)[i], static_cast<std::uint32_t>(i));
+    if (label[i] != EchoLabel::kSurface) continue;
+    surface.add((*g3.cloud)[i], static_cast<std::uint32_t>(i));
+    surface_slots.push_back(g3.from[i]);
   }
   surface.seal();
   if (options.outlier_min_neighbours > 0) {
-    surface_outlier.setRadiusSearch(options.outlier_radius_m);
-    surface_outlier.setMinNeighborsInRadius(options.outlier_min_neighbours);
-    surface_outlier.setInputCloud(surface.cloud);
-    surface_outlier.filter(kept);
+    outlier.filter(surface.cloud, surface_slots, kept);
+    counters.outlier_tree_queries += outlier.tree_queries();
   } else {
     kept.resize(surface.size());
     for (std::size_t i = 0; i < kept.size(); ++i) kept[i] = static_cast<pcl::index_t>(i);
@@ -330,12 +360,14 @@ void Prefilter3d::Impl::find_planes(const Eigen::Vector3f& sensor, Prefilter3dCo
     cluster_cloud.add((*surface.cloud)[k], surface.from[k]);
   }
   cluster_cloud.seal();
+  timings.surface_outliers_ms += lap_ms(clock);
   if (static_cast<int>(cluster_cloud.size()) < options.plane_min_points) return;
 
   clustering.setInputCloud(cluster_cloud.cloud);
   clusters.clear();  // extract() appends to what is there
   clustering.extract(clusters);
   counters.clusters += clusters.size();
+  timings.clusters_ms += lap_ms(clock);
   for (const pcl::PointIndices& cluster : clusters) {
     remaining = cluster.indices;
     std::sort(remaining.begin(), remaining.end());
@@ -353,6 +385,7 @@ void Prefilter3d::Impl::find_planes(const Eigen::Vector3f& sensor, Prefilter3dCo
       remaining.swap(rest);
     }
   }
+  timings.planes_ms += lap_ms(clock);
 }
 
 // The same plane across clusters (a mirror split by its frame, a pane by a mullion) is one
@@ -450,6 +483,10 @@ void Prefilter3d::Impl::vote(const sweep::Sweep& sweep, Prefilter3dResult& out) 
 void Prefilter3d::Impl::filter(const sweep::Sweep& sweep, const sweep::RobotPoseSource& robot,
                                Prefilter3dResult& out) {
   out.counters = {};
+  out.timings = {};
+  Prefilter3dTimings& timings = out.timings;
+  const double start = thread_cpu_ms();
+  double clock = start;
   out.labels.assign(sweep.points.size(), EchoLabel::kInvalid);
   out.object.assign(sweep.points.size(), -1);
   out.objects.clear();
@@ -458,11 +495,17 @@ void Prefilter3d::Impl::filter(const sweep::Sweep& sweep, const sweep::RobotPose
   const Eigen::Vector3f sensor = sweep.origin.cast<float>();
 
   receive(sweep, counters);                                     // line 2, distanceThresFilter()
+  timings.receive_ms = lap_ms(clock);
   box_filter(sweep, robot, counters);                           // line 3, boxFilter()
+  timings.box_ms = lap_ms(clock);
+  outlier.set_sweep(sweep, robot);
   remove_outliers(counters);                                    // line 4, outlierFilter()
+  timings.outliers_ms = lap_ms(clock);
   const std::size_t surface_count = identify_reflections(sweep, counters);  // line 5
+  timings.reflections_ms = lap_ms(clock);
   if (static_cast<int>(surface_count) >= options.plane_min_points) {         // line 6
-    find_planes(sensor, counters);                              // lines 7-8, Algorithm 15
+    find_planes(sensor, counters, timings);                     // lines 7-8, Algorithm 15
+    clock = thread_cpu_ms();
     merge_planes(sensor, counters);
     for (std::size_t p = 0; p < plane_count; ++p) {
       const Plane& plane = planes[p];
@@ -486,9 +529,12 @@ void Prefilter3d::Impl::filter(const sweep::Sweep& sweep, const sweep::RobotPose
       out.objects.push_back(object);
     }
   }
+  timings.planes_ms += lap_ms(clock);
   // Line 9 (cleanScanTuple) with objects; line 11 (G_out <- G_3: all valid) without.
   remask(sweep, out);
+  timings.remask_ms = lap_ms(clock);
   if (!out.objects.empty()) vote(sweep, out);
+  timings.votes_ms = lap_ms(clock);
 
   for (std::size_t i = 0; i < g3.size(); ++i) out.labels[g3.from[i]] = label[i];
   for (const EchoLabel l : out.labels) {
@@ -497,6 +543,7 @@ void Prefilter3d::Impl::filter(const sweep::Sweep& sweep, const sweep::RobotPose
     counters.affected += l == EchoLabel::kAffected;
   }
   counters.invalid = counters.echoes - counters.valid - counters.surface - counters.affected;
+  timings.total_ms = thread_cpu_ms() - start;
 }
 
 Prefilter3d::Prefilter3d(const PreFilter3dOptions& options) : impl_(std::make_unique<Impl>(options)) {}

@@ -37,6 +37,7 @@ struct Prefilter3dCounters {
   std::uint64_t out_of_range = 0;      // distanceThresFilter()
   std::uint64_t robot_body = 0;        // boxFilter()
   std::uint64_t outliers = 0;          // outlierFilter() on all echoes
+  std::uint64_t outlier_tree_queries = 0;  // echoes of both outlier passes the k-d tree decided
   std::uint64_t double_echo_beams = 0; // beams split into surface / affected by identifyReflections()
   std::uint64_t surface_echoes = 0;    // their surface echoes
   std::uint64_t surface_outliers = 0;  // outlierFilter() on the surface echoes
@@ -50,6 +51,21 @@ struct Prefilter3dCounters {
   std::uint64_t valid = 0, surface = 0, affected = 0, invalid = 0;
 };
 
+// CPU time (of the calling thread) of each step of the last filter() call (ms), for the
+// benchmark and the logs.
+struct Prefilter3dTimings {
+  double receive_ms = 0.0;      // distanceThresFilter() and the PCL cloud
+  double box_ms = 0.0;          // boxFilter()
+  double outliers_ms = 0.0;     // outlierFilter() on all echoes
+  double reflections_ms = 0.0;  // identifyReflections()
+  double surface_outliers_ms = 0.0;  // outlierFilter() on the surface echoes
+  double clusters_ms = 0.0;     // Euclidean clustering
+  double planes_ms = 0.0;       // RANSAC, corners, merging
+  double remask_ms = 0.0;       // cleanScanTuple()
+  double votes_ms = 0.0;        // analyzeObjectType()
+  double total_ms = 0.0;
+};
+
 struct Prefilter3dResult {
   // Per sweep slot, in Sweep::points' order (empty slots: invalid).
   std::vector<EchoLabel> labels;
@@ -57,6 +73,7 @@ struct Prefilter3dResult {
   std::vector<std::int16_t> object;
   std::vector<Object3d> objects;
   Prefilter3dCounters counters;
+  Prefilter3dTimings timings;
 };
 
 // One instance per stage thread: it owns PCL's clouds and the scratch buffers.

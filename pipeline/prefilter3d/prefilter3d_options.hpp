@@ -21,12 +21,24 @@ struct PreFilter3dOptions {
   float box_max_x_m = 0.3f;   // [box_max_x_distance]
   float box_max_y_m = 0.3f;   // [box_max_y_distance]
   float box_max_z_m = 0.3f;   // [box_max_z_distance]
-  // outlierFilter() (PCL RadiusOutlierRemoval): an echo needs this many neighbours within the
-  // radius (jumping edges, dust). Used twice, on all echoes and on the surface echoes. The
-  // neighbour count scales with the sweep's density: 120 lines per half turn (10 rpm) keeps
-  // 30 neighbours in 0.1 m only up to about 3 m from the rig axis (docs/prefilter3d.md).
+  // outlierFilter(): an echo needs this many neighbours within the radius (jumping edges, dust).
+  // Used twice, on all echoes and on the surface echoes. 0: off.
   int outlier_min_neighbours = 30;     // [outlierFilter_minNeighbours]
   float outlier_radius_m = 0.1f;       // [outlierFilter_searchRadius]
+  // [refmap] The fixed rule keeps 30 neighbours in 0.1 m only within ~3 m of a 10 rpm rig beside
+  // its axis (the density falls with range squared): it dropped the corridor seen through
+  // stairway-glass-3d's doors. Range-aware (outlier_rule.hpp): per echo, the radius grows to
+  // outlier_radius_beam_steps beam spacings where that exceeds outlier_radius_m, and the count
+  // asked is outlier_expected_share of the neighbours a surface facing the beam has at that
+  // echo's spacing, at least outlier_floor_neighbours, at most outlier_min_neighbours. false:
+  // the thesis' fixed rule.
+  bool outlier_range_aware = true;
+  float outlier_expected_share = 0.25f;  // an edge sees half its disc, an oblique wall less
+  int outlier_floor_neighbours = 3;      // a speck of up to this many echoes goes at every range
+  float outlier_radius_beam_steps = 4.0f;
+  // The scanner's angular step (UTM-30LX-EW: 2 pi / 1440, 0.25 deg), for the spacing along a
+  // line; the spacing across lines comes from the sweep's own angles.
+  float beam_step_rad = 0.0043633231f;
 
   // --- identifyReflections() (eq. 6.12, 6.13) ---------------------------------------------------
   // Per beam, echoes farther than this behind the nearest are "affected", the others "surface".

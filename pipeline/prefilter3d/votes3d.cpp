@@ -101,8 +101,12 @@ BackprojectionCheck::BackprojectionCheck(const PreFilter3dOptions& options)
   impl_->options = options;
   impl_->icp.setMaxCorrespondenceDistance(options.icp_max_correspondence_m);
   impl_->icp.setMaximumIterations(options.icp_max_iterations);
-  impl_->icp.setTransformationEpsilon(1e-8);
-  impl_->icp.setEuclideanFitnessEpsilon(1e-8);
+  // Converged once a step moves less than 1 mm (PCL compares the squared translation) or the
+  // mean squared error changes by less than 1e-6 relative: the vote's gates are 0.6 m, 0.175 rad
+  // and 0.1 m^2. At 1e-8 the ICP ran all its iterations sliding along the planes (the test
+  // mirror: t 0.036 m after 50, 0.010 m at 1 mm) and was a third of the Pre-Filter's time.
+  impl_->icp.setTransformationEpsilon(1e-6);
+  impl_->icp.setEuclideanFitnessEpsilon(1e-6);
 }
 
 BackprojectionCheck::~BackprojectionCheck() = default;

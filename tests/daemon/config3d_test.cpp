@@ -9,6 +9,7 @@ namespace refmap::daemon {
 namespace {
 
 using ::testing::HasSubstr;
+using PostFilter3dOptionsDefaults = pipeline::postfilter3d::PostFilter3dOptions;
 
 std::string parse_error(const std::string& yaml) {
   try {
@@ -67,6 +68,34 @@ TEST(Config3dTest, KeysLandInTheComponentsOptions) {
   EXPECT_EQ(c.pipeline3d.angle_source, pipeline::RigAngleSource::ConstantRate);
   EXPECT_EQ(c.pipeline3d.constant_rpm, -5.0);
   EXPECT_TRUE(c.pipeline3d.validate().empty()) << c.pipeline3d.validate();
+}
+
+// The Post-Filter's merge_angle_rad, merge_gap_m and max_objects are its own (across sweeps);
+// the classification's fields of the same names have keys of their own under classify.
+TEST(Config3dTest, TheClassificationsMergeFieldsHaveTheirOwnKeys) {
+  const Config defaults;
+  EXPECT_EQ(config_value(defaults, "postfilter3d.classify.max_objects"), "16");  // the Pre-Filter's default
+  EXPECT_EQ(config_value(defaults, "postfilter3d.max_objects"), "32");
+  const Config c = parse_config(
+      "postfilter3d:\n  merge_gap_m: 0.3\n  max_objects: 40\n"
+      "  classify:\n    merge_angle_rad: 0.1\n    merge_gap_m: 0.2\n    max_objects: 8\n",
+      "test.yaml");
+  const auto& pf = c.pipeline3d.postfilter_options;
+  EXPECT_EQ(pf.classify.merge_angle_rad, 0.1f);
+  EXPECT_EQ(pf.classify.merge_gap_m, 0.2f);
+  EXPECT_EQ(pf.classify.max_objects, 8);
+  EXPECT_EQ(pf.merge_gap_m, 0.3f);  // the across-sweeps fields are untouched by classify.*
+  EXPECT_EQ(pf.max_objects, 40);
+  EXPECT_EQ(pf.merge_angle_rad, PostFilter3dOptionsDefaults().merge_angle_rad);
+  EXPECT_EQ(c.pipeline3d.prefilter.max_objects, 16);  // nor is the Pre-Filter's
+  Config d = c;
+  apply_override(d, "postfilter3d.classify.max_objects", "12");
+  EXPECT_EQ(d.pipeline3d.postfilter_options.classify.max_objects, 12);
+  EXPECT_EQ(dump_config(parse_config(dump_config(d), "dump")), dump_config(d));
+  EXPECT_EQ(parse_error("postfilter3d:\n  classify:\n    max_objects: 0\n"),
+            "test.yaml: postfilter3d.classify.max_objects = 0: must be an integer in [1, 1024]");
+  EXPECT_THAT(parse_error("postfilter3d:\n  classify:\n    merge_gap_m: -1\n"),
+              HasSubstr("postfilter3d.classify.merge_gap_m = -1: must be in [0, 10]"));
 }
 
 TEST(Config3dTest, BadValuesAreOneLineNamingTheKey) {

@@ -13,12 +13,16 @@
 //   map_MiB, history_MiB, peak_rss_MiB
 //   handoff_ms         median per sweep: the filtered sweep built for the map thread (cloud,
 //                      mapping points, the copy the Post-Filter's history takes)
-//   publish_ms         median per snapshot (the .bt, the occupied centres, the cloud)
-// Args {filters, postfilter, snapshot_every_sweeps}: {1, 0, 0} the per-sweep path with the
-// Pre-Filter; {1, 1, 0} plus the Post-Filter's history and its final run; {1, 0, 1} with a
-// snapshot per sweep (the daemon's default); {0, 0, 0} the naive baseline.
+//   publish_ms         median per snapshot (the cloud, the objects and the encodings asked for)
+// Args {filters, postfilter, snapshot_every_sweeps, pulled}: {1, 0, 0, 0} the per-sweep path with
+// the Pre-Filter; {1, 1, 0, 0} plus the Post-Filter's history and its final run; {1, 0, 1, 0} with
+// a snapshot per sweep (the daemon's default) that nobody pulls; {1, 0, 1, 1} with a client
+// pulling map3d.bt every sweep, {1, 0, 1, 3} also the occupied centres (cloud.pcd?source=map,
+// status, live clients): the Map3dParts asked for before each sweep; {0, 0, 0, 0} the naive
+// baseline. The final snapshot always carries every part.
 #include <benchmark/benchmark.h>
 
+#include <atomic>
 #include <chrono>
 #include <ctime>
 #include <thread>
@@ -94,11 +98,19 @@ void BM_Pipeline3dSweep(benchmark::State& state) {
   options.filters = state.range(0) != 0;
   options.postfilter = state.range(1) != 0;
   options.snapshot_every_sweeps = static_cast<int>(state.range(2));  // 0: the final one only
+  const auto pulled = static_cast<unsigned>(state.range(3));
   double cpu_ms = 0.0;
   pipeline::Pipeline3dStats stats;
   for (auto _ : state) {
     const double before = process_cpu_ms();
-    pipeline::Pipeline3d pipe(options, nullptr, nullptr, nullptr);
+    // A client that pulls every sweep: each publication asks for the next one's parts.
+    std::atomic<pipeline::Pipeline3d*> self{nullptr};
+    auto listener = [&self, pulled](const std::shared_ptr<const pipeline::Map3dSnapshot>&) {
+      if (pipeline::Pipeline3d* p = self.load(); p && pulled != 0) p->request_map_parts(pulled);
+    };
+    pipeline::Pipeline3d pipe(options, nullptr, nullptr, nullptr, listener);
+    self.store(&pipe);
+    if (pulled != 0) pipe.request_map_parts(pulled);
     for (int k = 0; k < kScans; ++k) {
       pipe.on_scan(scip::TimedScan{rec.scans[static_cast<std::size_t>(k)], static_cast<std::int64_t>(k) * 25'000'000,
                                    5000 + 25 * static_cast<std::uint64_t>(k), 0});
@@ -118,16 +130,76 @@ void BM_Pipeline3dSweep(benchmark::State& state) {
   state.counters["postfilter_ms"] = stats.postfilter.median_us * 1e-3;
   state.counters["handoff_ms"] = stats.handoff.median_us * 1e-3;
   state.counters["publish_ms"] = stats.publish.median_us * 1e-3;
+  state.counters["bt_made"] = static_cast<double>(stats.binary_encodings);
+  state.counters["occupied_made"] = static_cast<double>(stats.occupied_encodings);
   state.counters["map_MiB"] = static_cast<double>(stats.map_bytes) / (1024.0 * 1024.0);
   state.counters["history_MiB"] = static_cast<double>(stats.history_bytes) / (1024.0 * 1024.0);
   state.counters["peak_rss_MiB"] = peak_rss_mib();
 }
 BENCHMARK(BM_Pipeline3dSweep)
-    ->Args({1, 0, 0})
-    ->Args({1, 1, 0})
-    ->Args({1, 0, 1})
-    ->Args({0, 0, 0})
+    ->Args({1, 0, 0, 0})
+    ->Args({1, 1, 0, 0})
+    ->Args({1, 0, 1, 0})
+    ->Args({1, 0, 1, 1})
+    ->Args({1, 0, 1, 3})
+    ->Args({0, 0, 0, 0})
     ->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+
+// What a published snapshot costs, part by part, on the map of three sweeps (filters on): the
+// OctoMap binary, the occupied leaf centres, the map's memory (a tree walk in OctoMap) and the
+// copy of the latest sweep's cloud. Each part's CPU time on this thread (ms).
+void BM_Snapshot3dParts(benchmark::State& state) {
+  const Recorded& rec = recorded();
+  pipeline::Pipeline3dOptions options;
+  options.rig.mount = {rec.scene.rig.mount.x, rec.scene.rig.mount.y, rec.scene.rig.mount.z};
+  options.angle_source = pipeline::RigAngleSource::ConstantRate;
+  options.constant_rpm = rec.scene.rig.rpm;
+  options.localisation = pipeline::Localisation::Fixed;
+  const sim::Pose2 start = rec.scene.trajectory.pose_at(0.0);
+  options.fixed_pose = {start.x, start.y, start.yaw};
+  options.postfilter = false;
+  options.snapshot_every_sweeps = 0;
+  pipeline::Pipeline3d pipe(options, nullptr, nullptr, nullptr);
+  for (int k = 0; k < kScans; ++k) {
+    pipe.on_scan(scip::TimedScan{rec.scans[static_cast<std::size_t>(k)], static_cast<std::int64_t>(k) * 25'000'000,
+                                 5000 + 25 * static_cast<std::uint64_t>(k), 0});
+  }
+  pipe.finish();
+  const slam3d::OccupancyMap3d& map = *pipe.map();
+  const auto snap = pipe.snapshot();
+  auto thread_cpu_ms = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+  };
+  double bt = 0, centres = 0, memory = 0, cloud = 0;
+  std::size_t bt_bytes = 0, n_centres = 0;
+  for (auto _ : state) {
+    double t = thread_cpu_ms();
+    const std::string bytes = map.to_bt();
+    bt += thread_cpu_ms() - t;
+    t = thread_cpu_ms();
+    const std::vector<Eigen::Vector3f> c = map.occupied_centres();
+    centres += thread_cpu_ms() - t;
+    t = thread_cpu_ms();
+    benchmark::DoNotOptimize(map.memory_bytes());
+    memory += thread_cpu_ms() - t;
+    t = thread_cpu_ms();
+    const std::vector<pipeline::CloudPoint3> copy = snap->cloud;
+    cloud += thread_cpu_ms() - t;
+    bt_bytes = bytes.size();
+    n_centres = c.size();
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["bt_ms"] = bt / n;
+  state.counters["centres_ms"] = centres / n;
+  state.counters["memory_ms"] = memory / n;
+  state.counters["cloud_copy_ms"] = cloud / n;
+  state.counters["bt_MiB"] = static_cast<double>(bt_bytes) / (1024.0 * 1024.0);
+  state.counters["centres"] = static_cast<double>(n_centres);
+  state.counters["cloud_points"] = static_cast<double>(snap->cloud.size());
+}
+BENCHMARK(BM_Snapshot3dParts)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
 
 // Heap allocations per scan in steady state, on every thread (the counter replaces the global
 // operator new): scans 10..119 of the first half turn, after they have all been placed; no

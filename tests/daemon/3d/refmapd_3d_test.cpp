@@ -167,10 +167,11 @@ TEST_F(Refmapd3dTest, ConstantRateRoomServesAnOctoMapOnTheWallsAndItsClouds) {
                                 "--keep-serving", "--overload", "wait", "--http", "127.0.0.1:" + std::to_string(port),
                                 "--output-dir", (dir_ / "out").string(), "--set", "rig.enabled=true", "--set",
                                 "rig.angle_source=constant_rate"});
-  // 14 s of scene at 10 rpm: four whole half turns; the scans after the last horizontal line wait
-  // for a 2D pose (pipeline3d.pose_wait_ms) until the end, so three are mapped while serving.
+  // 14 s of scene at 10 rpm: four whole half turns and a part. When the source ends the
+  // pipelines are finished (the last sweeps, the final Post-Filter run, the outputs) and then the
+  // final maps are served (--keep-serving): the same as the run writes.
   const auto status = wait_status(port, [](const nlohmann::json& s) {
-    return s["source"]["ended"] == true && s.contains("map3d") && s["map3d"]["version"].get<int>() >= 3;
+    return s["finished"] == true && s.contains("map3d") && s["map3d"]["final"] == true;
   });
   ASSERT_FALSE(status.is_null()) << refmapd->log();
   EXPECT_EQ(status["rig"]["enabled"], true);
@@ -179,6 +180,9 @@ TEST_F(Refmapd3dTest, ConstantRateRoomServesAnOctoMapOnTheWallsAndItsClouds) {
   EXPECT_EQ(status["map3d"]["scans_dropped"], 0);
   EXPECT_GT(status["map3d"]["horizontal_forwarded"].get<int>(), 0);  // the 2D pipeline localises
   EXPECT_GT(status["counters"]["scans_processed"].get<int>(), 0);
+  EXPECT_GE(status["map3d"]["postfilter_runs"].get<int>(), 1);  // the final run, before serving
+  EXPECT_EQ(status["map3d"]["pose_timeouts"], 0);
+  const std::string served_objects = http_get(port, "/api/v1/objects").body;
 
   // map3d.bt: OctoMap's own reader; the occupied voxels are the room's surfaces.
   HttpReply bt = http_get(port, "/api/v1/map3d.bt");
@@ -191,8 +195,8 @@ TEST_F(Refmapd3dTest, ConstantRateRoomServesAnOctoMapOnTheWallsAndItsClouds) {
   ASSERT_GT(o.occupied, 10000u);
   EXPECT_GT(static_cast<double>(o.on_surfaces), 0.95 * static_cast<double>(o.occupied))
       << o.on_surfaces << " of " << o.occupied;
-  // Phantoms behind the mirrors lie outside the room; the Post-Filter has not run yet (it runs at
-  // the end), so some may be there, but few: the mirrors are small.
+  // Phantoms behind the mirrors lie outside the room; few: the mirrors are small, and the final
+  // Post-Filter run has cleared behind them.
   EXPECT_LT(static_cast<double>(o.outside), 0.05 * static_cast<double>(o.occupied));
 
   // cloud.pcd: the map's occupied voxel centres (default) and the latest sweep.
@@ -250,6 +254,13 @@ TEST_F(Refmapd3dTest, ConstantRateRoomServesAnOctoMapOnTheWallsAndItsClouds) {
   EXPECT_EQ(*code, 0) << refmapd->log();
 
   // The output directory: the final map (after the last Post-Filter run) and its cloud.
+  // What was served after the source ended is the run's final map and objects.
+  EXPECT_TRUE(read_file(dir_ / "out/map3d.bt") == bt.body) << "served map differs from out/map3d.bt";
+  const auto run_json = nlohmann::json::parse(read_file(dir_ / "out/run.json"));
+  EXPECT_EQ(run_json["stats3d"]["sweeps"], status["map3d"]["sweeps"]);
+  EXPECT_EQ(run_json["stop_reason"], "source ended");
+  EXPECT_EQ(nlohmann::json::parse(served_objects)["objects3d"],
+            nlohmann::json::parse(read_file(dir_ / "out/objects.json"))["objects3d"]);
   const auto final_tree = read_bt(read_file(dir_ / "out/map3d.bt"));
   ASSERT_NE(final_tree, nullptr);
   const Occupancy f = classify(*final_tree, 0.10);

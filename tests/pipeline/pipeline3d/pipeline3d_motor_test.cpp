@@ -120,9 +120,9 @@ TEST(Pipeline3dMotor, BeamsTakeTheMotorsAngleOverARealPtyAcrossAnUnplug) {
 
   const auto snap = pipe.snapshot();
   ASSERT_TRUE(snap);
-  ASSERT_GT(snap->occupied.size(), 10000u);
+  ASSERT_GT(snap->occupied.value->size(), 10000u);
   std::size_t off_wall = 0, inside = 0;
-  for (const Eigen::Vector3f& v : snap->occupied) {
+  for (const Eigen::Vector3f& v : *snap->occupied.value) {
     if (v.x() > 6.02f) continue;  // unfiltered: the mirror's phantoms, behind the door
     ++inside;
     // The room's walls, floor and ceiling (the door and the mirrors are within 6 cm of a wall).
@@ -132,8 +132,8 @@ TEST(Pipeline3dMotor, BeamsTakeTheMotorsAngleOverARealPtyAcrossAnUnplug) {
   }
   ASSERT_GT(inside, 10000u);
   // The scan planes really turned: floor and ceiling are mapped, not just a horizontal ring.
-  const auto floor = std::count_if(snap->occupied.begin(), snap->occupied.end(), [](const Eigen::Vector3f& v) { return v.z() < 0.05f; });
-  const auto ceiling = std::count_if(snap->occupied.begin(), snap->occupied.end(), [](const Eigen::Vector3f& v) { return v.z() > 2.55f; });
+  const auto floor = std::count_if(snap->occupied.value->begin(), snap->occupied.value->end(), [](const Eigen::Vector3f& v) { return v.z() < 0.05f; });
+  const auto ceiling = std::count_if(snap->occupied.value->begin(), snap->occupied.value->end(), [](const Eigen::Vector3f& v) { return v.z() > 2.55f; });
   RecordProperty("inside", static_cast<int>(inside));
   RecordProperty("off_wall", static_cast<int>(off_wall));
   RecordProperty("readings", static_cast<int>(s.motor_readings));

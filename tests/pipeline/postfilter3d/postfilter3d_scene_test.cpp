@@ -36,11 +36,12 @@ void print(const char* name, const ScenePipeline& r) {
                 to_string(o.votes.backprojection.vote), o.votes.variation.value, to_string(o.votes.variation.vote));
   }
   std::printf("[%s] map: phantoms before update %zu / %zu, after %zu / %zu (%.4f %%); "
-              "behind glass kept %.3f -> %.3f; update: %zu surface voxels, %zu cleared, %zu reflected, %zu glass\n",
+              "behind glass kept %.3f -> %.3f; update: %zu surface voxels, %zu cleared, %zu reflected "
+              "(%zu mirrors folded across a fitted plane, %zu echoes of the robot dropped), %zu glass\n",
               name, r.before.phantom_voxels, r.before.occupied_voxels,
               r.after.phantom_voxels, r.after.occupied_voxels, 100.0 * r.after.phantom_fraction,
               r.before.behind_glass_kept, r.after.behind_glass_kept, r.update.surface_voxels, r.update.cleared_voxels,
-              r.update.reflected_points, r.update.glass_points);
+              r.update.reflected_points, r.update.refitted_mirrors, r.update.self_points, r.update.glass_points);
 }
 
 void expect_mirror_like_truth(const ScenePipeline& r, const std::string& id) {
@@ -111,8 +112,11 @@ TEST(PostFilter3dScene, StairwayGlassIsGlassAndWhatIsBehindItStays) {
   // Nothing is cleared behind glass; what was held back is inserted.
   EXPECT_EQ(r.update.cleared_voxels, 0u);
   EXPECT_GT(r.update.glass_points, 0u);
-  EXPECT_GE(r.after.behind_glass_kept, r.before.behind_glass_kept);
-  EXPECT_GT(r.after.behind_glass_kept, r.before.behind_glass_kept + 0.2);
+  // Before: what the Pre-Filter's outlier filter let through (0.21 with the thesis' fixed rule,
+  // 0.85 with the range-aware one); the held-back echoes fill in at least 40 % of the rest
+  // (52 % and 79 %).
+  EXPECT_GT(r.after.behind_glass_kept, r.before.behind_glass_kept);
+  EXPECT_GT(r.after.behind_glass_kept - r.before.behind_glass_kept, 0.4 * (1.0 - r.before.behind_glass_kept));
   EXPECT_LT(r.after.phantom_fraction, 0.01);
 }
 

@@ -173,6 +173,47 @@ TEST(PostFilter3d, MergesTheSamePlaneAcrossSweepsAndMeasuresItFromTheFoldedBeams
   EXPECT_EQ(m.votes.intensity_factor.vote, postfilter::Vote::kMirror);
 }
 
+TEST(PostFilter3d, OneSweepWhosePoseWasOffDoesNotTiltTheMergedPlane) {
+  // Three sweeps see the mirror x = 5 where it is; a fourth, its pose off as refmapd's driving
+  // sweep of room-mirror-3d was, sees everything turned 4 deg about the vertical and 4.5 cm
+  // nearer. Still the same plane by the merge rule (5 deg, 5 cm), a quarter of the echoes.
+  const std::vector<Eigen::Vector3f> origins{{0, 0, 0.5f}, {0.3f, 0.1f, 0.5f}, {0.6f, -0.1f, 0.5f}, {0.9f, 0, 0.5f}};
+  const Eigen::Matrix3f turn = Eigen::AngleAxisf(4.0f * 3.14159265f / 180.0f, Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3f pivot(5.0f, 0.0f, 0.5f), shift(-0.045f, 0.0f, 0.0f);
+  const auto off = [&](const Eigen::Vector3f& p) -> Eigen::Vector3f { return pivot + turn * (p - pivot) + shift; };
+  const auto run = [&](float refit_inlier_m) {
+    PostFilter3dOptions options;
+    options.refit_inlier_m = refit_inlier_m;
+    SweepHistory3d h(options);
+    for (std::size_t i = 0; i < origins.size(); ++i) {
+      std::vector<Echo> echoes = mirror_echoes(origins[i]);
+      auto rect = rect_at_x(5.0f, 0.0f, 0.5f, 0.6f, 0.4f);
+      Eigen::Vector3f origin = origins[i];
+      if (i == 3) {
+        for (Echo& e : echoes) e.point = off(e.point);
+        origin = off(origin);
+        rect.centre = off(rect.centre);
+        rect.normal = turn * rect.normal;
+        rect.u = turn * rect.u;
+      }
+      const auto s = make_sweep(static_cast<std::int64_t>(i + 1), origin, echoes, {rect});
+      h.add(s.sweep, s.result);
+    }
+    PostFilter3d pf(options);
+    return pf.run(h);
+  };
+  const auto refitted = run(0.02f);
+  ASSERT_EQ(refitted.size(), 1u);
+  EXPECT_EQ(refitted[0].sweeps, 4);
+  EXPECT_GT(refitted[0].rect.normal.dot(Eigen::Vector3f(-1, 0, 0)), std::cos(0.1f * 3.14159265f / 180.0f));
+  EXPECT_NEAR(refitted[0].rect.centre.x(), 5.0f, 0.002f);
+  // One least-squares fit over all of them is pulled off (folding a point 6 m down the path
+  // 2 x 6 m x that error away).
+  const auto plain = run(0.0f);
+  ASSERT_EQ(plain.size(), 1u);
+  EXPECT_LT(plain[0].rect.normal.dot(Eigen::Vector3f(-1, 0, 0)), std::cos(0.5f * 3.14159265f / 180.0f));
+}
+
 TEST(PostFilter3d, TwoPlanesApartAreTwoObjects) {
   SweepHistory3d h;
   const Eigen::Vector3f o(0, 0, 0.5f);
