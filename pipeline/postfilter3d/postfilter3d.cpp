@@ -13,6 +13,14 @@ namespace refmap::pipeline::postfilter3d {
 
 namespace {
 
+// A beam's crossing of an object's plane, and the scan line it belongs to.
+struct LineCrossing {
+  Eigen::Vector2f uv;
+  std::int64_t sweep = 0;  // HistorySweep3::index
+  std::uint16_t line = 0;
+  bool same_line(const LineCrossing& o) const { return sweep == o.sweep && line == o.line; }
+};
+
 using prefilter3d::IntensitySample3;
 using prefilter3d::Object3d;
 
@@ -164,7 +172,7 @@ Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std:
   Eigen::Vector2f lo = Eigen::Vector2f::Constant(std::numeric_limits<float>::infinity());
   Eigen::Vector2f hi = -lo;
   Eigen::Vector2f surface_lo = lo, surface_hi = hi;
-  std::vector<Eigen::Vector2f> through, stopped;
+  std::vector<LineCrossing> through, stopped;
   const auto in_grown = [&](const Eigen::Vector2f& uv) {
     return (uv.array() >= grown_lo.array()).all() && (uv.array() <= grown_hi.array()).all();
   };
@@ -180,11 +188,11 @@ Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std:
       const auto crossing = cross_plane(rect, p.origin, p.point);
       if (!crossing || !in_grown(crossing->uv)) continue;
       if (crossing->behind_m > options.extent_min_depth_m) {
-        through.push_back(crossing->uv);
+        through.push_back({crossing->uv, s.index, p.line});
         lo = lo.cwiseMin(crossing->uv);
         hi = hi.cwiseMax(crossing->uv);
       } else if (p.label == EchoLabel::kValid && std::abs(crossing->behind_m) <= options.extent_min_depth_m) {
-        stopped.push_back(crossing->uv);
+        stopped.push_back({crossing->uv, s.index, p.line});
       }
     }
   }
@@ -193,15 +201,28 @@ Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std:
     hi = surface_hi;
   } else {
     // Per side, the nearest stopped beam beyond the edge, across the object's span on the other
-    // axis, at most merge_gap_m out (farther: no beam sampled the gap; keep the edge).
+    // axis, at most merge_gap_m out (farther: no beam sampled the gap; keep the edge). Not one of
+    // the edge's own line: its beams cross the plane a few mm apart, the next line's several cm
+    // out (1.5 deg at 10 rpm), so a stopped beam beside the edge on the same line says nothing
+    // of where between the two lines the edge is (on room-mirror-3d's mirror 2, seen from one
+    // pose, every edge line had such beams, and the height came out 2.3 cm short).
     Eigen::Vector2f out_lo = lo, out_hi = hi;
     for (int axis = 0; axis < 2; ++axis) {
       const int other = 1 - axis;
+      const auto edge_line = [&](bool low) {
+        const LineCrossing* edge = &through.front();
+        for (const LineCrossing& t : through) {
+          if (low ? t.uv[axis] < edge->uv[axis] : t.uv[axis] > edge->uv[axis]) edge = &t;
+        }
+        return *edge;
+      };
+      const LineCrossing low_line = edge_line(true), high_line = edge_line(false);
       float below = -std::numeric_limits<float>::infinity(), above = std::numeric_limits<float>::infinity();
-      for (const Eigen::Vector2f& uv : stopped) {
+      for (const LineCrossing& st : stopped) {
+        const Eigen::Vector2f& uv = st.uv;
         if (uv[other] < lo[other] || uv[other] > hi[other]) continue;
-        if (uv[axis] < lo[axis]) below = std::max(below, uv[axis]);
-        if (uv[axis] > hi[axis]) above = std::min(above, uv[axis]);
+        if (uv[axis] < lo[axis] && !st.same_line(low_line)) below = std::max(below, uv[axis]);
+        if (uv[axis] > hi[axis] && !st.same_line(high_line)) above = std::min(above, uv[axis]);
       }
       if (lo[axis] - below <= options.merge_gap_m) out_lo[axis] = 0.5f * (lo[axis] + below);
       if (above - hi[axis] <= options.merge_gap_m) out_hi[axis] = 0.5f * (hi[axis] + above);

@@ -112,6 +112,7 @@ struct HistoryPoint3 {
   // the Post-Filter without the clean-up filters): evidence of the object's extent.
   EchoLabel label = EchoLabel::kSurface;
   std::int16_t object = -1;               // index into its HistorySweep3::objects, or -1
+  std::uint16_t line = 0;                 // its scan line within the sweep
 };
 
 // What a later run needs of one sweep.

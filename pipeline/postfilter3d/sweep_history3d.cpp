@@ -123,6 +123,7 @@ bool SweepHistory3d::add(const sweep::Sweep& sweep, const prefilter3d::Prefilter
     hp.intensity = s.intensity;
     hp.label = l;
     hp.object = i < result.object.size() ? result.object[i] : std::int16_t{-1};
+    hp.line = s.line;
     h.points.push_back(hp);
   }
   // An even subsample when a sweep has more surface / affected / kept echoes than the bound.

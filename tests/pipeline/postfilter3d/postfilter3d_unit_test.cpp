@@ -214,6 +214,45 @@ TEST(PostFilter3d, OneSweepWhosePoseWasOffDoesNotTiltTheMergedPlane) {
   EXPECT_LT(plain[0].rect.normal.dot(Eigen::Vector3f(-1, 0, 0)), std::cos(0.5f * 3.14159265f / 180.0f));
 }
 
+TEST(PostFilter3d, AStoppedBeamOnTheEdgesOwnLineDoesNotPullTheEdgeIn) {
+  // The mirror 0.6 x 0.4 m in x = 5 (z 0.3-0.7) seen from (0, 0, 0.5) by scan lines 4 cm apart
+  // in z (rows at 0.28, 0.32, ..., 0.72): the truth edges lie halfway between the last folded
+  // row and the first stopped one. On each edge row one beam stops on the wall just beyond the
+  // folded ones (it grazed the edge), as in refmapd's run of room-mirror-3d, where mirror 2
+  // came out 2.3 cm short that way. Only the next line says where between two lines the edge is.
+  const Eigen::Vector3f origin(0.0f, 0.0f, 0.5f);
+  std::vector<Echo> echoes;
+  std::vector<std::uint16_t> lines;
+  for (int row = 0; row <= 11; ++row) {
+    const float z = 0.28f + 0.04f * static_cast<float>(row);
+    for (float y = -0.59f; y <= 0.591f; y += 0.02f) {
+      const bool on_mirror = std::abs(y) < 0.3f && z > 0.3f && z < 0.7f;
+      if (on_mirror) {
+        const Eigen::Vector3f hit(5.0f, y, z);
+        echoes.push_back({hit, EchoLabel::kSurface, 0, 5000.0f});
+        echoes.push_back({origin + (hit - origin) * 1.6f, EchoLabel::kAffected, 0, 500.0f});
+        lines.insert(lines.end(), 2, static_cast<std::uint16_t>(row));
+      } else {
+        echoes.push_back({Eigen::Vector3f(5.02f, y, z), EchoLabel::kValid, -1, 800.0f});
+        lines.push_back(static_cast<std::uint16_t>(row));
+      }
+    }
+    if (row == 1 || row == 10) {  // the edge rows: a grazing beam stopped 5 mm beyond the edge row
+      echoes.push_back({Eigen::Vector3f(5.02f, 0.01f, z + (row == 1 ? -0.005f : 0.005f)), EchoLabel::kValid, -1, 800.0f});
+      lines.push_back(static_cast<std::uint16_t>(row));
+    }
+  }
+  auto s = make_sweep(1, origin, echoes, {rect_at_x(5.0f, 0.0f, 0.5f, 0.6f, 0.4f)});
+  for (std::size_t i = 0; i < lines.size(); ++i) s.sweep.points[i * kMaxEchoesPerBeam].line = lines[i];
+  SweepHistory3d h;
+  h.add(s.sweep, s.result);
+  PostFilter3d pf;
+  const auto objects = pf.run(h);
+  ASSERT_EQ(objects.size(), 1u);
+  EXPECT_NEAR(objects[0].height_m, 0.40f, 0.005f);  // the grazing beams counted: 0.365
+  EXPECT_NEAR(objects[0].rect.centre.z(), 0.5f, 0.005f);
+}
+
 TEST(PostFilter3d, TwoPlanesApartAreTwoObjects) {
   SweepHistory3d h;
   const Eigen::Vector3f o(0, 0, 0.5f);
