@@ -348,6 +348,18 @@ void push_wall(TsdGrid& grid, const Eigen::Vector2f& sensor, const Eigen::Vector
   for (int k = 0; k < times; ++k) grid.push(pts, pose, 0.00436f);
 }
 
+// Occupied cells with their centre inside the open box (x0, x1) x (y0, y1).
+int occupied_near(const OccupancyGrid& map, float x0, float x1, float y0, float y1) {
+  int n = 0;
+  for (int y = 0; y < map.height; ++y) {
+    for (int x = 0; x < map.width; ++x) {
+      const Eigen::Vector2f c = map.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * map.resolution;
+      n += map.at(x, y) == Occupancy::kOccupied && c.x() > x0 && c.x() < x1 && c.y() > y0 && c.y() < y1;
+    }
+  }
+  return n;
+}
+
 bool known_at(const TsdGrid& grid, float x, float y) {
   const Eigen::Vector2f g = grid.to_grid({x, y});
   const TsdCell* c = grid.cell(floor_to_int(g.x()), floor_to_int(g.y()));
@@ -424,16 +436,6 @@ TEST(MapUpdate, ARealWallBehindAFreeStandingMirrorStaysItsPhantomGoes) {
   std::vector<Eigen::Vector2f> behind;  // the phantom wall, sensor frame
   for (float y = -0.3f; y <= 0.3f; y += 0.01f) behind.emplace_back(4.0f, y);
   const ObjectObservation obs{{2.0, 0.0, 0.0}, behind, 0.00436f};
-  const auto occupied_near = [](const OccupancyGrid& map, float x0, float x1, float y0, float y1) {
-    int n = 0;
-    for (int y = 0; y < map.height; ++y) {
-      for (int x = 0; x < map.width; ++x) {
-        const Eigen::Vector2f c = map.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * map.resolution;
-        n += map.at(x, y) == Occupancy::kOccupied && c.x() > x0 && c.x() < x1 && c.y() > y0 && c.y() < y1;
-      }
-    }
-    return n;
-  };
 
   TsdGrid grid = build();
   const int wall_before = occupied_near(to_occupancy(grid), 3.4f, 3.6f, -0.4f, 0.4f);
@@ -461,16 +463,6 @@ TEST(MapUpdate, ARealWallAPhantomOverlaysStaysWhereAPoseSawItDirectly) {
   // the wall's own truncation band. The corridor-glass scene has this: its mirror shows the
   // corridor on the corridor's own end wall. The phantom explains the wall there, so only the
   // direct sight keeps it.
-  const auto occupied_near = [](const OccupancyGrid& map, float x0, float x1, float y0, float y1) {
-    int n = 0;
-    for (int y = 0; y < map.height; ++y) {
-      for (int x = 0; x < map.width; ++x) {
-        const Eigen::Vector2f c = map.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * map.resolution;
-        n += map.at(x, y) == Occupancy::kOccupied && c.x() > x0 && c.x() < x1 && c.y() > y0 && c.y() < y1;
-      }
-    }
-    return n;
-  };
   const auto build = [] {
     TsdGrid grid;
     push_wall(grid, {2.0f, 0.0f}, {0.0f, -0.5f}, {0.0f, 0.5f}, 20);   // real, in front
@@ -506,16 +498,6 @@ TEST(MapUpdate, FreeSpaceThatPhantomBeamsCarvedBehindARealWallLeavesNoSurfaceThe
   // back band. office-mirror has this: the leaning mirror's beams pass the east wall. Only the
   // wall's front is a surface; the ripples the carving leaves behind it are none and go with
   // the rest of the shadow.
-  const auto occupied_near = [](const OccupancyGrid& map, float x0, float x1, float y0, float y1) {
-    int n = 0;
-    for (int y = 0; y < map.height; ++y) {
-      for (int x = 0; x < map.width; ++x) {
-        const Eigen::Vector2f c = map.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * map.resolution;
-        n += map.at(x, y) == Occupancy::kOccupied && c.x() > x0 && c.x() < x1 && c.y() > y0 && c.y() < y1;
-      }
-    }
-    return n;
-  };
   TsdGrid grid;
   push_wall(grid, {2.0f, 0.0f}, {0.0f, -0.5f}, {0.0f, 0.5f}, 20);  // real, in front
   push_wall(grid, {2.0f, 2.5f}, {3.5f, -1.0f}, {3.5f, 1.0f}, 20);  // real, seen directly
