@@ -86,8 +86,8 @@ double peak_rss_mib() {
   return 0.0;
 }
 
-void BM_Pipeline3dSweep(benchmark::State& state) {
-  const Recorded& rec = recorded();
+// The recorded scene's rig at its constant rate, the robot standing at the trajectory's start.
+pipeline::Pipeline3dOptions standing_rig(const Recorded& rec) {
   pipeline::Pipeline3dOptions options;
   options.rig.mount = {rec.scene.rig.mount.x, rec.scene.rig.mount.y, rec.scene.rig.mount.z};
   options.angle_source = pipeline::RigAngleSource::ConstantRate;
@@ -95,6 +95,12 @@ void BM_Pipeline3dSweep(benchmark::State& state) {
   options.localisation = pipeline::Localisation::Fixed;
   const sim::Pose2 start = rec.scene.trajectory.pose_at(0.0);
   options.fixed_pose = {start.x, start.y, start.yaw};
+  return options;
+}
+
+void BM_Pipeline3dSweep(benchmark::State& state) {
+  const Recorded& rec = recorded();
+  pipeline::Pipeline3dOptions options = standing_rig(rec);
   options.filters = state.range(0) != 0;
   options.postfilter = state.range(1) != 0;
   options.snapshot_every_sweeps = static_cast<int>(state.range(2));  // 0: the final one only
@@ -150,13 +156,7 @@ BENCHMARK(BM_Pipeline3dSweep)
 // copy of the latest sweep's cloud. Each part's CPU time on this thread (ms).
 void BM_Snapshot3dParts(benchmark::State& state) {
   const Recorded& rec = recorded();
-  pipeline::Pipeline3dOptions options;
-  options.rig.mount = {rec.scene.rig.mount.x, rec.scene.rig.mount.y, rec.scene.rig.mount.z};
-  options.angle_source = pipeline::RigAngleSource::ConstantRate;
-  options.constant_rpm = rec.scene.rig.rpm;
-  options.localisation = pipeline::Localisation::Fixed;
-  const sim::Pose2 start = rec.scene.trajectory.pose_at(0.0);
-  options.fixed_pose = {start.x, start.y, start.yaw};
+  pipeline::Pipeline3dOptions options = standing_rig(rec);
   options.postfilter = false;
   options.snapshot_every_sweeps = 0;
   pipeline::Pipeline3d pipe(options, nullptr, nullptr, nullptr);
