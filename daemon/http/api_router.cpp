@@ -27,6 +27,15 @@ Response make_response(bhttp::status status, std::string_view content_type, std:
   return res;
 }
 
+// 304 to a conditional GET whose If-None-Match names the current representation.
+Response not_modified(const std::string& etag, unsigned version) {
+  Response res{bhttp::status::not_modified, version};
+  res.set(bhttp::field::server, "refmapd");
+  res.set(bhttp::field::etag, etag);
+  res.set(bhttp::field::cache_control, "no-cache");
+  return res;
+}
+
 Response json_response(const nlohmann::json& j, unsigned version) {
   return make_response(bhttp::status::ok, kJson, dump(j), version);
 }
@@ -220,13 +229,7 @@ Response ApiRouter::serve_map(const Request& request, std::string_view format) {
   if (m == nullptr || m->empty()) return error_response(503, "no_map", "no map yet", v);
   const std::string etag = m->etag();
   const auto inm = request.find(bhttp::field::if_none_match);
-  if (inm != request.end() && etag_matches(sv(inm->value()), etag)) {
-    Response res{bhttp::status::not_modified, v};
-    res.set(bhttp::field::server, "refmapd");
-    res.set(bhttp::field::etag, etag);
-    res.set(bhttp::field::cache_control, "no-cache");
-    return res;
-  }
+  if (inm != request.end() && etag_matches(sv(inm->value()), etag)) return not_modified(etag, v);
   Response res = format == "map.pgm"    ? make_response(bhttp::status::ok, "image/x-portable-graymap",
                                                         m->pgm(), v)
                  : format == "map.yaml" ? make_response(bhttp::status::ok, "application/yaml",
@@ -310,13 +313,7 @@ Response ApiRouter::serve_map3d(const Request& request) {
   const std::uint64_t version = snapshot->octomap_bt.version;
   const std::string etag = "\"3d-" + std::to_string(version) + "\"";
   const auto inm = request.find(bhttp::field::if_none_match);
-  if (inm != request.end() && etag_matches(sv(inm->value()), etag)) {
-    Response res{bhttp::status::not_modified, v};
-    res.set(bhttp::field::server, "refmapd");
-    res.set(bhttp::field::etag, etag);
-    res.set(bhttp::field::cache_control, "no-cache");
-    return res;
-  }
+  if (inm != request.end() && etag_matches(sv(inm->value()), etag)) return not_modified(etag, v);
   Response res = make_response(bhttp::status::ok, "application/octet-stream", *snapshot->octomap_bt.value, v);
   res.set(bhttp::field::etag, etag);
   res.set(bhttp::field::cache_control, "no-cache");

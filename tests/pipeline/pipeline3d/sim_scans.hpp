@@ -18,6 +18,7 @@
 #include "tools/sim/world3d/raytracer3d.hpp"
 #include "tools/sim/world3d/rig.hpp"
 #include "tools/sim/world3d/scene3d.hpp"
+#include "tests/support/rig_extrinsics.hpp"
 
 namespace refmap::pipeline::testing {
 
@@ -40,13 +41,7 @@ inline sim3d::Scene3d scene_with_trajectory(const std::string& name, const std::
   return sim3d::parse_scene3d(text, name + "-test.yaml");
 }
 
-inline sweep::RigExtrinsics extrinsics_of(const sim3d::Scene3d& scene) {
-  sweep::RigExtrinsics x;
-  x.mount = {scene.rig.mount.x, scene.rig.mount.y, scene.rig.mount.z};
-  x.optical_offset = {scene.rig.optical_offset.x, scene.rig.optical_offset.y, scene.rig.optical_offset.z};
-  x.tilt_rad = scene.rig.tilt;
-  return x;
-}
+using refmap::testing::extrinsics_of;
 
 struct RenderedTimedScan {
   scip::Scan scan;

@@ -17,6 +17,7 @@
 #include "tools/sim/world3d/raytracer3d.hpp"
 #include "tools/sim/world3d/rig.hpp"
 #include "tools/sim/world3d/scene3d.hpp"
+#include "tests/support/rig_extrinsics.hpp"
 
 namespace refmap::pipeline::postfilter3d::testing {
 
@@ -37,13 +38,7 @@ class TruthPoses final : public sweep::RobotPoseSource {
   sim3d::Trajectory trajectory_;
 };
 
-inline sweep::RigExtrinsics extrinsics_of(const sim3d::Scene3d& scene) {
-  sweep::RigExtrinsics x;
-  x.mount = {scene.rig.mount.x, scene.rig.mount.y, scene.rig.mount.z};
-  x.optical_offset = {scene.rig.optical_offset.x, scene.rig.optical_offset.y, scene.rig.optical_offset.z};
-  x.tilt_rad = scene.rig.tilt;
-  return x;
-}
+using refmap::testing::extrinsics_of;
 
 struct SceneSweeps {
   sim3d::Scene3d scene;
