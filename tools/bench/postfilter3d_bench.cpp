@@ -12,23 +12,24 @@ namespace {
 
 using namespace refmap;
 using namespace refmap::pipeline::postfilter3d;
+namespace scenes = refmap::pipeline::postfilter3d::testing;  // refmap::testing is another
 
 const char* scene_name(int i) { return i == 0 ? "room-mirror-3d" : "stairway-glass-3d"; }
 
-const testing::Prefiltered& prefiltered(int i) {
-  static const testing::Prefiltered room = testing::prefilter(testing::render_scene_sweeps(scene_name(0)));
-  static const testing::Prefiltered stairs = testing::prefilter(testing::render_scene_sweeps(scene_name(1)));
+const scenes::Prefiltered& prefiltered(int i) {
+  static const scenes::Prefiltered room = scenes::prefilter(scenes::render_scene_sweeps(scene_name(0)));
+  static const scenes::Prefiltered stairs = scenes::prefilter(scenes::render_scene_sweeps(scene_name(1)));
   return i == 0 ? room : stairs;
 }
 
-SweepHistory3d history_of(const testing::Prefiltered& p) {
+SweepHistory3d history_of(const scenes::Prefiltered& p) {
   SweepHistory3d h;
   for (std::size_t i = 0; i < p.rendered.sweeps.size(); ++i) h.add(p.rendered.sweeps[i], p.pre[i], p.origins[i]);
   return h;
 }
 
 void BM_History3dAdd(benchmark::State& state) {
-  const testing::Prefiltered& p = prefiltered(static_cast<int>(state.range(0)));
+  const scenes::Prefiltered& p = prefiltered(static_cast<int>(state.range(0)));
   std::size_t bytes = 0, points = 0;
   for (auto _ : state) {
     SweepHistory3d h = history_of(p);
@@ -42,7 +43,7 @@ void BM_History3dAdd(benchmark::State& state) {
 }
 
 void BM_PostFilter3dRun(benchmark::State& state) {
-  const testing::Prefiltered& p = prefiltered(static_cast<int>(state.range(0)));
+  const scenes::Prefiltered& p = prefiltered(static_cast<int>(state.range(0)));
   const SweepHistory3d h = history_of(p);
   PostFilter3d post;
   std::size_t objects = 0;
@@ -61,7 +62,7 @@ void BM_MapUpdate3d(benchmark::State& state) {
   MapUpdate3dStats u;
   for (auto _ : state) {
     state.PauseTiming();
-    testing::ScenePipeline r = testing::run_pipeline(testing::render_scene_sweeps(scene_name(scene)), {}, true);
+    scenes::ScenePipeline r = scenes::run_pipeline(scenes::render_scene_sweeps(scene_name(scene)), {}, true);
     // run_pipeline applied the update once already; time it again on a fresh map.
     slam3d::OccupancyMap3d map;
     for (std::size_t i = 0; i < r.rendered.sweeps.size(); ++i) {
