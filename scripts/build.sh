@@ -4,5 +4,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${REFMAP_BUILD_DIR:-build}
 jobs=${REFMAP_JOBS:-$(nproc)}
-cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREFMAP_WERROR=ON "$@"
+launcher=()
+if command -v ccache >/dev/null; then  # rebuilds of an unchanged file are free (CI on one machine)
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+fi
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREFMAP_WERROR=ON "${launcher[@]}" "$@"
 cmake --build "$build_dir" -j"$jobs"

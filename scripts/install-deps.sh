@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config git
+  build-essential cmake pkg-config git ccache
   clang libclang-rt-14-dev            # libFuzzer + sanitizers for the parser fuzz target
   libboost-dev libboost-program-options-dev
   libeigen3-dev libyaml-cpp-dev libspdlog-dev nlohmann-json3-dev libsystemd-dev
