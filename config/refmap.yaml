@@ -38,8 +38,9 @@ prefilter2d:                   # 2D Pre-Filter, thesis Algorithm 9 (appendix A.5
   sector_margin_rad: 0.043633231  # appendix A: particlefilter_threshold_angle 10 steps = 2.5 degrees
 
 slam2d:                        # TSD-SLAM, thesis section 4.4 (appendix A.7.3)
-  size_exp: 11                 # appendix A: map_size 11 (2^11 cells a side)
-  cell_size_m: 0.025           # appendix A: cellsize 0.015 m; refmap 0.025 so 2^11 cells span 51.2 m
+  size_exp: 11                 # appendix A: map_size 11 (2^11 cells a side): the initial extent; the map grows past it
+  map_max_mb: 0                # refmap: memory cap of the 2D map in MiB (0: none); refused cell updates are counted
+  cell_size_m: 0.025           # appendix A: cellsize 0.015 m; refmap 0.025 (12.8 KiB per m2 seen)
   truncation_cells: 10         # appendix A: truncation_radius 10
   noise_m: 0.05                # appendix A: zrand 0.05 m
   max_weight: 20               # refmap: weight cap (bounded memory, dynamic map)

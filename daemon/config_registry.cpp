@@ -137,6 +137,21 @@ ConfigKey milliseconds(std::string_view key, Field field, Bounds bounds, std::in
           [field](const Config& c) { return shortest(field(c).count()); }};
 }
 
+// An integer number of MiB stored as bytes (std::size_t).
+template <typename Field>
+ConfigKey mebibytes(std::string_view key, Field field, Bounds bounds) {
+  return {key, "an integer (MiB)", false,
+          [field, bounds](Config& c, std::string_view text) -> Problem {
+            const auto v = parse_integer<std::int64_t>(text);
+            if (!v || !bounds.contains(static_cast<double>(*v))) {
+              return "must be an integer (MiB) in " + bounds.describe();
+            }
+            field(c) = static_cast<std::size_t>(*v) << 20;
+            return std::nullopt;
+          },
+          [field](const Config& c) { return shortest(field(c) >> 20); }};
+}
+
 template <typename Field>
 ConfigKey boolean(std::string_view key, Field field) {
   return {key, "true or false", false,
@@ -404,6 +419,8 @@ std::vector<ConfigKey> make_registry() {
       real("prefilter2d.sector_margin_rad", REFMAP_FIELD(pipeline.prefilter.sector_margin_rad)),
 
       integer("slam2d.size_exp", REFMAP_FIELD(pipeline.slam.grid.size_exp), Bounds{6, 16}),
+      mebibytes("slam2d.map_max_mb", REFMAP_FIELD(pipeline.slam.grid.max_bytes),
+                Bounds{0, 1 << 20}),
       real("slam2d.cell_size_m", REFMAP_FIELD(pipeline.slam.grid.cell_size), Bounds{0.005, 1.0}),
       integer("slam2d.truncation_cells", REFMAP_FIELD(pipeline.slam.grid.truncation_cells),
               Bounds{1, 100}),

@@ -25,6 +25,16 @@ nlohmann::json latency_to_json(const pipeline::LatencySummary& s) {
           {"max_us", s.max_us}, {"mean_us", s.mean_us}};
 }
 
+nlohmann::json map_size_to_json(const pipeline::MapSizeStats& m) {
+  nlohmann::json extent = nullptr;
+  if (!m.empty) extent = {m.extent_m[0], m.extent_m[1], m.extent_m[2], m.extent_m[3]};
+  return {{"bytes", m.bytes},
+          {"peak_bytes", m.peak_bytes},
+          {"tiles", m.tiles},
+          {"refused_cells", m.refused_cells},
+          {"extent_m", extent}};
+}
+
 nlohmann::json stats_to_json(const pipeline::PipelineStats& s) {
   return {{"scans_in", s.scans_in},
           {"processed", s.slam.processed},
@@ -37,6 +47,7 @@ nlohmann::json stats_to_json(const pipeline::PipelineStats& s) {
           {"map_edits", s.map_edits},
           {"object_updates", s.object_updates},
           {"mirror_filtered_points", s.mirror_filtered_points},
+          {"map", map_size_to_json(s.map)},
           {"latency",
            {{"prefilter", latency_to_json(s.prefilter.latency)},
             {"slam", latency_to_json(s.slam.latency)},

@@ -14,6 +14,8 @@ namespace refmap::daemon {
 nlohmann::json trajectory_to_json(const std::vector<pipeline::TrajectoryEntry>& trajectory);
 nlohmann::json latency_to_json(const pipeline::LatencySummary& s);
 nlohmann::json stats_to_json(const pipeline::PipelineStats& stats);
+// {bytes, peak_bytes, tiles, refused_cells, extent_m: [x_min, y_min, x_max, y_max] or null}
+nlohmann::json map_size_to_json(const pipeline::MapSizeStats& map);
 
 // Writes every output file; returns the first error as a message (empty on success).
 std::string write_run_outputs(const std::filesystem::path& dir, const pipeline::Pipeline2d& pipeline,

@@ -1,5 +1,6 @@
 #include "daemon/service.hpp"
 
+#include <array>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -107,6 +108,17 @@ void prometheus(std::ostringstream& out, const char* name, const char* type, con
                 double value, const std::string& labels = {}) {
   out << "# HELP " << name << ' ' << help << "\n# TYPE " << name << ' ' << type << '\n'
       << name << labels << ' ' << value << '\n';
+}
+
+// One gauge per edge of the explored extent; none while the map is empty.
+void prometheus_map_extent(std::ostringstream& out, const pipeline::MapSizeStats& m) {
+  if (m.empty) return;
+  out << "# HELP refmap_map_extent_meters Explored extent of the 2D map (its allocated partitions).\n"
+         "# TYPE refmap_map_extent_meters gauge\n";
+  static constexpr std::array<const char*, 4> kEdges{"x_min", "y_min", "x_max", "y_max"};
+  for (std::size_t i = 0; i < kEdges.size(); ++i) {
+    out << "refmap_map_extent_meters{edge=\"" << kEdges[i] << "\"} " << m.extent_m[i] << '\n';
+  }
 }
 
 void prometheus_latency(std::ostringstream& out, const pipeline::PipelineStats& s) {
@@ -670,6 +682,7 @@ nlohmann::json Service::status() const {
         {"registration", latency_to_json(s.registration)},
         {"push", latency_to_json(s.push)}}},
       {"objects", p.postfilter ? p.postfilter->objects()->objects.size() : 0},
+      {"map", map_size_to_json(s.map)},
   };
   if (p.postfilter) {
     const auto ps = p.postfilter->stats();
@@ -822,6 +835,10 @@ std::string Service::metrics() const {
   prometheus(out, "refmap_stalls_total", "counter", "Scanner streams that stalled.", static_cast<double>(c.stalls));
   prometheus(out, "refmap_connect_failures_total", "counter", "Failed connection attempts.", static_cast<double>(c.connect_failures));
   prometheus(out, "refmap_rejected_registrations_total", "counter", "Scans whose registration was rejected.", static_cast<double>(s.rejected_registrations));
+  prometheus(out, "refmap_map_bytes", "gauge", "Memory of the 2D map (tiles and tile table).", static_cast<double>(s.map.bytes));
+  prometheus(out, "refmap_map_tiles", "gauge", "Allocated partitions of the 2D map.", static_cast<double>(s.map.tiles));
+  prometheus(out, "refmap_map_refused_cells_total", "counter", "Cell updates the map memory cap refused.", static_cast<double>(s.map.refused_cells));
+  prometheus_map_extent(out, s.map);
   prometheus(out, "refmap_clock_offset_seconds", "gauge", "Host minus sensor clock.", c.clock_offset_ms * 1e-3);
   prometheus(out, "refmap_queue_depth", "gauge", "Scans waiting in front of the Pre-Filter.", static_cast<double>(s.prefilter.queue_depth), "{stage=\"prefilter\"}");
   if (const auto snap = p.pipe->snapshot()) {

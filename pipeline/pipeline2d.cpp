@@ -150,6 +150,7 @@ void Pipeline2d::run_slam() {
     registration_latency_.record(static_cast<double>(result.registration_us));
     if (result.pushed) push_latency_.record(static_cast<double>(result.push_us));
     if (!result.accepted) rejected_.fetch_add(1, std::memory_order_relaxed);
+    record_map_size();
     trajectory_.append({scan->sequence, scan->host_time_ns, scan->sensor_time_ms, result.pose,
                         result.accepted});
     if (observer_) observer_->on_scan(*scan, result);
@@ -193,6 +194,7 @@ void Pipeline2d::apply_edits() {
   while (const auto edit = edits_.try_pop()) {
     if (edit->kind == MapEdit::Kind::Reset) {
       // A command, not the per-scan path: a fresh map is allocated here.
+      refused_before_reset_ += slam_->map().refused_cells();
       slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
       have_previous_pose_ = false;
       resets_.fetch_add(1, std::memory_order_relaxed);
@@ -211,7 +213,21 @@ void Pipeline2d::apply_edits() {
     }
     slam_->invalidate_model();
     edits_applied_.fetch_add(1, std::memory_order_relaxed);
+    record_map_size();
   }
+}
+
+void Pipeline2d::record_map_size() {
+  const slam::TsdGrid& map = slam_->map();
+  const std::size_t bytes = map.memory_bytes();
+  map_bytes_.store(bytes, std::memory_order_relaxed);
+  if (bytes > map_peak_bytes_.load(std::memory_order_relaxed))
+    map_peak_bytes_.store(bytes, std::memory_order_relaxed);
+  map_tiles_.store(map.allocated_tiles(), std::memory_order_relaxed);
+  map_refused_.store(refused_before_reset_ + map.refused_cells(), std::memory_order_relaxed);
+  const auto extent = map.explored_extent_m().value_or(std::array<float, 4>{});
+  for (std::size_t i = 0; i < extent.size(); ++i)
+    map_extent_[i].store(extent[i], std::memory_order_relaxed);
 }
 
 std::shared_ptr<SlamState> Pipeline2d::make_state() const {
@@ -277,6 +293,14 @@ PipelineStats Pipeline2d::stats() const {
   s.map_resets = resets_.load(std::memory_order_relaxed);
   s.object_updates = object_updates_.load(std::memory_order_relaxed);
   s.mirror_filtered_points = mirror_filtered_.load(std::memory_order_relaxed);
+  s.map.bytes = map_bytes_.load(std::memory_order_relaxed);
+  s.map.peak_bytes = map_peak_bytes_.load(std::memory_order_relaxed);
+  s.map.tiles = map_tiles_.load(std::memory_order_relaxed);
+  s.map.refused_cells = map_refused_.load(std::memory_order_relaxed);
+  for (std::size_t i = 0; i < s.map.extent_m.size(); ++i) {
+    s.map.extent_m[i] = map_extent_[i].load(std::memory_order_relaxed);
+  }
+  s.map.empty = s.map.tiles == 0;
   return s;
 }
 

@@ -97,6 +97,17 @@ struct StageStats {
   LatencySummary latency;
 };
 
+// The 2D map's size: it grows with the area seen (slam/tsd_grid.hpp).
+struct MapSizeStats {
+  std::size_t bytes = 0;       // tiles plus tile table now
+  std::size_t peak_bytes = 0;  // largest so far (a reset frees the map)
+  std::size_t tiles = 0;
+  std::uint64_t refused_cells = 0;  // cell updates the memory cap refused, resets included
+  // Allocated partitions in world metres {x_min, y_min, x_max, y_max}; all 0 while empty.
+  std::array<float, 4> extent_m{};
+  bool empty = true;
+};
+
 struct PipelineStats {
   std::uint64_t scans_in = 0;
   std::uint64_t dropped_no_buffer = 0;  // every buffer in flight (DropOldest only)
@@ -111,6 +122,7 @@ struct PipelineStats {
   // Points of new scans dropped because their beam passed through a known mirror (what lies
   // there is a reflection, also when the mirror itself returned no echo).
   std::uint64_t mirror_filtered_points = 0;
+  MapSizeStats map;
   std::uint64_t dropped_total() const {
     return dropped_no_buffer + refused + prefilter.dropped + slam.dropped;
   }
@@ -166,6 +178,7 @@ class Pipeline2d : public scip::ScanSink {
   void publish_snapshot();
   std::shared_ptr<SlamState> make_state() const;
   void apply_edits();
+  void record_map_size();  // SLAM thread: the map's size into the stats
   void remember_mirror(const slam::ReflectiveObject& mirror);
   template <typename T>
   std::optional<T*> take(Channel<T*>& channel, BufferPool<T>& pool);
@@ -204,6 +217,11 @@ class Pipeline2d : public scip::ScanSink {
   std::atomic<std::uint64_t> scans_in_{0}, dropped_no_buffer_{0}, prefiltered_{0}, slammed_{0},
       rejected_{0}, edits_applied_{0}, resets_{0},
       object_updates_{0}, mirror_filtered_{0};
+  // Written by the SLAM thread after each scan and edit (record_map_size()), read by stats().
+  std::atomic<std::size_t> map_bytes_{0}, map_peak_bytes_{0}, map_tiles_{0};
+  std::atomic<std::uint64_t> map_refused_{0};
+  std::uint64_t refused_before_reset_ = 0;  // SLAM thread
+  std::array<std::atomic<float>, 4> map_extent_{};
   LatencyHistogram prefilter_latency_, slam_latency_, raycast_latency_, registration_latency_,
       push_latency_;
   std::atomic<bool> finished_{false};

@@ -30,6 +30,13 @@ struct EraseCount {
 
 bool near_surface(const TsdCell* c) { return c != nullptr && c->weight > 0.0f && c->tsd < 1.0f; }
 
+// One key per signed cell index pair (the grid has no fixed side to multiply by).
+std::int64_t cell_key(int ix, int iy) {
+  return static_cast<std::int64_t>(static_cast<std::uint64_t>(static_cast<std::uint32_t>(iy))
+                                       << 32 |
+                                   static_cast<std::uint32_t>(ix));
+}
+
 // A mapped surface: within this fraction of the truncation radius of a zero crossing.
 constexpr float kRealSurfaceTsd = 0.5f;
 // Kept around a real surface in a mirror's shadow (cells): its zero crossing and the free cells
@@ -119,11 +126,12 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
     }
   }
   const Eigen::Vector2f g_lo = grid.to_grid(lo), g_hi = grid.to_grid(hi);
-  const float side_max = static_cast<float>(grid.side() - 1);
-  const int x0 = static_cast<int>(std::clamp(std::floor(g_lo.x()), 0.0f, side_max));
-  const int y0 = static_cast<int>(std::clamp(std::floor(g_lo.y()), 0.0f, side_max));
-  const int x1 = static_cast<int>(std::clamp(std::floor(g_hi.x()), 0.0f, side_max));
-  const int y1 = static_cast<int>(std::clamp(std::floor(g_hi.y()), 0.0f, side_max));
+  // Only known cells are erased: the box stops at the allocated partitions.
+  const CellBox mapped = grid.allocated_bounds();
+  const int x0 = std::max(mapped.min_x, floor_to_int(g_lo.x()));
+  const int y0 = std::max(mapped.min_y, floor_to_int(g_lo.y()));
+  const int x1 = std::min(mapped.max_x, floor_to_int(g_hi.x()));
+  const int y1 = std::min(mapped.max_y, floor_to_int(g_hi.y()));
 
   EraseCount erased;
   std::size_t last_match = 0;  // neighbouring cells are mostly seen from the same viewpoint
@@ -135,7 +143,7 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
     return along >= -margin && along <= length + margin;
   };
   const int ts = grid.tile_side();
-  const auto key = [&](int ix, int iy) { return static_cast<std::int64_t>(iy) * grid.side() + ix; };
+  const auto key = cell_key;
   // The image of c across the line lies near a mapped surface. The estimated line is off the
   // true one by a small angle, which moves the image by twice the depth times that angle: the
   // search disc grows with the depth (a phantom 9 m deep lands up to ~20 cm off its source).
@@ -315,8 +323,8 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
       }
     }
   }
-  for (int ty = y0 / ts; ty <= y1 / ts; ++ty) {
-    for (int tx = x0 / ts; tx <= x1 / ts; ++tx) {
+  for (int ty = grid.tile_of(y0); ty <= grid.tile_of(y1); ++ty) {
+    for (int tx = grid.tile_of(x0); tx <= grid.tile_of(x1); ++tx) {
       if (grid.tile(tx, ty) == nullptr) continue;  // never touched: unknown already
       for (int iy = std::max(y0, ty * ts); iy <= std::min(y1, ty * ts + ts - 1); ++iy) {
         for (int ix = std::max(x0, tx * ts); ix <= std::min(x1, tx * ts + ts - 1); ++ix) {
@@ -437,7 +445,7 @@ MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& objec
           const int gx = floor_to_int(g.x()), gy = floor_to_int(g.y());
           for (int dy = -kPhantomRadiusCells; dy <= kPhantomRadiusCells; ++dy)
             for (int dx = -kPhantomRadiusCells; dx <= kPhantomRadiusCells; ++dx)
-              phantoms.insert(static_cast<std::int64_t>(gy + dy) * grid.side() + gx + dx);
+              phantoms.insert(cell_key(gx + dx, gy + dy));
         }
       }
     }

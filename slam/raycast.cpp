@@ -14,7 +14,8 @@ namespace {
 float tile_exit(const TsdGrid& grid, const Eigen::Vector2f& g, const Eigen::Vector2f& dir, int ix,
                 int iy) {
   const int ts = grid.tile_side();
-  const float lo_x = static_cast<float>((ix / ts) * ts), lo_y = static_cast<float>((iy / ts) * ts);
+  const float lo_x = static_cast<float>(grid.tile_of(ix) * ts);
+  const float lo_y = static_cast<float>(grid.tile_of(iy) * ts);
   float t = std::numeric_limits<float>::infinity();
   if (dir.x() > 0.0f) t = std::min(t, (lo_x + static_cast<float>(ts) - g.x()) / dir.x());
   if (dir.x() < 0.0f) t = std::min(t, (lo_x - g.x()) / dir.x());
@@ -67,7 +68,6 @@ void raycast(const TsdGrid& grid, const Pose2& world_from_sensor, const BeamGeom
       const Eigen::Vector2f g = g0 + (t / cell) * dir;
       const int ix = floor_to_int((g.x()));
       const int iy = floor_to_int((g.y()));
-      if (!grid.inside(ix, iy)) break;
       const TsdCell* c = grid.cell(ix, iy);
       if (c == nullptr) {  // partition never touched: unknown throughout, skip it whole
         t = std::max(t + cell, tile_exit(grid, g, dir, ix, iy) + 0.05f * cell);

@@ -14,10 +14,16 @@ struct CellRange {
 
 CellRange cells_around(const TsdGrid& grid, Eigen::Vector2f lo, Eigen::Vector2f hi) {
   const Eigen::Vector2f g0 = grid.to_grid(lo), g1 = grid.to_grid(hi);
-  return {std::max(0, static_cast<int>(std::floor(g0.x()))),
-          std::max(0, static_cast<int>(std::floor(g0.y()))),
-          std::min(grid.side() - 1, static_cast<int>(std::floor(g1.x()))),
-          std::min(grid.side() - 1, static_cast<int>(std::floor(g1.y())))};
+  return {static_cast<int>(std::floor(g0.x())), static_cast<int>(std::floor(g0.y())),
+          static_cast<int>(std::floor(g1.x())), static_cast<int>(std::floor(g1.y()))};
+}
+
+// Within the allocated partitions: nothing beyond them is known (a clear to unknown has nothing
+// to do there; a clear to free or a forced surface only writes where the map was seen).
+CellRange clamp_to_map(const TsdGrid& grid, CellRange r) {
+  const CellBox b = grid.allocated_bounds();
+  return {std::max(r.x0, b.min_x), std::max(r.y0, b.min_y), std::min(r.x1, b.max_x),
+          std::min(r.y1, b.max_y)};
 }
 
 // Even-odd rule.
@@ -94,7 +100,7 @@ void clear_region(TsdGrid& grid, std::span<const Eigen::Vector2f> polygon, Clear
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
-  const CellRange r = cells_around(grid, lo, hi);
+  const CellRange r = clamp_to_map(grid, cells_around(grid, lo, hi));
   const TsdCell value = to == ClearTo::kFree ? TsdCell{1.0f, grid.options().max_weight} : TsdCell{};
   for (int iy = r.y0; iy <= r.y1; ++iy) {
     for (int ix = r.x0; ix <= r.x1; ++ix) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 
 namespace refmap::slam {
 
@@ -18,22 +19,28 @@ inline void fuse(TsdCell& c, float tsd, float w, float max_weight) {
 
 }  // namespace
 
+// Cell indices stay within +-2^29 (13,000 km at 2.5 cm): tile arithmetic cannot overflow.
+constexpr int kMaxCellIndex = 1 << 29;
+// The block table stays below 2^22 entries (32 MiB, e.g. 52 km x 52 km at 25.6 m a block).
+constexpr std::uint64_t kMaxTableBlocks = std::uint64_t{1} << 22;
+
 TsdGrid::TsdGrid(const TsdGridOptions& options)
     : options_(options),
-      side_(1 << options.size_exp),
+      tile_exp_(options.tile_exp),
       tile_side_(1 << options.tile_exp),
-      tiles_per_side_(1 << (options.size_exp - options.tile_exp)),
       tile_mask_((1 << options.tile_exp) - 1),
       cell_size_(options.cell_size),
       inv_cell_(1.0f / options.cell_size),
       rho_(static_cast<float>(options.truncation_cells) * options.cell_size),
       sigma_(0.0f),
-      origin_(options.origin),
-      tiles_(static_cast<std::size_t>(tiles_per_side_) *
-             static_cast<std::size_t>(tiles_per_side_)) {
+      origin_(options.origin) {
+  const int side = 1 << options.size_exp;
   if (!std::isfinite(origin_.x()) || !std::isfinite(origin_.y())) {
-    origin_ = Eigen::Vector2f::Constant(-0.5f * static_cast<float>(side_) * cell_size_);
+    origin_ = Eigen::Vector2f::Constant(-0.5f * static_cast<float>(side) * cell_size_);
   }
+  // The initial extent's block table is only reserved: a cap smaller than it starts empty.
+  const int n = std::max(1, side >> tile_exp_);
+  grow_to(0, 0, n - 1, n - 1);
   // Eq. 4.34 decays from 1 at -noise to 0.01 at -rho (the thesis gives no sigma).
   const float band = rho_ - options.noise;
   if (band > 0.0f) sigma_ = std::log(100.0f) / (band * band);
@@ -41,22 +48,33 @@ TsdGrid::TsdGrid(const TsdGridOptions& options)
 
 TsdGrid::TsdGrid(const TsdGrid& other)
     : options_(other.options_),
-      side_(other.side_),
+      tile_exp_(other.tile_exp_),
       tile_side_(other.tile_side_),
-      tiles_per_side_(other.tiles_per_side_),
       tile_mask_(other.tile_mask_),
       cell_size_(other.cell_size_),
       inv_cell_(other.inv_cell_),
       rho_(other.rho_),
       sigma_(other.sigma_),
       origin_(other.origin_),
-      tiles_(other.tiles_.size()),
-      allocated_(other.allocated_) {
+      block_x0_(other.block_x0_),
+      block_y0_(other.block_y0_),
+      blocks_w_(other.blocks_w_),
+      blocks_h_(other.blocks_h_),
+      blocks_(other.blocks_.size()),
+      allocated_(other.allocated_),
+      allocated_blocks_(other.allocated_blocks_),
+      allocated_tile_box_(other.allocated_tile_box_),
+      refused_(other.refused_) {
   const auto cells = static_cast<std::size_t>(tile_side_ * tile_side_);
-  for (std::size_t i = 0; i < tiles_.size(); ++i) {
-    if (!other.tiles_[i]) continue;
-    tiles_[i] = std::make_unique<TsdCell[]>(cells);
-    std::copy_n(other.tiles_[i].get(), cells, tiles_[i].get());
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    if (!other.blocks_[i]) continue;
+    blocks_[i] = std::make_unique<Block>();
+    for (std::size_t k = 0; k < blocks_[i]->size(); ++k) {
+      const TsdCell* from = (*other.blocks_[i])[k].get();
+      if (from == nullptr) continue;
+      (*blocks_[i])[k] = std::make_unique<TsdCell[]>(cells);
+      std::copy_n(from, cells, (*blocks_[i])[k].get());
+    }
   }
 }
 
@@ -65,21 +83,102 @@ TsdGrid& TsdGrid::operator=(const TsdGrid& other) {
   return *this;
 }
 
+std::size_t TsdGrid::memory_bytes() const {
+  return allocated_ * static_cast<std::size_t>(tile_side_ * tile_side_) * sizeof(TsdCell) +
+         allocated_blocks_ * sizeof(Block) + blocks_.size() * sizeof(blocks_[0]);
+}
+
+// Rebuilds the block table to cover its old range and the tiles [tx0, tx1] x [ty0, ty1]; blocks
+// and tiles do not move (cached tile pointers stay valid).
+bool TsdGrid::grow_to(int tx0, int ty0, int tx1, int ty1) {
+  const int limit = kMaxCellIndex >> tile_exp_;
+  if (tx0 < -limit || ty0 < -limit || tx1 >= limit || ty1 >= limit) return false;
+  int bx0 = tx0 >> kBlockExp, by0 = ty0 >> kBlockExp, bx1 = tx1 >> kBlockExp,
+      by1 = ty1 >> kBlockExp;
+  if (blocks_w_ > 0) {
+    bx0 = std::min(bx0, block_x0_);
+    by0 = std::min(by0, block_y0_);
+    bx1 = std::max(bx1, block_x0_ + static_cast<int>(blocks_w_) - 1);
+    by1 = std::max(by1, block_y0_ + static_cast<int>(blocks_h_) - 1);
+  }
+  const auto w = static_cast<std::uint64_t>(bx1 - bx0 + 1),
+             h = static_cast<std::uint64_t>(by1 - by0 + 1);
+  if (w * h == blocks_.size()) return true;
+  if (w * h > kMaxTableBlocks) return false;
+  if (options_.max_bytes > 0 &&
+      memory_bytes() + (w * h - blocks_.size()) * sizeof(blocks_[0]) > options_.max_bytes) {
+    return false;
+  }
+  std::vector<std::unique_ptr<Block>> table(static_cast<std::size_t>(w * h));
+  for (unsigned y = 0; y < blocks_h_; ++y) {
+    for (unsigned x = 0; x < blocks_w_; ++x) {
+      const auto nx = static_cast<std::size_t>(block_x0_ + static_cast<int>(x) - bx0);
+      const auto ny = static_cast<std::size_t>(block_y0_ + static_cast<int>(y) - by0);
+      table[ny * w + nx] = std::move(blocks_[y * blocks_w_ + x]);
+    }
+  }
+  blocks_ = std::move(table);
+  block_x0_ = bx0;
+  block_y0_ = by0;
+  blocks_w_ = static_cast<unsigned>(w);
+  blocks_h_ = static_cast<unsigned>(h);
+  return true;
+}
+
+bool TsdGrid::reserve_tiles(int tx0, int ty0, int tx1, int ty1) {
+  return grow_to(tx0, ty0, tx1, ty1);
+}
+
+TsdCell* TsdGrid::allocate_tile(std::unique_ptr<TsdCell[]>& slot, int tx, int ty) {
+  const std::size_t bytes = static_cast<std::size_t>(tile_side_ * tile_side_) * sizeof(TsdCell);
+  if (options_.max_bytes > 0 && memory_bytes() + bytes > options_.max_bytes) return nullptr;
+  slot = std::make_unique<TsdCell[]>(static_cast<std::size_t>(tile_side_ * tile_side_));
+  ++allocated_;
+  CellBox& b = allocated_tile_box_;
+  if (b.empty()) {
+    b = {tx, ty, tx, ty};
+  } else {
+    b = {std::min(b.min_x, tx), std::min(b.min_y, ty), std::max(b.max_x, tx),
+         std::max(b.max_y, ty)};
+  }
+  return slot.get();
+}
+
 TsdCell* TsdGrid::mutable_tile(int tx, int ty) {
-  if (tx < 0 || ty < 0 || tx >= tiles_per_side_ || ty >= tiles_per_side_) return nullptr;
-  return mutable_cell(tx << options_.tile_exp, ty << options_.tile_exp);
+  auto bx = static_cast<unsigned>((tx >> kBlockExp) - block_x0_);
+  auto by = static_cast<unsigned>((ty >> kBlockExp) - block_y0_);
+  if (bx >= blocks_w_ || by >= blocks_h_) {
+    // Grow towards the new block by half the table again (amortised), else just to it.
+    const int sx = (tx >> kBlockExp) - block_x0_, sy = (ty >> kBlockExp) - block_y0_;
+    const int mx = std::max(2, static_cast<int>(blocks_w_ / 2)) * kBlockSide;
+    const int my = std::max(2, static_cast<int>(blocks_h_ / 2)) * kBlockSide;
+    const bool grown = grow_to(sx < 0 ? tx - mx : tx, sy < 0 ? ty - my : ty,
+                               sx >= static_cast<int>(blocks_w_) ? tx + mx : tx,
+                               sy >= static_cast<int>(blocks_h_) ? ty + my : ty) ||
+                       grow_to(tx, ty, tx, ty);
+    if (!grown) return nullptr;
+    bx = static_cast<unsigned>((tx >> kBlockExp) - block_x0_);
+    by = static_cast<unsigned>((ty >> kBlockExp) - block_y0_);
+  }
+  auto& block = blocks_[by * blocks_w_ + bx];
+  if (!block) {
+    if (options_.max_bytes > 0 && memory_bytes() + sizeof(Block) > options_.max_bytes)
+      return nullptr;
+    block = std::make_unique<Block>();
+    ++allocated_blocks_;
+  }
+  auto& slot =
+      (*block)[static_cast<std::size_t>(((ty & kBlockMask) << kBlockExp) + (tx & kBlockMask))];
+  return slot ? slot.get() : allocate_tile(slot, tx, ty);
 }
 
 TsdCell* TsdGrid::mutable_cell(int ix, int iy) {
-  if (!inside(ix, iy)) return nullptr;
-  auto& tile = tiles_[static_cast<std::size_t>((iy >> options_.tile_exp) * tiles_per_side_ +
-                                               (ix >> options_.tile_exp))];
-  if (!tile) {
-    tile = std::make_unique<TsdCell[]>(static_cast<std::size_t>(tile_side_ * tile_side_));
-    ++allocated_;
+  TsdCell* tile = mutable_tile(ix >> tile_exp_, iy >> tile_exp_);
+  if (tile == nullptr) {
+    ++refused_;
+    return nullptr;
   }
-  return &tile[static_cast<std::size_t>(((iy & tile_mask_) << options_.tile_exp) +
-                                        (ix & tile_mask_))];
+  return &tile[static_cast<std::size_t>(((iy & tile_mask_) << tile_exp_) + (ix & tile_mask_))];
 }
 
 void TsdGrid::push(std::span<const Eigen::Vector2f> points, const Pose2& world_from_sensor,
@@ -141,8 +240,8 @@ void TsdGrid::integrate_beam(const Eigen::Vector2f& o, const Eigen::Vector2f& di
   const float t_end = range + rho_;                // m: deepest cell behind the surface
   const float t_free = range - rho_ - cell_size_;  // m: before this, d > rho for sure
   const int steps = static_cast<int>(t_end * inv_cell_) + 1;
-  int last_x = -1, last_y = -1;
-  int cached_tile = -1;
+  int last_x = std::numeric_limits<int>::min(), last_y = 0;
+  int cached_tx = std::numeric_limits<int>::min(), cached_ty = 0;
   TsdCell* tile = nullptr;
   for (int k = std::max(0, static_cast<int>(t_from * inv_cell_)); k < steps; ++k) {
     const float t = (static_cast<float>(k) + 0.5f) * cell_size_;
@@ -153,13 +252,16 @@ void TsdGrid::integrate_beam(const Eigen::Vector2f& o, const Eigen::Vector2f& di
     if (ix == last_x && iy == last_y) continue;
     last_x = ix;
     last_y = iy;
-    if (!inside(ix, iy)) continue;
-    const int tile_index = (iy >> options_.tile_exp) * tiles_per_side_ + (ix >> options_.tile_exp);
-    if (tile_index != cached_tile) {
-      cached_tile = tile_index;
-      tile = mutable_cell(ix, iy) - (((iy & tile_mask_) << options_.tile_exp) + (ix & tile_mask_));
+    if (ix >> tile_exp_ != cached_tx || iy >> tile_exp_ != cached_ty) {
+      cached_tx = ix >> tile_exp_;
+      cached_ty = iy >> tile_exp_;
+      tile = mutable_tile(cached_tx, cached_ty);
     }
-    TsdCell& cell = tile[((iy & tile_mask_) << options_.tile_exp) + (ix & tile_mask_)];
+    if (tile == nullptr) {  // refused by the memory cap: counted, never silently lost
+      ++refused_;
+      continue;
+    }
+    TsdCell& cell = tile[((iy & tile_mask_) << tile_exp_) + (ix & tile_mask_)];
     if (t < t_free) {  // free space in front of the surface
       if (cell.tsd < 1.0f || cell.weight < max_w) fuse(cell, 1.0f, w_meas, max_w);
       continue;
@@ -215,24 +317,37 @@ std::optional<Eigen::Vector2f> TsdGrid::normal(const Eigen::Vector2f& world) con
 }
 
 CellBox TsdGrid::known_bounds() const {
-  CellBox box{side_, side_, -1, -1};
-  for (int ty = 0; ty < tiles_per_side_; ++ty) {
-    for (int tx = 0; tx < tiles_per_side_; ++tx) {
-      const auto& tile = tiles_[static_cast<std::size_t>(ty * tiles_per_side_ + tx)];
-      if (!tile) continue;
-      for (int ly = 0; ly < tile_side_; ++ly) {
-        for (int lx = 0; lx < tile_side_; ++lx) {
-          if (tile[static_cast<std::size_t>(ly * tile_side_ + lx)].weight <= 0.0f) continue;
-          const int ix = tx * tile_side_ + lx, iy = ty * tile_side_ + ly;
-          box.min_x = std::min(box.min_x, ix);
-          box.min_y = std::min(box.min_y, iy);
-          box.max_x = std::max(box.max_x, ix);
-          box.max_y = std::max(box.max_y, iy);
-        }
+  CellBox box{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(),
+              std::numeric_limits<int>::min(), std::numeric_limits<int>::min()};
+  for_each_tile([&](int tx, int ty, const TsdCell* tile) {
+    for (int ly = 0; ly < tile_side_; ++ly) {
+      for (int lx = 0; lx < tile_side_; ++lx) {
+        if (tile[static_cast<std::size_t>(ly * tile_side_ + lx)].weight <= 0.0f) continue;
+        const int ix = tx * tile_side_ + lx, iy = ty * tile_side_ + ly;
+        box.min_x = std::min(box.min_x, ix);
+        box.min_y = std::min(box.min_y, iy);
+        box.max_x = std::max(box.max_x, ix);
+        box.max_y = std::max(box.max_y, iy);
       }
     }
-  }
+  });
   return box;
+}
+
+CellBox TsdGrid::allocated_bounds() const {
+  const CellBox& t = allocated_tile_box_;
+  if (t.empty()) return {};
+  return {t.min_x * tile_side_, t.min_y * tile_side_, (t.max_x + 1) * tile_side_ - 1,
+          (t.max_y + 1) * tile_side_ - 1};
+}
+
+std::optional<std::array<float, 4>> TsdGrid::explored_extent_m() const {
+  const CellBox b = allocated_bounds();
+  if (b.empty()) return std::nullopt;
+  return std::array<float, 4>{origin_.x() + static_cast<float>(b.min_x) * cell_size_,
+                              origin_.y() + static_cast<float>(b.min_y) * cell_size_,
+                              origin_.x() + static_cast<float>(b.max_x + 1) * cell_size_,
+                              origin_.y() + static_cast<float>(b.max_y + 1) * cell_size_};
 }
 
 }  // namespace refmap::slam

@@ -98,7 +98,7 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
 }
 
 bool TsdSlam2d::restore(TsdGrid map, const Pose2& pose) {
-  if (map.side() != map_.side() || map.cell_size() != map_.cell_size() ||
+  if (map.tile_exp() != map_.tile_exp() || map.cell_size() != map_.cell_size() ||
       map.truncation() != map_.truncation()) {
     return false;
   }

@@ -109,10 +109,9 @@ std::string encode_state(const pipeline::SlamState& s) {
 
 std::string encode_grid(const slam::TsdGrid& g) {
   const slam::TsdGridOptions& o = g.options();
-  const int n = g.tiles_per_side();
   const auto cells = static_cast<std::size_t>(g.tile_side()) * static_cast<std::size_t>(g.tile_side());
   std::string p;
-  p.reserve(kGridHeader + g.allocated_tiles() * (4 + cells * 8));
+  p.reserve(kGridHeader + g.allocated_tiles() * (8 + cells * 8));
   put_le<std::int32_t>(p, o.size_exp);
   put_le<std::int32_t>(p, o.tile_exp);
   put_le<std::int32_t>(p, o.truncation_cells);
@@ -126,25 +125,19 @@ std::string encode_grid(const slam::TsdGrid& g) {
   put_f32(p, o.origin.y());
   put_f32(p, g.origin().x());
   put_f32(p, g.origin().y());
-  std::uint32_t count = 0;
-  for (int ty = 0; ty < n; ++ty)
-    for (int tx = 0; tx < n; ++tx) count += g.tile(tx, ty) != nullptr ? 1 : 0;
-  put_le<std::uint32_t>(p, count);
-  for (int ty = 0; ty < n; ++ty) {
-    for (int tx = 0; tx < n; ++tx) {
-      const slam::TsdCell* tile = g.tile(tx, ty);
-      if (tile == nullptr) continue;  // never touched: not stored
-      put_le<std::uint32_t>(p, static_cast<std::uint32_t>(ty * n + tx));
-      if constexpr (kCellsAsInMemory) {
-        p.append(reinterpret_cast<const char*>(tile), cells * sizeof(slam::TsdCell));
-      } else {
-        for (std::size_t i = 0; i < cells; ++i) {
-          put_f32(p, tile[i].tsd);
-          put_f32(p, tile[i].weight);
-        }
+  put_le<std::uint32_t>(p, static_cast<std::uint32_t>(g.allocated_tiles()));
+  g.for_each_tile([&](int tx, int ty, const slam::TsdCell* tile) {  // ascending (ty, tx)
+    put_le<std::int32_t>(p, tx);
+    put_le<std::int32_t>(p, ty);
+    if constexpr (kCellsAsInMemory) {
+      p.append(reinterpret_cast<const char*>(tile), cells * sizeof(slam::TsdCell));
+    } else {
+      for (std::size_t i = 0; i < cells; ++i) {
+        put_f32(p, tile[i].tsd);
+        put_f32(p, tile[i].weight);
       }
     }
-  }
+  });
   return p;
 }
 
@@ -218,7 +211,7 @@ std::optional<CheckpointError> decode_state(const RawSection& s, pipeline::SlamS
 
 bool same_bits(float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }
 
-std::optional<CheckpointError> decode_grid(const RawSection& s,
+std::optional<CheckpointError> decode_grid(const RawSection& s, std::uint16_t version,
                                            const slam::TsdGridOptions* expected,
                                            slam::TsdGrid& out) {
   const auto bad = [&](CheckpointErrorKind kind, const std::string& what) {
@@ -269,28 +262,70 @@ std::optional<CheckpointError> decode_grid(const RawSection& s,
     return bad(CheckpointErrorKind::Malformed, "the configured origin does not give the stored one");
   }
 
+  // Version 1 named a tile by its index in the fixed table of the 2^size_exp map,
+  // ty * n + tx; version 2 by its signed tile coordinates (the map grows in any direction).
   const std::uint64_t n = std::uint64_t{1} << (o.size_exp - o.tile_exp);
   const std::uint64_t cells = std::uint64_t{1} << (2 * o.tile_exp);
-  const std::uint64_t tile_bytes = 4 + cells * 8;
-  if (count > n * n || c.left() != count * tile_bytes) {
+  const std::uint64_t key_bytes = version == 1 ? 4 : 8;
+  const std::uint64_t tile_bytes = key_bytes + cells * 8;
+  if ((version == 1 && count > n * n) || c.left() != count * tile_bytes) {
     return bad(CheckpointErrorKind::InconsistentSizes,
                std::to_string(count) + " tiles of " + std::to_string(tile_bytes) +
-                   " bytes do not fill the " + std::to_string(c.left()) + " bytes left (at most " +
-                   std::to_string(n * n) + " tiles)");
+                   " bytes do not fill the " + std::to_string(c.left()) + " bytes left");
+  }
+  const auto tile_at = [&](std::uint32_t k) {
+    const char* at = s.payload.data() + kGridHeader + k * tile_bytes;
+    if (version == 1) {
+      const auto index = get_le<std::uint32_t>(at);
+      return std::array<std::int64_t, 2>{static_cast<std::int64_t>(index % n),
+                                         static_cast<std::int64_t>(index / n)};
+    }
+    return std::array<std::int64_t, 2>{get_le<std::int32_t>(at), get_le<std::int32_t>(at + 4)};
+  };
+  // Ascending (ty, tx) as written, within the index range and a tile table the tiles justify:
+  // a repeated or wild position is damage the CRC missed, refused before allocating.
+  const std::int64_t limit = kMaxTileCoordinate >> o.tile_exp;
+  std::array<std::int64_t, 4> box{0, 0, static_cast<std::int64_t>(n) - 1,
+                                  static_cast<std::int64_t>(n) - 1};
+  for (std::uint32_t k = 0; k < count; ++k) {
+    const auto t = tile_at(k);
+    const bool ordered = k == 0 || [&] {
+      const auto p = tile_at(k - 1);
+      return t[1] > p[1] || (t[1] == p[1] && t[0] > p[0]);
+    }();
+    if (!ordered || (version == 1 && t[1] >= static_cast<std::int64_t>(n)) || t[0] < -limit ||
+        t[0] >= limit || t[1] < -limit || t[1] >= limit) {
+      return bad(CheckpointErrorKind::Malformed,
+                 "tile " + std::to_string(k) + " at (" + std::to_string(t[0]) + ", " +
+                     std::to_string(t[1]) + ") is out of order or out of range");
+    }
+    box = {std::min(box[0], t[0]), std::min(box[1], t[1]), std::max(box[2], t[0]),
+           std::max(box[3], t[1])};
+  }
+  const auto table = static_cast<std::uint64_t>(box[2] - box[0] + 1) *
+                     static_cast<std::uint64_t>(box[3] - box[1] + 1);
+  if (table > n * n + kMaxTableTilesPerTile * count) {
+    return bad(CheckpointErrorKind::InconsistentSizes, std::to_string(count) +
+                                                           " tiles spread over a table of " +
+                                                           std::to_string(table) + " tiles");
   }
   slam::TsdGrid grid(expected ? *expected : o);
-  std::int64_t previous = -1;
+  const auto refused = [&] {
+    return bad(CheckpointErrorKind::GeometryMismatch,
+               "the map of " + std::to_string(count) +
+                   " tiles exceeds the configured memory cap (" +
+                   std::to_string(grid.options().max_bytes) + " bytes)");
+  };
+  if (!grid.reserve_tiles(static_cast<int>(box[0]), static_cast<int>(box[1]),
+                          static_cast<int>(box[2]), static_cast<int>(box[3]))) {
+    return refused();
+  }
   for (std::uint32_t k = 0; k < count; ++k) {
-    const std::uint32_t index = c.le<std::uint32_t>();
-    // Ascending as written: a repeated or out-of-range index is damage the CRC missed.
-    if (index >= n * n || static_cast<std::int64_t>(index) <= previous) {
-      return bad(CheckpointErrorKind::Malformed,
-                 "tile " + std::to_string(k) + " has index " + std::to_string(index) +
-                     " (after " + std::to_string(previous) + ", table of " + std::to_string(n * n) + ")");
-    }
-    previous = index;
-    const int side = static_cast<int>(n);
-    slam::TsdCell* tile = grid.mutable_tile(static_cast<int>(index) % side, static_cast<int>(index) / side);
+    const auto t = tile_at(k);
+    c.le<std::uint32_t>();
+    if (version != 1) c.le<std::uint32_t>();
+    slam::TsdCell* tile = grid.mutable_tile(static_cast<int>(t[0]), static_cast<int>(t[1]));
+    if (tile == nullptr) return refused();
     if constexpr (kCellsAsInMemory) {
       c.copy_to(reinterpret_cast<char*>(tile), cells * sizeof(slam::TsdCell));
     } else {
@@ -371,9 +406,11 @@ Expected<Checkpoint> decode(std::string_view bytes, const slam::TsdGridOptions* 
     return fail(K::Truncated, 0, "header", "the file ends inside the header (" + std::to_string(bytes.size()) + " bytes)");
   }
   const auto version = get_le<std::uint16_t>(bytes.data() + 10);
-  if (version != kCheckpointVersion) {
+  if (version < kOldestCheckpointVersion || version > kCheckpointVersion) {
     return fail(K::UnsupportedVersion, 10, "header",
-                "format version " + std::to_string(version) + " is not supported (this reader knows version " +
+                "format version " + std::to_string(version) +
+                    " is not supported (this reader knows versions " +
+                    std::to_string(kOldestCheckpointVersion) + " to " +
                     std::to_string(kCheckpointVersion) + ")");
   }
   if (bytes.size() < kCheckpointHeaderSize) {
@@ -447,7 +484,7 @@ Expected<Checkpoint> decode(std::string_view bytes, const slam::TsdGridOptions* 
   Checkpoint out;
   if (auto e = decode_json(found[0], "meta", out.metadata)) return *e;
   if (auto e = decode_state(found[1], out.state)) return *e;
-  if (auto e = decode_grid(found[2], expected, out.state.grid)) return *e;
+  if (auto e = decode_grid(found[2], version, expected, out.state.grid)) return *e;
   if (auto e = decode_trajectory(found[3], out.state.trajectory)) return *e;
   if (auto e = decode_json(found[4], "objects", out.objects)) return *e;
   return out;
@@ -493,7 +530,8 @@ GridGeometry GridGeometry::of(const slam::TsdGridOptions& o) {
 }
 
 bool GridGeometry::operator==(const GridGeometry& o) const {
-  return size_exp == o.size_exp && tile_exp == o.tile_exp && truncation_cells == o.truncation_cells &&
+  // size_exp is only the initial extent: what matters is where it put the origin.
+  return tile_exp == o.tile_exp && truncation_cells == o.truncation_cells &&
          same_bits(cell_size, o.cell_size) && same_bits(origin.x(), o.origin.x()) &&
          same_bits(origin.y(), o.origin.y());
 }

@@ -22,15 +22,21 @@
 namespace refmap::persistence {
 
 inline constexpr std::string_view kCheckpointMagic{"REFMAPCKP\0", 10};
-inline constexpr std::uint16_t kCheckpointVersion = 1;
+// Version 2: tiles keyed by signed tile coordinates (a map without edges); version 1 files
+// (tiles indexed in the fixed 2^size_exp map) are still read.
+inline constexpr std::uint16_t kCheckpointVersion = 2;
+inline constexpr std::uint16_t kOldestCheckpointVersion = 1;
 inline constexpr std::size_t kCheckpointHeaderSize = 30;  // magic .. header CRC
 inline constexpr std::size_t kSectionOverhead = 16;       // tag, length, CRC
 
-// Bounds a file must respect before the decoder allocates for it: the map's tile table is
-// 4^(size_exp - tile_exp) pointers, a tile 4^tile_exp cells.
+// Bounds a file must respect before the decoder allocates for it: the initial tile table is
+// 4^(size_exp - tile_exp) pointers, a tile 4^tile_exp cells; tiles lie within +-2^29 cells and
+// the table they span holds at most the initial one plus 1024 entries (8 KiB) per stored tile.
 inline constexpr int kMaxSizeExp = 16;
 inline constexpr int kMaxTileTableExp = 10;
 inline constexpr int kMaxTileExp = 8;
+inline constexpr std::int64_t kMaxTileCoordinate = std::int64_t{1} << 29;  // in cells
+inline constexpr std::uint64_t kMaxTableTilesPerTile = 1024;
 
 struct Checkpoint {
   pipeline::SlamState state;
@@ -78,8 +84,8 @@ class Expected {
 };
 
 // The geometry a checkpoint must share with the configuration to be resumed: what decides
-// which world point a cell is. Tuning (noise, weights, ...) may differ and follows the
-// configuration after a resume.
+// which world point a cell is (size_exp only through the origin it resolves). Tuning (noise,
+// weights, ...) may differ and follows the configuration after a resume.
 struct GridGeometry {
   int size_exp = 0;
   int tile_exp = 0;

@@ -28,8 +28,9 @@ float expected_tsd(float range, float x, float y, float rho) {
 TEST(TsdGrid, PartitionsAreAllocatedOnFirstTouch) {
   TsdGrid g;
   EXPECT_EQ(g.allocated_tiles(), 0U);
-  EXPECT_EQ(g.side(), 2048);
+  EXPECT_EQ(g.memory_bytes(), 4 * sizeof(void*));  // the 2 x 2 block table of the initial 51.2 m
   EXPECT_EQ(g.cell(1000, 1000), nullptr);
+  EXPECT_EQ(g.cell(-70000, 90000), nullptr);
   const std::vector<Eigen::Vector2f> pts{{2.0f, 0.0f}};
   g.push(pts, {});
   // A 2.25 m beam crosses 2.25 / 0.8 = 3 partitions of 0.8 m.

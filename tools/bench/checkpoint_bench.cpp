@@ -18,7 +18,7 @@ using namespace refmap;
 pipeline::SlamState large_state(int tiles) {
   pipeline::SlamState s;
   s.scans = 144'000;
-  const int n = s.grid.tiles_per_side();
+  const int n = (1 << s.grid.options().size_exp) >> s.grid.tile_exp();  // the initial extent
   const int cells = s.grid.tile_side() * s.grid.tile_side();
   for (int t = 0; t < tiles; ++t) {
     // Spread over the map, as a building's floor would be.

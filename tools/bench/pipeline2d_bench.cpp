@@ -63,8 +63,9 @@ double resident_mib() {
   return 0;
 }
 
-// `size_exp`: the map's side, 2^size_exp cells; drive-by's 31.5 m pass needs 12 (docs/benchmarks.md).
-void BM_Replay2d(benchmark::State& state, const std::string& scene_name, bool filters, int size_exp = 11) {
+// The map grows with the area seen (issue 14): drive-by's 31.5 m pass no longer needs a larger
+// slam2d.size_exp.
+void BM_Replay2d(benchmark::State& state, const std::string& scene_name, bool filters) {
   const SceneCapture capture = capture_of(scene_name);
   pipeline::PipelineStats stats;
   double rss = 0;
@@ -72,7 +73,6 @@ void BM_Replay2d(benchmark::State& state, const std::string& scene_name, bool fi
   for (auto _ : state) {
     pipeline::Pipeline2dOptions options;
     options.filters = filters;
-    options.slam.grid.size_exp = size_exp;
     options.overload = pipeline::OverloadPolicy::Backpressure;
     pipeline::Pipeline2d pipe(options);
     scip::ReplaySource source(capture.file, scip::ReplayOptions{}, pipe);
@@ -97,6 +97,8 @@ void BM_Replay2d(benchmark::State& state, const std::string& scene_name, bool fi
   state.counters["path_p99_us"] = stats.prefilter.latency.p99_us + stats.slam.latency.p99_us;
   state.counters["rejected"] = static_cast<double>(stats.rejected_registrations);
   state.counters["rss_mib"] = rss;
+  state.counters["map_mib"] = static_cast<double>(stats.map.bytes) / (1024.0 * 1024.0);
+  state.counters["map_refused_cells"] = static_cast<double>(stats.map.refused_cells);
 }
 
 BENCHMARK_CAPTURE(BM_Replay2d, office_mirror, std::string("office-mirror"), true)
@@ -104,9 +106,9 @@ BENCHMARK_CAPTURE(BM_Replay2d, office_mirror, std::string("office-mirror"), true
 BENCHMARK_CAPTURE(BM_Replay2d, corridor_glass, std::string("corridor-glass"), true)
     ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Replay2d, drive_by, std::string("drive-by"), true)
-    ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Replay2d, drive_by_size_exp_12, std::string("drive-by"), true, 12)
-    ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+    ->UseManualTime()
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Replay2d, office_mirror_filters_off, std::string("office-mirror"), false)
     ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
 

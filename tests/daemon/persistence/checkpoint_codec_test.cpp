@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <bit>
 #include <boost/crc.hpp>
 #include <cstring>
@@ -13,6 +14,62 @@ namespace refmap::persistence {
 namespace {
 
 using testing::same_cells;
+
+std::uint32_t crc_of(std::string_view bytes) {
+  boost::crc_32_type crc;
+  crc.process_bytes(bytes.data(), bytes.size());
+  return crc.checksum();
+}
+
+template <typename T>
+T read_le(const std::string& b, std::size_t at) {
+  T v{};
+  std::memcpy(&v, b.data() + at, sizeof(T));  // little-endian host (x86-64, as the CI)
+  return v;
+}
+
+template <typename T>
+void write_le(std::string& b, std::size_t at, T v) {
+  std::memcpy(b.data() + at, &v, sizeof(T));
+}
+
+// The same checkpoint as version 1 wrote it (docs/persistence.md, before issue 14): each tile
+// keyed by u32 ty * n + tx in the fixed table of n = 2^(size_exp - tile_exp) tiles a side.
+std::string as_version_1(const std::string& v2, int n) {
+  const std::size_t header = kCheckpointHeaderSize;
+  const std::uint32_t sections = read_le<std::uint32_t>(v2, 14);
+  std::string out = v2.substr(0, header);
+  std::size_t at = header;
+  for (std::uint32_t k = 0; k < sections; ++k) {
+    const auto tag = read_le<std::uint32_t>(v2, at);
+    const auto length = read_le<std::uint64_t>(v2, at + 4);
+    std::string payload = v2.substr(at + 12, length);
+    if (std::memcmp(&tag, "GRID", 4) == 0) {
+      const std::size_t grid_header = 14 * 4, cells = 32 * 32 * 8;
+      std::string p = payload.substr(0, grid_header);
+      for (std::size_t t = grid_header; t < payload.size(); t += 8 + cells) {
+        const auto tx = read_le<std::int32_t>(payload, t),
+                   ty = read_le<std::int32_t>(payload, t + 4);
+        std::string index(4, '\0');
+        write_le<std::uint32_t>(index, 0, static_cast<std::uint32_t>(ty * n + tx));
+        p += index + payload.substr(t + 8, cells);
+      }
+      payload = p;
+    }
+    std::string section(12, '\0');
+    write_le<std::uint32_t>(section, 0, tag);
+    write_le<std::uint64_t>(section, 4, payload.size());
+    section += payload;
+    std::string crc(4, '\0');
+    write_le<std::uint32_t>(crc, 0, crc_of(section));
+    out += section + crc;
+    at += 12 + length + 4;
+  }
+  write_le<std::uint16_t>(out, 10, 1);
+  write_le<std::uint64_t>(out, 18, out.size());
+  write_le<std::uint32_t>(out, 26, crc_of(std::string_view(out).substr(0, 26)));
+  return out;
+}
 
 void expect_same_state(const pipeline::SlamState& a, const pipeline::SlamState& b) {
   EXPECT_EQ(a.scans, b.scans);
@@ -55,8 +112,8 @@ TEST_F(CheckpointCodec, RoundTripOfARealMapIsBitIdentical) {
   const nlohmann::json meta = checkpoint_metadata(state(), 1'700'000'000'123'000'000, {{"mode", "sim"}});
   const std::string bytes = encode_checkpoint(state(), objects, meta);
 
-  // Only the allocated tiles are stored: header, sections, and per tile an index and cells.
-  const std::size_t tile_bytes = 4 + 32 * 32 * 8;
+  // Only the allocated tiles are stored: header, sections, and per tile its position and cells.
+  const std::size_t tile_bytes = 8 + 32 * 32 * 8;
   EXPECT_GT(bytes.size(), state().grid.allocated_tiles() * tile_bytes);
   EXPECT_LT(bytes.size(), state().grid.allocated_tiles() * tile_bytes + 80 * 49 + 4096);
 
@@ -95,6 +152,53 @@ TEST_F(CheckpointCodec, DecodingWithoutExpectationKeepsTheStoredOptions) {
   ASSERT_TRUE(t) << t.error().message;
   EXPECT_EQ(t->state.grid.options().noise, 0.06f);
   EXPECT_TRUE(same_cells(t->state.grid, s.grid));
+}
+
+TEST_F(CheckpointCodec, RoundTripOfAGrownMapIsBitIdentical) {
+  // Tiles far outside the initial 51.2 m extent in every direction: 700 m east, 900 m west,
+  // 500 m south (tile coordinates of 0.8 m, the initial extent being tiles 0..63).
+  pipeline::SlamState s = testing::synthetic_state(5);
+  const std::array<std::array<int, 2>, 4> far{{{-1125, 40}, {875, -625}, {10, -600}, {900, 700}}};
+  for (const auto& [tx, ty] : far) {
+    slam::TsdCell* tile = s.grid.mutable_tile(tx, ty);
+    ASSERT_NE(tile, nullptr);
+    for (int c = 0; c < 32 * 32; ++c)
+      tile[c] = {static_cast<float>(c % 17) / 17.0f - 0.5f, 1.0f + c % 5};
+  }
+  const std::string bytes = encode_checkpoint(s, nlohmann::json::array(), {});
+  const Expected<Checkpoint> d = decode_checkpoint(bytes, s.grid.options());
+  ASSERT_TRUE(d) << d.error().message;
+  expect_same_state(d->state, s);
+  for (const auto& [tx, ty] : far)
+    EXPECT_NE(d->state.grid.tile(tx, ty), nullptr) << tx << ", " << ty;
+  EXPECT_EQ(d->state.grid.explored_extent_m(), s.grid.explored_extent_m());
+  // The decoded map's memory is its tiles, blocks and block table, not a dense table of the
+  // 1.6 km x 1.1 km box (2,000 x 1,300 tile pointers would be 21 MB).
+  EXPECT_LT(d->state.grid.memory_bytes(),
+            d->state.grid.allocated_tiles() * 2 * 32 * 32 * 8 + 64 * 1024);
+}
+
+TEST_F(CheckpointCodec, Version1FilesAreStillRead) {
+  // A version 1 file of a real map (the office run: all of it within the old fixed map).
+  const std::string v2 = encode_checkpoint(state(), nlohmann::json::array(), {});
+  const std::string v1 = as_version_1(v2, 64);
+  ASSERT_EQ(v1[10], 1);
+  ASSERT_EQ(v1.size() + state().grid.allocated_tiles() * 4, v2.size());
+  const Expected<Checkpoint> d = decode_checkpoint(v1, state().grid.options());
+  ASSERT_TRUE(d) << d.error().message;
+  expect_same_state(d->state, state());
+  // Written again, it is a version 2 file of the same map.
+  EXPECT_EQ(encode_checkpoint(d->state, nlohmann::json::array(), {}), v2);
+}
+
+TEST_F(CheckpointCodec, AMapLargerThanTheConfiguredCapIsRefusedWithItsReason) {
+  const std::string bytes = encode_checkpoint(state(), nlohmann::json::array(), {});
+  slam::TsdGridOptions capped = state().grid.options();
+  capped.max_bytes = state().grid.memory_bytes() / 2;
+  const Expected<Checkpoint> d = decode_checkpoint(bytes, capped);
+  ASSERT_FALSE(d);
+  EXPECT_EQ(d.error().kind, CheckpointErrorKind::GeometryMismatch);
+  EXPECT_NE(d.error().message.find("memory cap"), std::string::npos) << d.error().message;
 }
 
 TEST_F(CheckpointCodec, EveryTruncationIsReportedAsTruncatedWithItsOffset) {
@@ -149,9 +253,12 @@ TEST_F(CheckpointCodec, TypedErrors) {
 
   EXPECT_EQ(decode_checkpoint("P5\n640 480\n255\n").error().kind, CheckpointErrorKind::BadMagic);
 
-  std::string v2 = bytes;
-  v2[10] = 2;
-  EXPECT_EQ(decode_checkpoint(v2).error().kind, CheckpointErrorKind::UnsupportedVersion);
+  std::string v3 = bytes;
+  v3[10] = 3;
+  EXPECT_EQ(decode_checkpoint(v3).error().kind, CheckpointErrorKind::UnsupportedVersion);
+  std::string v0 = bytes;
+  v0[10] = 0;
+  EXPECT_EQ(decode_checkpoint(v0).error().kind, CheckpointErrorKind::UnsupportedVersion);
 
   std::string trailing = bytes + "x";
   const Expected<Checkpoint> t = decode_checkpoint(trailing);

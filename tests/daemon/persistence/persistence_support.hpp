@@ -56,12 +56,13 @@ inline pipeline::SlamState synthetic_state(std::uint64_t generation) {
     h ^= h << 17;
     return h;
   };
-  const int n = s.grid.tiles_per_side();
+  // Tiles over twice the initial extent each way, negative coordinates included: the map grows.
+  const int n = 2 * ((1 << s.grid.options().size_exp) >> s.grid.tile_exp());
   const int tiles = 40 + static_cast<int>(generation % 40);
   const int cells = s.grid.tile_side() * s.grid.tile_side();
   for (int t = 0; t < tiles; ++t) {
     const int index = static_cast<int>(next() % static_cast<std::uint64_t>(n * n));
-    slam::TsdCell* tile = s.grid.mutable_tile(index % n, index / n);
+    slam::TsdCell* tile = s.grid.mutable_tile(index % n - n / 4, index / n - n / 4);
     for (int c = 0; c < cells; ++c) {
       const std::uint64_t r = next();
       tile[c].tsd = static_cast<float>(static_cast<int>(r % 2001) - 1000) / 1000.0f;
@@ -88,27 +89,28 @@ inline std::string generation_bytes(std::uint64_t generation) {
 
 // Every cell of both maps bit-identical (tsd and weight), and the same tiles allocated.
 inline ::testing::AssertionResult same_cells(const slam::TsdGrid& a, const slam::TsdGrid& b) {
-  if (!(GridGeometry::of(a) == GridGeometry::of(b))) return ::testing::AssertionFailure() << "geometry differs";
-  const int n = a.tiles_per_side();
+  if (!(GridGeometry::of(a) == GridGeometry::of(b)))
+    return ::testing::AssertionFailure() << "geometry differs";
   const int cells = a.tile_side() * a.tile_side();
   std::uint64_t differing = 0, tiles_differing = 0;
-  for (int ty = 0; ty < n; ++ty) {
-    for (int tx = 0; tx < n; ++tx) {
-      const slam::TsdCell* ta = a.tile(tx, ty);
-      const slam::TsdCell* tb = b.tile(tx, ty);
-      if ((ta == nullptr) != (tb == nullptr)) {
+  const auto compare = [&](const slam::TsdGrid& x, const slam::TsdGrid& y, bool count_cells) {
+    x.for_each_tile([&](int tx, int ty, const slam::TsdCell* ta) {
+      const slam::TsdCell* tb = y.tile(tx, ty);
+      if (tb == nullptr) {
         ++tiles_differing;
-        continue;
+        return;
       }
-      if (ta == nullptr) continue;
+      if (!count_cells) return;
       for (int c = 0; c < cells; ++c) {
         if (std::bit_cast<std::uint32_t>(ta[c].tsd) != std::bit_cast<std::uint32_t>(tb[c].tsd) ||
             std::bit_cast<std::uint32_t>(ta[c].weight) != std::bit_cast<std::uint32_t>(tb[c].weight)) {
           ++differing;
         }
       }
-    }
-  }
+    });
+  };
+  compare(a, b, true);
+  compare(b, a, false);
   if (differing == 0 && tiles_differing == 0) return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure() << differing << " cells and " << tiles_differing
                                        << " tile allocations differ";
