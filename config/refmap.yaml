@@ -71,6 +71,16 @@ slam2d:                        # TSD-SLAM, thesis section 4.4 (appendix A.7.3)
   min_correspondences: 20      # refmap
   coarse_window_translation_m: 1.5  # refmap: correlative search window around the prediction, each axis
   coarse_window_rotation_rad: 0.785 # refmap: 45 deg
+  wide_search: true            # refmap: a wide correlative search when the local registration is rejected, and while lost
+  wide_search_translation_m: 2.0  # refmap: its half-width at one scan interval since the last accepted scan ...
+  wide_search_rotation_rad: 1.5708  # refmap: ... 90 deg; both grow with the intervals since then ...
+  wide_search_max_translation_m: 4.0  # refmap: ... up to this ...
+  wide_search_max_rotation_rad: 3.1416  # refmap: ... and this (the whole circle)
+  wide_search_ambiguous_fit: 0.6  # refmap: an accepted fit below this inlier share is searched too (good_fit's; 0: only rejections)
+  wide_search_min_fit: 0.6     # refmap: a wide-search pose needs this inlier share less its share in known free space
+  wide_search_better_fit_margin: 0.05  # refmap: ... and replaced when the wide pose fits better by this
+  lost_after_rejections: 3     # refmap: consecutive rejections that make the track lost (one warning)
+  lost_after_s: 5.0            # refmap: ... or this long without an accepted scan
   model_refresh_translation_m: 0.1  # refmap: raycast the model again after this predicted move (or a push)
   model_refresh_rotation_rad: 0.05  # refmap: ~3 deg
   registration_point_spacing_m: 0.015 # refmap: scan points registered at least this far apart (0: all)

@@ -34,6 +34,8 @@ nlohmann::json stats_to_json(const pipeline::PipelineStats& s) {
           {"dropped_before_slam", s.slam.dropped},
           {"refused", s.refused},
           {"rejected_registrations", s.rejected_registrations},
+          {"relocalisations", s.relocalisations},
+          {"wide_searches", s.wide_searches},
           {"map_edits", s.map_edits},
           {"object_updates", s.object_updates},
           {"mirror_filtered_points", s.mirror_filtered_points},

@@ -23,6 +23,7 @@
 #include "daemon/systemd/service_notifier.hpp"
 #include "drivers/motor/dynamixel_motor.hpp"
 #include "pipeline/observer_fanout.hpp"
+#include "daemon/track_log.hpp"
 #include "pipeline/postfilter/postfilter_stage.hpp"
 
 namespace refmap::daemon {
@@ -276,6 +277,7 @@ class MapUpdater {
 
 struct Service::Parts {
   LiveFeed feed{16};
+  TrackLog track_log;  // a lost / recovered 2D track, once each
   // The Post-Filter stage and the fan-out exist before the pipeline that calls them.
   pipeline::Pipeline2d* pipe_for_updates = nullptr;  // set once the pipeline exists
   bool defer_updates = false;  // replay: map updates at the end only (deterministic)
@@ -321,6 +323,7 @@ int Service::run(StopSignal& signals) {
   options.overload = config_.overload.value_or(live ? pipeline::OverloadPolicy::DropOldest
                                                     : pipeline::OverloadPolicy::Backpressure);
   p.observers.add(&p.feed);
+  p.observers.add(&p.track_log);
   if (config_.postfilter.enabled && options.filters) {
     pipeline::postfilter::PostFilterStageOptions pf;
     pf.filter = config_.postfilter.filter;
@@ -654,6 +657,9 @@ nlohmann::json Service::status() const {
         {"error_status", c.error_status},
         {"bytes", c.bytes},
         {"rejected_registrations", s.rejected_registrations},
+        {"relocalisations", s.relocalisations},
+        {"wide_searches", s.wide_searches},
+        {"track_lost", s.track_lost},
         {"live_feed_dropped", p.feed.dropped()},
         {"map_edits", s.map_edits},
         {"map_resets", s.map_resets},
@@ -822,6 +828,9 @@ std::string Service::metrics() const {
   prometheus(out, "refmap_stalls_total", "counter", "Scanner streams that stalled.", static_cast<double>(c.stalls));
   prometheus(out, "refmap_connect_failures_total", "counter", "Failed connection attempts.", static_cast<double>(c.connect_failures));
   prometheus(out, "refmap_rejected_registrations_total", "counter", "Scans whose registration was rejected.", static_cast<double>(s.rejected_registrations));
+  prometheus(out, "refmap_relocalisations_total", "counter", "Scans whose pose the wide search found after a failed registration.", static_cast<double>(s.relocalisations));
+  prometheus(out, "refmap_wide_searches_total", "counter", "Wide searches run (local registration failed or ambiguous).", static_cast<double>(s.wide_searches));
+  prometheus(out, "refmap_track_lost", "gauge", "1 while the 2D SLAM has lost its track.", s.track_lost ? 1.0 : 0.0);
   prometheus(out, "refmap_clock_offset_seconds", "gauge", "Host minus sensor clock.", c.clock_offset_ms * 1e-3);
   prometheus(out, "refmap_queue_depth", "gauge", "Scans waiting in front of the Pre-Filter.", static_cast<double>(s.prefilter.queue_depth), "{stage=\"prefilter\"}");
   if (const auto snap = p.pipe->snapshot()) {

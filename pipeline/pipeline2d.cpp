@@ -142,7 +142,8 @@ void Pipeline2d::run_slam() {
       }
     }
     if (filtered > 0) mirror_filtered_.fetch_add(filtered, std::memory_order_relaxed);
-    const slam::ScanResult result = slam_->process(points_);
+    const slam::ScanResult result =
+        slam_->process(points_, static_cast<double>(scan->host_time_ns) * 1e-9);
     previous_pose_ = last_pose;
     have_previous_pose_ = true;
     slam_latency_.record(elapsed_us(start));
@@ -150,6 +151,9 @@ void Pipeline2d::run_slam() {
     registration_latency_.record(static_cast<double>(result.registration_us));
     if (result.pushed) push_latency_.record(static_cast<double>(result.push_us));
     if (!result.accepted) rejected_.fetch_add(1, std::memory_order_relaxed);
+    if (result.wide_search) wide_searches_.fetch_add(1, std::memory_order_relaxed);
+    if (result.relocalised && result.accepted) relocalisations_.fetch_add(1, std::memory_order_relaxed);
+    track_lost_.store(slam_->lost(), std::memory_order_relaxed);
     trajectory_.append({scan->sequence, scan->host_time_ns, scan->sensor_time_ms, result.pose,
                         result.accepted});
     if (observer_) observer_->on_scan(*scan, result);
@@ -272,6 +276,9 @@ PipelineStats Pipeline2d::stats() const {
   s.registration = registration_latency_.summary();
   s.push = push_latency_.summary();
   s.rejected_registrations = rejected_.load(std::memory_order_relaxed);
+  s.wide_searches = wide_searches_.load(std::memory_order_relaxed);
+  s.relocalisations = relocalisations_.load(std::memory_order_relaxed);
+  s.track_lost = track_lost_.load(std::memory_order_relaxed);
   s.map_edits = edits_applied_.load(std::memory_order_relaxed);
   s.map_edits_refused = edits_.refused();
   s.map_resets = resets_.load(std::memory_order_relaxed);

@@ -104,6 +104,9 @@ struct PipelineStats {
   StageStats prefilter, slam;
   LatencySummary raycast, registration, push;
   std::uint64_t rejected_registrations = 0;
+  std::uint64_t wide_searches = 0;    // scans whose local registration failed or was ambiguous
+  std::uint64_t relocalisations = 0;  // scans whose pose the wide search found
+  bool track_lost = false;            // the SLAM stage has lost its track (slam2d.lost_after_*)
   std::uint64_t map_edits = 0;          // applied by the SLAM stage
   std::uint64_t map_edits_refused = 0;  // the edit queue was full
   std::uint64_t map_resets = 0;
@@ -202,11 +205,12 @@ class Pipeline2d : public scip::ScanSink {
   // steady_clock ns since epoch when the stage took its current scan; 0 while it waits.
   std::atomic<std::int64_t> prefilter_busy_since_{0}, slam_busy_since_{0};
   std::atomic<std::uint64_t> scans_in_{0}, dropped_no_buffer_{0}, prefiltered_{0}, slammed_{0},
-      rejected_{0}, edits_applied_{0}, resets_{0},
+      rejected_{0}, wide_searches_{0}, relocalisations_{0}, edits_applied_{0}, resets_{0},
       object_updates_{0}, mirror_filtered_{0};
   LatencyHistogram prefilter_latency_, slam_latency_, raycast_latency_, registration_latency_,
       push_latency_;
   std::atomic<bool> finished_{false};
+  std::atomic<bool> track_lost_{false};
   std::thread prefilter_thread_, slam_thread_;
 };
 

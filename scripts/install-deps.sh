@@ -11,6 +11,7 @@ packages=(
   zlib1g-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   liboctomap-dev libpcl-dev           # the 3D path (issue 7): OctoMap map, PCL filters
+  jq                                  # scripts/evaluate-carmen.sh: the table from refmap-eval --json
 )
 
 missing=()

@@ -13,7 +13,18 @@ bool by_score(const auto& l, const auto& r) { return l.score > r.score; }
 }  // namespace
 
 CorrelativeSearch::CorrelativeSearch(const CorrelativeSearchOptions& options)
-    : options_(options), levels_(static_cast<std::size_t>(std::max(1, options.levels))) {}
+    : options_(options),
+      configured_(options),
+      levels_(static_cast<std::size_t>(std::max(1, options.levels))) {}
+
+void CorrelativeSearch::set_window(float translation, float rotation) {
+  options_.window_translation = translation;
+  options_.window_rotation = rotation;
+  const float t = configured_.window_translation / std::max(translation, 1e-3f);
+  const float r = configured_.window_rotation / std::max(rotation, 1e-3f);
+  options_.prior_translation = configured_.prior_translation * t * t;
+  options_.prior_rotation = configured_.prior_rotation * r * r;
+}
 
 // Finest level: the best 1 - |tsd| of the k x k TSD cells in each match cell; the match grid's
 // corner is TSD cell (bx, by) and one match cell is k TSD cells wide.

@@ -53,6 +53,10 @@ class CorrelativeSearch {
   // The best pose of the window around `prediction` (points in the sensor frame).
   SearchCandidate search(const TsdGrid& grid, std::span<const Eigen::Vector2f> points,
                          const Pose2& prediction);
+  // A window other than the configured one (the wide search after a failure): half-widths in
+  // m and rad; the motion prior is scaled so that it costs the same at the window's edge.
+  void set_window(float translation, float rotation);
+  const CorrelativeSearchOptions& options() const { return options_; }
 
  private:
   struct Node {
@@ -66,6 +70,7 @@ class CorrelativeSearch {
   Node descend(std::vector<Node>& nodes, int level, float floor);
 
   CorrelativeSearchOptions options_;
+  CorrelativeSearchOptions configured_;  // set_window() scales from these
   // levels_[h][y * nx_ + x]: max of the finest field over cells [x, x + 2^h) x [y, y + 2^h).
   std::vector<std::vector<float>> levels_;
   int nx_ = 0, ny_ = 0;

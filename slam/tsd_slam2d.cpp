@@ -26,6 +26,18 @@ std::int64_t micros_since(Clock::time_point t0) {
 
 }  // namespace
 
+const char* to_string(LostReason reason) {
+  switch (reason) {
+    case LostReason::kRejections:
+      return "consecutive rejected registrations";
+    case LostReason::kTimeout:
+      return "no accepted registration for too long";
+    case LostReason::kNone:
+      break;
+  }
+  return "tracking";
+}
+
 TsdSlam2d::TsdSlam2d(const TsdSlam2dOptions& options, const BeamGeometry& beams, const Pose2& start)
     : options_(options),
       beams_(beams),
@@ -33,7 +45,8 @@ TsdSlam2d::TsdSlam2d(const TsdSlam2dOptions& options, const BeamGeometry& beams,
       map_(options.grid),
       registration_(options.registration),
       pose_(start),
-      last_push_(start) {
+      last_push_(start),
+      wide_(options.registration.search) {
   const auto m = static_cast<std::size_t>(model_beams_.count);
   model_.points.reserve(m);
   model_.normals.reserve(m);
@@ -42,7 +55,7 @@ TsdSlam2d::TsdSlam2d(const TsdSlam2dOptions& options, const BeamGeometry& beams,
   registration_scan_.reserve(static_cast<std::size_t>(beams.count));
 }
 
-ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
+ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points, double stamp_s) {
   const std::span<const Eigen::Vector2f> scan = in_range(points);
   ScanResult r;
   r.prediction = predict();
@@ -52,6 +65,8 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
     r.push_us = micros_since(t0);
     r.pose = pose_;
     r.accepted = r.pushed = true;
+    last_accepted_scan_ = scans_;
+    last_accepted_stamp_ = stamp_s;
     return r;
   }
   auto t0 = Clock::now();
@@ -64,7 +79,9 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
   }
 
   t0 = Clock::now();
-  const RegistrationResult reg = registration_.align(thin(scan), model_, map_, r.prediction);
+  const std::span<const Eigen::Vector2f> points_used = thin(scan);
+  RegistrationResult reg = registration_.align(points_used, model_, map_, r.prediction);
+  search_wide(points_used, r.prediction, stamp_s, reg, r);
   r.registration_us = micros_since(t0);
   r.iterations = reg.total_iterations;
   r.residual = reg.rms;
@@ -83,7 +100,11 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
     ++rejected_;
     model_stale_ = true;  // lost: the next model is raycast at the next prediction
   }
-  velocity_ = r.accepted ? between(previous, pose_) : Pose2{};  // lost: stop extrapolating
+  if (r.accepted && r.relocalised) ++relocalisations_;
+  track(r.accepted, stamp_s, r);
+  // Lost, or found again by the wide search (a jump, not a motion to extrapolate): the next
+  // prediction starts from the pose alone.
+  velocity_ = r.accepted && !r.relocalised ? between(previous, pose_) : Pose2{};
 
   if (r.accepted && moved_enough()) {  // Algorithm 3, lines 6-8
     t0 = Clock::now();
@@ -97,6 +118,77 @@ ScanResult TsdSlam2d::process(std::span<const Eigen::Vector2f> points) {
   return r;
 }
 
+float TsdSlam2d::widening(double stamp_s) const {
+  // Scans since the last accepted one, or that time in usual intervals (1 on the scan that
+  // follows an accepted one).
+  double elapsed = static_cast<double>(scans_ - last_accepted_scan_);
+  const double dt = stamp_s - last_accepted_stamp_;
+  if (std::isfinite(dt) && dt > 0.0 && scan_interval_s_ > 0.0) elapsed = dt / scan_interval_s_;
+  return static_cast<float>(std::max(1.0, elapsed));
+}
+
+void TsdSlam2d::search_wide(std::span<const Eigen::Vector2f> points, const Pose2& prediction,
+                            double stamp_s, RegistrationResult& reg, ScanResult& r) {
+  const WideSearchOptions& w = options_.wide_search;
+  if (!w.enabled) return;
+  const bool local_ok = reg.valid && plausible(reg.start, reg.pose);
+  const bool ambiguous = local_ok && reg.inlier_fraction < w.ambiguous_fit;
+  if (local_ok && !ambiguous && consecutive_rejections_ == 0) return;
+  r.wide_search = true;
+  ++wide_searches_;
+  const float k = widening(stamp_s);
+  r.wide_window_translation = std::min(w.max_window_translation, w.window_translation * k);
+  wide_.set_window(r.wide_window_translation,
+                   std::min(w.max_window_rotation, w.window_rotation * k));
+  const SearchCandidate candidate = wide_.search(map_, points, prediction);
+  if (!candidate.found) return;
+  // The model raycast at the prediction may not cover the candidate's view.
+  raycast(map_, candidate.pose, model_beams_, options_.raycast, model_);
+  model_pose_ = candidate.pose;
+  registration_.index(model_);
+  RegistrationResult wide = registration_.icp(points, model_, candidate.pose);
+  if (!wide.valid || !plausible(wide.start, wide.pose)) return;
+  const float wide_fit =
+      wide.inlier_fraction - registration_.conflict_fraction(points, map_, wide.pose);
+  if (wide_fit < w.min_fit) return;
+  if (local_ok) {  // ambiguous: the wide pose must fit clearly better
+    const float local_fit =
+        reg.inlier_fraction - registration_.conflict_fraction(points, map_, reg.pose);
+    if (!(wide_fit > local_fit + w.better_fit_margin)) return;
+  }
+  wide.total_iterations += reg.total_iterations;
+  wide.coarse_used = true;
+  wide.coarse_score = candidate.score;
+  reg = wide;
+  r.relocalised = true;
+}
+
+void TsdSlam2d::track(bool accepted, double stamp_s, ScanResult& r) {
+  const WideSearchOptions& w = options_.wide_search;
+  if (accepted) {
+    const double dt = stamp_s - last_accepted_stamp_;
+    if (consecutive_rejections_ == 0 && std::isfinite(dt) && dt > 0.0) {  // usual interval
+      scan_interval_s_ = scan_interval_s_ > 0.0 ? 0.9 * scan_interval_s_ + 0.1 * dt : dt;
+    }
+    r.track_recovered = lost_reason_ != LostReason::kNone;
+    lost_reason_ = LostReason::kNone;
+    consecutive_rejections_ = 0;
+    last_accepted_scan_ = scans_;
+    last_accepted_stamp_ = stamp_s;
+    return;
+  }
+  ++consecutive_rejections_;
+  if (lost_reason_ != LostReason::kNone) return;
+  const double since = stamp_s - last_accepted_stamp_;
+  if (consecutive_rejections_ >= w.lost_after_rejections) {
+    lost_reason_ = LostReason::kRejections;
+  } else if (std::isfinite(since) && since >= w.lost_after_s) {
+    lost_reason_ = LostReason::kTimeout;
+  }
+  r.track_lost = lost_reason_ != LostReason::kNone;
+  r.lost_reason = lost_reason_;
+}
+
 bool TsdSlam2d::restore(TsdGrid map, const Pose2& pose) {
   if (map.side() != map_.side() || map.cell_size() != map_.cell_size() ||
       map.truncation() != map_.truncation()) {
@@ -107,6 +199,8 @@ bool TsdSlam2d::restore(TsdGrid map, const Pose2& pose) {
   last_push_ = pose;
   velocity_ = Pose2{};
   model_stale_ = true;
+  consecutive_rejections_ = 0;
+  lost_reason_ = LostReason::kNone;
   scans_ = std::max<std::int64_t>(scans_, 1);  // the map is founded: register the next scan
   return true;
 }

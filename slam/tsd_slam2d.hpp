@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -18,7 +19,38 @@
 
 namespace refmap::slam {
 
+// Recovery when the local registration fails (slam2d.wide_search_*): a correlative search over
+// a wide window of the map at the prediction, paid only on the scans that need it. After a
+// rejection the robot keeps moving unseen, so while lost every scan is searched (relocalised)
+// with a window that widens in proportion to the time since the last accepted scan, in units
+// of the usual interval between scans (the scan count when the log has no usable time).
+struct WideSearchOptions {
+  bool enabled = true;
+  float window_translation = 2.0f;      // m, each axis around the prediction
+  float window_rotation = 1.5708f;      // rad (90 deg)
+  float max_window_translation = 4.0f;  // m: the widening stops here ...
+  float max_window_rotation = 3.1416f;  // rad: ... and here (the whole circle)
+  // An accepted local fit with fewer inliers than this is ambiguous (the local coarse search ran
+  // and still found no good fit): the wide search runs too and its pose wins when it fits better
+  // by better_fit_margin (inlier fraction less the share of points in known free space). The
+  // default is RegistrationOptions::good_fit's. 0: only on rejections.
+  float ambiguous_fit = 0.6f;
+  float better_fit_margin = 0.05f;
+  // A pose from the wide search is a choice among many more hypotheses than the local one's, so
+  // it needs more evidence than min_inlier_fraction: at least this inlier fraction less the
+  // share in known free space (the default, good_fit's: a good fit).
+  float min_fit = 0.6f;
+  // The track counts as lost (one warning) after this many consecutive rejections, or this
+  // long (s) without an accepted scan; the next accepted scan recovers it (one message).
+  int lost_after_rejections = 3;
+  float lost_after_s = 5.0f;
+};
+
+enum class LostReason : std::uint8_t { kNone, kRejections, kTimeout };
+const char* to_string(LostReason reason);
+
 struct TsdSlam2dOptions {
+  WideSearchOptions wide_search;
   TsdGridOptions grid;
   RaycastOptions raycast;
   RegistrationOptions registration;
@@ -54,11 +86,19 @@ struct ScanResult {
   bool accepted = false;  // registration passed the residual checks and the limits
   bool pushed = false;
   bool coarse_used = false;
+  bool wide_search = false;  // the local registration failed or was ambiguous: wide search run
+  bool relocalised = false;  // the pose came from the wide search
+  float wide_window_translation = 0.0f;  // m: its half-width, when wide_search
+  // The track was lost with this scan (lost_reason says why) / recovered with this scan; both
+  // happen once per episode, for the operator's log.
+  bool track_lost = false;
+  bool track_recovered = false;
+  LostReason lost_reason = LostReason::kNone;
   bool degenerate_held = false;  // RegistrationOptions::degenerate_ratio: held at the prediction
   float stiffness_ratio = 1.0f;  // weakest / strongest stiffness of the registration
-  bool model_reused = false;  // no raycast: the previous scan's model was still valid
-  int iterations = 0;         // ICP iterations, all runs
-  float residual = 0.0f;      // m: point-to-line RMS over inliers
+  bool model_reused = false;     // no raycast: the previous scan's model was still valid
+  int iterations = 0;            // ICP iterations, all runs
+  float residual = 0.0f;         // m: point-to-line RMS over inliers
   float inlier_fraction = 0.0f;
   std::int64_t raycast_us = 0;
   std::int64_t registration_us = 0;
@@ -69,8 +109,10 @@ class TsdSlam2d {
  public:
   TsdSlam2d(const TsdSlam2dOptions& options, const BeamGeometry& beams, const Pose2& start = {});
 
-  // One scan: end points in the sensor frame, in beam order (filtered echoes may be missing).
-  ScanResult process(std::span<const Eigen::Vector2f> points);
+  // One scan: end points in the sensor frame, in beam order (filtered echoes may be missing);
+  // `stamp_s` its time (s, any epoch; NaN: unknown), for the wide search's widening.
+  ScanResult process(std::span<const Eigen::Vector2f> points,
+                     double stamp_s = std::numeric_limits<double>::quiet_NaN());
 
   const Pose2& pose() const { return pose_; }
   const TsdGrid& map() const { return map_; }
@@ -84,10 +126,19 @@ class TsdSlam2d {
   bool restore(TsdGrid map, const Pose2& pose);
   std::int64_t scans() const { return scans_; }
   std::int64_t rejected() const { return rejected_; }
+  std::int64_t wide_searches() const { return wide_searches_; }
+  std::int64_t relocalisations() const { return relocalisations_; }
+  bool lost() const { return lost_reason_ != LostReason::kNone; }
   const TsdSlam2dOptions& options() const { return options_; }
 
  private:
   Pose2 predict() const;
+  // WideSearchOptions: the window for a search `stamp_s` after the last accepted scan.
+  float widening(double stamp_s) const;
+  // The wide search and its ICP refinement; replaces `reg` when it is the better pose.
+  void search_wide(std::span<const Eigen::Vector2f> points, const Pose2& prediction, double stamp_s,
+                   RegistrationResult& reg, ScanResult& r);
+  void track(bool accepted, double stamp_s, ScanResult& r);
   bool plausible(const Pose2& start, const Pose2& estimate) const;
   bool moved_enough() const;
   bool model_valid_for(const Pose2& prediction) const;
@@ -109,6 +160,15 @@ class TsdSlam2d {
   Pose2 last_push_;
   std::int64_t scans_ = 0;
   std::int64_t rejected_ = 0;
+  CorrelativeSearch wide_;
+  std::int64_t wide_searches_ = 0;
+  std::int64_t relocalisations_ = 0;
+  // Track state: consecutive rejections, the last accepted scan and the usual interval.
+  int consecutive_rejections_ = 0;
+  std::int64_t last_accepted_scan_ = 0;
+  double last_accepted_stamp_ = std::numeric_limits<double>::quiet_NaN();
+  double scan_interval_s_ = 0.0;  // running mean of intervals between accepted scans
+  LostReason lost_reason_ = LostReason::kNone;
 };
 
 }  // namespace refmap::slam

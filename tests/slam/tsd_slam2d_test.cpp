@@ -69,6 +69,9 @@ TEST(TsdSlam2d, ImplausibleJumpIsRejectedAndCounted) {
   // jump below means a 0.67 m refinement: implausible against a 0.2 m limit.
   o.max_correction_translation = 0.2f;
   o.registration.coarse = CoarseSearchMode::kNever;
+  // The local registration's limits alone: with the wide search (issue 14) the rejected scan is
+  // searched again and the genuine jump found (tsd_slam2d_recovery_test.cpp).
+  o.wide_search.enabled = false;
   TsdSlam2d slam(o, beams);
   slam.process(testing::scan(walls, {}, beams));
   slam.process(testing::scan(walls, {0.02, 0.0, 0.0}, beams));
@@ -85,8 +88,9 @@ TEST(TsdSlam2d, SinRotationLimit) {
   const auto walls = testing::room();
   const BeamGeometry beams;
   TsdSlam2dOptions o;
-  o.max_correction_sin_rotation = 0.1f;  // about 5.7 deg
+  o.max_correction_sin_rotation = 0.1f;              // about 5.7 deg
   o.registration.coarse = CoarseSearchMode::kNever;  // the ICP starts at the prediction
+  o.wide_search.enabled = false;  // the local limits alone (the wide search would find the turn)
   TsdSlam2d slam(o, beams);
   slam.process(testing::scan(walls, {}, beams));
   EXPECT_TRUE(slam.process(testing::scan(walls, {0.0, 0.0, 0.05}, beams)).accepted);

@@ -132,6 +132,35 @@ void BM_TsdGridPush(benchmark::State& state) {
 }
 BENCHMARK(BM_TsdGridPush)->Unit(benchmark::kMicrosecond);
 
+// The wide search of a failed registration (slam2d.wide_search_*), per use: the robot stood at
+// the origin for 3 scans, then one scan 1.5 m / 60 deg away with the prediction stale. Timed:
+// that scan's TsdSlam2d::process (local registration, wide correlative search at 2 m / 90 deg,
+// model raycast at its pose, ICP); the counters `wide_med_us` / `wide_max_us` are its
+// registration part alone (the push is not included).
+void BM_TsdSlam2dWideSearch(benchmark::State& state) {
+  const BeamGeometry beams;
+  const auto still = scan({}, beams);
+  const Pose2 jumped{0.9, -1.2, 1.0472};
+  const auto away = scan(jumped, beams);
+  std::vector<double> wide;
+  double relocalised = 0.0, runs = 0.0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    refmap::slam::TsdSlam2d slam(refmap::slam::TsdSlam2dOptions{}, beams);
+    for (int k = 0; k < 3; ++k) slam.process(still);
+    state.ResumeTiming();
+    const auto r = slam.process(away);
+    benchmark::DoNotOptimize(r);
+    wide.push_back(static_cast<double>(r.registration_us));
+    relocalised += r.relocalised && r.accepted ? 1.0 : 0.0;
+    runs += 1.0;
+  }
+  state.counters["wide_med_us"] = percentile(wide, 0.5);
+  state.counters["wide_max_us"] = percentile(wide, 1.0);
+  state.counters["relocalised"] = runs > 0.0 ? relocalised / runs : 0.0;
+}
+BENCHMARK(BM_TsdSlam2dWideSearch)->Unit(benchmark::kMillisecond)->Iterations(20);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -79,6 +79,15 @@ CarmenLog parse_carmen(std::istream& in) {
   CarmenLog log;
   std::string line;
   while (std::getline(in, line)) {
+    if (line.rfind("PARAM ", 0) == 0) {
+      const auto f = fields(line);
+      double fov = 0.0;
+      if (f.size() >= 3 && (f[1] == "laser_front_laser_fov" || f[1] == "laser_frontlaser_fov") &&
+          number(f[2], fov) && fov > 0.0) {
+        log.front_fov_rad = fov > 2.0 * std::numbers::pi ? fov * std::numbers::pi / 180.0 : fov;
+      }
+      continue;
+    }
     if (line.rfind("FLASER", 0) != 0) continue;
     if (auto s = parse_flaser(line)) {
       log.scans.push_back(std::move(*s));
@@ -99,11 +108,12 @@ CarmenLog read_carmen_file(const std::filesystem::path& path) {
   return parse_carmen(in);
 }
 
-slam::BeamGeometry flaser_geometry(int count, float max_range) {
+slam::BeamGeometry flaser_geometry(int count, double fov_rad, float max_range) {
+  const double fov = fov_rad > 0.0 ? fov_rad : kCarmenDefaultFov;
   slam::BeamGeometry g;
-  g.angle_min = -static_cast<float>(std::numbers::pi / 2.0);
-  g.angle_increment =
-      count > 0 ? static_cast<float>(std::numbers::pi) / static_cast<float>(count) : 0.0f;
+  g.angle_min = -static_cast<float>(fov / 2.0);
+  const int intervals = count % 2 == 1 ? count - 1 : count;
+  g.angle_increment = intervals > 0 ? static_cast<float>(fov / intervals) : 0.0f;
   g.count = count;
   g.max_range = max_range;
   return g;

@@ -32,6 +32,9 @@ std::optional<CarmenLaserScan> parse_flaser(std::string_view line);
 struct CarmenLog {
   std::vector<CarmenLaserScan> scans;
   int malformed = 0;  // FLASER lines that did not parse
+  // The front laser's field of view (rad) from a `PARAM laser_front_laser_fov` (or
+  // `laser_frontlaser_fov`) line; nullopt when the log does not say (this collection: 180 deg).
+  std::optional<double> front_fov_rad;
 };
 
 CarmenLog parse_carmen(std::istream& in);
@@ -39,7 +42,13 @@ CarmenLog parse_carmen(std::istream& in);
 // the file cannot be read.
 CarmenLog read_carmen_file(const std::filesystem::path& path);
 
-// FLASER geometry of the usual front SICK: n beams over 180 deg from -90 deg, 180 / n apart.
-slam::BeamGeometry flaser_geometry(int count, float max_range = 80.0f);
+inline constexpr double kCarmenDefaultFov = 3.14159265358979323846;  // rad: the front SICK
+
+// FLASER beam layout from the beam count and the field of view, centred on the laser's x axis.
+// An odd count has a beam at both edges (181 beams over 180 deg: 1 deg steps; 361: 0.5 deg);
+// an even count is the same lattice without its last beam (180: 1 deg from -90 deg to +89 deg;
+// 360: 0.5 deg), the layout CARMEN's SICK driver writes. `fov_rad` <= 0: the default.
+slam::BeamGeometry flaser_geometry(int count, double fov_rad = kCarmenDefaultFov,
+                                   float max_range = 80.0f);
 
 }  // namespace refmap::eval

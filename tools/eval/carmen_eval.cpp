@@ -33,9 +33,13 @@ CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOpti
   CarmenEvalReport report;
   if (log.scans.empty()) return report;
   const int beams = static_cast<int>(log.scans.front().ranges.size());
-  slam::BeamGeometry geometry = flaser_geometry(beams);
+  slam::BeamGeometry geometry =
+      flaser_geometry(beams, log.front_fov_rad.value_or(kCarmenDefaultFov));
   geometry.max_range = std::min(options.max_range, no_return_range);
   slam::TsdSlam2d slam(options, geometry);
+  const std::size_t tile_bytes = sizeof(slam::TsdCell) *
+                                 static_cast<std::size_t>(slam.map().tile_side()) *
+                                 static_cast<std::size_t>(slam.map().tile_side());
   std::vector<Eigen::Vector2f> points;
   std::vector<double> trans, rot;
   std::int64_t total_us = 0;
@@ -48,12 +52,15 @@ CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOpti
       points.emplace_back(r * std::cos(a), r * std::sin(a));  // laser frame
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const slam::ScanResult r = slam.process(points);
+    const slam::ScanResult r = slam.process(points, scan.ipc_timestamp);
     total_us +=
         std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0)
             .count();
     report.trajectory.push_back(r.pose);
-    report.per_scan.push_back({r.accepted, r.coarse_used, r.inlier_fraction, 0.0, 0.0});
+    report.per_scan.push_back(
+        {r.accepted, r.coarse_used, r.wide_search, r.relocalised, r.inlier_fraction, 0.0, 0.0});
+    report.peak_map_bytes =
+        std::max(report.peak_map_bytes, slam.map().allocated_tiles() * tile_bytes);
   }
   for (std::size_t i = 1; i < log.scans.size(); ++i) {
     const slam::Pose2 est = slam::between(report.trajectory[i - 1], report.trajectory[i]);
@@ -65,6 +72,14 @@ CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOpti
   }
   report.scans = slam.scans();
   report.rejected = slam.rejected();
+  report.wide_searches = slam.wide_searches();
+  report.relocalisations = slam.relocalisations();
+  const slam::TsdGrid& map = slam.map();
+  if (const slam::CellBox box = map.known_bounds(); !box.empty()) {
+    const double c = map.cell_size(), ox = map.origin().x(), oy = map.origin().y();
+    report.map_extent_m = {ox + box.min_x * c, oy + box.min_y * c, ox + (box.max_x + 1) * c,
+                           oy + (box.max_y + 1) * c};
+  }
   report.trans_m = error_stats(std::move(trans));
   report.rot_deg = error_stats(std::move(rot));
   report.mean_scan_us = static_cast<double>(total_us) / static_cast<double>(report.scans);

@@ -2,6 +2,8 @@
 // every relative motion between consecutive scans with the log's reference poses.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -19,6 +21,8 @@ struct ErrorStats {
 struct CarmenScanRecord {
   bool accepted = true;
   bool coarse_used = false;
+  bool wide_search = false;  // the local registration failed or was ambiguous
+  bool relocalised = false;  // the pose came from the wide search
   float inlier_fraction = 0.0f;
   double trans_err_m = 0.0;
   double rot_err_deg = 0.0;
@@ -27,9 +31,13 @@ struct CarmenScanRecord {
 struct CarmenEvalReport {
   std::int64_t scans = 0;
   std::int64_t rejected = 0;
-  ErrorStats trans_m;                   // |t_est - t_ref| of the relative motions, m
-  ErrorStats rot_deg;                   // |yaw_est - yaw_ref| of the relative motions, deg
-  std::vector<slam::Pose2> trajectory;  // SLAM poses, world <- laser (world = first scan)
+  std::int64_t wide_searches = 0;
+  std::int64_t relocalisations = 0;
+  std::array<double, 4> map_extent_m{};  // x_min, y_min, x_max, y_max of the known cells
+  std::size_t peak_map_bytes = 0;        // allocated tiles x tile bytes, the most over the run
+  ErrorStats trans_m;                    // |t_est - t_ref| of the relative motions, m
+  ErrorStats rot_deg;                    // |yaw_est - yaw_ref| of the relative motions, deg
+  std::vector<slam::Pose2> trajectory;   // SLAM poses, world <- laser (world = first scan)
   std::vector<CarmenScanRecord> per_scan;
   double mean_scan_us = 0.0;
 };
@@ -42,7 +50,8 @@ struct CarmenEvalReport {
 // the Intel log: 0.5 passes, 0.4 and 0.6 do not.
 slam::TsdSlam2dOptions carmen_slam_options();
 
-// Ranges >= no_return_range (m) are "no return" and dropped.
+// Ranges >= no_return_range (m) are "no return" and dropped. The beam layout is the log's
+// (flaser_geometry of its beam count and field of view).
 CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOptions& options,
                                  float no_return_range = 80.0f);
 

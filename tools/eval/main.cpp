@@ -2,7 +2,7 @@
 //   refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json] [--unmapped]
 //                                      a refmapd run against refmap-sim's ground truth (2D, or
 //                                      3D when TRUTH is a refmap-sim3d-truth file)
-//   refmap-eval carmen FILE [--json] [--max-scans N]
+//   refmap-eval carmen FILE [--json] [--max-scans N] [--per-scan] [--size-exp N] ...
 //                                      2D TSD-SLAM over a CARMEN log vs its reference poses
 #include <boost/program_options.hpp>
 #include <cstdio>
@@ -10,6 +10,7 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -24,17 +25,32 @@ namespace po = boost::program_options;
 
 namespace {
 
-int run_carmen(const std::vector<std::string>& args) {
+struct CarmenArgs {
   std::string file;
   std::size_t max_scans = 0;
+  bool wide_search = true;
   refmap::slam::TsdSlam2dOptions slam = refmap::eval::carmen_slam_options();
+};
+
+// The carmen subcommand's flags (also listed by `refmap-eval --help`).
+po::options_description carmen_options(CarmenArgs& a) {
+  refmap::slam::TsdSlam2dOptions& slam = a.slam;
   po::options_description opts("refmap-eval carmen FILE [options]");
-  opts.add_options()("help,h", "this help")("file", po::value(&file)->required(),
+  opts.add_options()("help,h", "this help")("file", po::value(&a.file),
                                             "CARMEN log (.log or .log.gz)")(
       "json", "print the result as one JSON object")(
-      "max-scans", po::value(&max_scans), "use only the first N scans of the log (0: all)")(
-      "per-scan", "also print one line per scan: index, accepted, coarse search used, inlier "
-                  "fraction, translation and rotation error of the motion ending there")(
+      "max-scans", po::value(&a.max_scans), "use only the first N scans of the log (0: all)")(
+      "per-scan", "also print one line per scan: index, accepted, path (local, coarse, wide: the "
+                  "wide search ran, reloc: its pose was taken), inlier fraction, translation and "
+                  "rotation error of the motion ending there")(
+      "size-exp", po::value(&slam.grid.size_exp),
+      "map side 2^N cells (slam2d.size_exp; default 11)")(
+      "wide-search", po::value(&a.wide_search),
+      "wide search after a failed registration, 1 or 0 (slam2d.wide_search)")(
+      "wide-window-translation", po::value(&slam.wide_search.window_translation),
+      "m: wide search half-width (slam2d.wide_search_translation_m)")(
+      "wide-window-rotation", po::value(&slam.wide_search.window_rotation),
+      "rad: wide search half-width (slam2d.wide_search_rotation_rad)")(
       "max-correction-translation", po::value(&slam.max_correction_translation),
       "m: reject corrections of the prediction larger than this (thesis: 1.0)")(
       "max-correction-sin-rotation", po::value(&slam.max_correction_sin_rotation),
@@ -49,6 +65,18 @@ int run_carmen(const std::vector<std::string>& args) {
       "ICP: eigenvalue ratio below which a direction is held at the prediction, 0..1 (0: off)")(
       "prior-rotation", po::value(&slam.registration.search.prior_rotation),
       "coarse search: motion prior, 1/rad^2");
+  return opts;
+}
+
+const char* scan_path(const refmap::eval::CarmenScanRecord& s) {
+  if (s.relocalised) return "reloc";
+  if (s.wide_search) return "wide";
+  return s.coarse_used ? "coarse" : "local";
+}
+
+int run_carmen(const std::vector<std::string>& args) {
+  CarmenArgs a;
+  const po::options_description opts = carmen_options(a);
   po::positional_options_description pos;
   pos.add("file", 1);
   po::variables_map vm;
@@ -58,6 +86,10 @@ int run_carmen(const std::vector<std::string>& args) {
     return 0;
   }
   po::notify(vm);
+  if (a.file.empty()) throw std::runtime_error("a CARMEN log FILE is required");
+  a.slam.wide_search.enabled = a.wide_search;
+  const std::string& file = a.file;
+  const std::size_t max_scans = a.max_scans;
 
   refmap::eval::CarmenLog log = refmap::eval::read_carmen_file(file);
   if (max_scans > 0 && log.scans.size() > max_scans) log.scans.resize(max_scans);
@@ -65,18 +97,22 @@ int run_carmen(const std::vector<std::string>& args) {
     std::cerr << "refmap-eval carmen: no FLASER scans in " << file << '\n';
     return 1;
   }
-  const auto r = refmap::eval::evaluate_carmen(log, slam);
+  const auto r = refmap::eval::evaluate_carmen(log, a.slam);
   if (vm.count("per-scan") != 0U) {
     for (std::size_t i = 0; i < r.per_scan.size(); ++i) {
       const auto& s = r.per_scan[i];
-      std::fprintf(stderr, "scan %zu accepted %d coarse %d inliers %.3f trans_err %.4f rot_err %.3f\n", i,
-                   s.accepted ? 1 : 0, s.coarse_used ? 1 : 0, s.inlier_fraction, s.trans_err_m,
+      std::fprintf(stderr, "scan %zu accepted %d path %s inliers %.3f trans_err %.4f rot_err %.3f\n",
+                   i, s.accepted ? 1 : 0, scan_path(s), s.inlier_fraction, s.trans_err_m,
                    s.rot_err_deg);
     }
   }
   if (vm.count("json") != 0U) {
     const nlohmann::json j = {{"scans", r.scans},
                               {"rejected", r.rejected},
+                              {"relocalisations", r.relocalisations},
+                              {"wide_searches", r.wide_searches},
+                              {"map_extent_m", r.map_extent_m},
+                              {"peak_map_bytes", r.peak_map_bytes},
                               {"trans_err_mean_m", r.trans_m.mean},
                               {"trans_err_median_m", r.trans_m.median},
                               {"trans_err_max_m", r.trans_m.max},
@@ -87,9 +123,13 @@ int run_carmen(const std::vector<std::string>& args) {
                               {"mean_scan_us", r.mean_scan_us}};
     std::cout << j.dump(2) << '\n';
   } else {
-    std::printf("scans %lld, rejected %lld, malformed lines %d, %.0f us per scan\n",
-                static_cast<long long>(r.scans), static_cast<long long>(r.rejected), log.malformed,
-                r.mean_scan_us);
+    std::printf("scans %lld, rejected %lld, relocalisations %lld, wide searches %lld, malformed lines %d, "
+                "%.0f us per scan\n",
+                static_cast<long long>(r.scans), static_cast<long long>(r.rejected),
+                static_cast<long long>(r.relocalisations), static_cast<long long>(r.wide_searches),
+                log.malformed, r.mean_scan_us);
+    std::printf("map extent [m]: x %.2f .. %.2f, y %.2f .. %.2f; peak map bytes %zu\n", r.map_extent_m[0],
+                r.map_extent_m[2], r.map_extent_m[1], r.map_extent_m[3], r.peak_map_bytes);
     std::printf("relative translation error [m]:   mean %.4f  median %.4f  max %.4f\n",
                 r.trans_m.mean, r.trans_m.median, r.trans_m.max);
     std::printf("relative rotation error [deg]:    mean %.4f  median %.4f  max %.4f\n",
@@ -193,9 +233,11 @@ const std::map<std::string, std::function<int(const std::vector<std::string>&)>>
 
 int usage(std::ostream& out) {
   out << "usage: refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json] [--unmapped]\n"
-         "       refmap-eval carmen FILE [--json]\n"
+         "       refmap-eval carmen FILE [options]\n"
          "  --truth/--run         a refmapd run against refmap-sim's ground truth (2D or 3D)\n"
-         "  carmen FILE           2D TSD-SLAM over a CARMEN log against its reference poses\n";
+         "  carmen FILE           2D TSD-SLAM over a CARMEN log against its reference poses\n\n";
+  CarmenArgs a;
+  out << carmen_options(a) << '\n';
   return 2;
 }
 

@@ -55,6 +55,43 @@ TEST(Carmen, FlaserGeometry) {
   EXPECT_NEAR(g.angle_increment, std::numbers::pi / 180.0, 1e-7);
 }
 
+// Issue 14: the layout from the beam count over the 180 deg field of view. Odd counts have a
+// beam at both edges (n - 1 intervals), even counts are that lattice without the last beam.
+TEST(Carmen, FlaserGeometryFromTheBeamCount) {
+  struct Case {
+    int count;
+    double step_deg, first_deg, last_deg;
+  };
+  for (const Case c : {Case{180, 1.0, -90.0, 89.0}, Case{181, 1.0, -90.0, 90.0},
+                       Case{360, 0.5, -90.0, 89.5}, Case{361, 0.5, -90.0, 90.0}}) {
+    const auto g = flaser_geometry(c.count);
+    constexpr double kDeg = std::numbers::pi / 180.0;
+    EXPECT_EQ(g.count, c.count);
+    EXPECT_NEAR(g.angle_increment, c.step_deg * kDeg, 1e-7) << c.count;
+    EXPECT_NEAR(g.angle(0), c.first_deg * kDeg, 1e-6) << c.count;
+    EXPECT_NEAR(g.angle(c.count - 1), c.last_deg * kDeg, 1e-5) << c.count;
+  }
+  // Another field of view (a PARAM line says so): 100 deg over 101 beams.
+  const auto g = flaser_geometry(101, 100.0 * std::numbers::pi / 180.0);
+  EXPECT_NEAR(g.angle(0), -50.0 * std::numbers::pi / 180.0, 1e-6);
+  EXPECT_NEAR(g.angle(100), 50.0 * std::numbers::pi / 180.0, 1e-5);
+}
+
+TEST(Carmen, ReadsTheFieldOfViewParameter) {
+  std::istringstream with(
+      "PARAM laser_front_laser_fov 3.14159 1134863807.7 b21 1134863807.7\n"
+      "FLASER 1 3.0 1 2 0.5 1 2 0.5 2.0 h 2.0\n");
+  const CarmenLog a = parse_carmen(with);
+  ASSERT_TRUE(a.front_fov_rad.has_value());
+  EXPECT_NEAR(*a.front_fov_rad, 3.14159, 1e-9);
+  std::istringstream degrees("PARAM laser_frontlaser_fov 100 nohost 0\n");
+  const CarmenLog b = parse_carmen(degrees);
+  ASSERT_TRUE(b.front_fov_rad.has_value());
+  EXPECT_NEAR(*b.front_fov_rad, 100.0 * std::numbers::pi / 180.0, 1e-9);
+  std::istringstream without("PARAM laser_front_laser_resolution 0.5 nohost 0\n");
+  EXPECT_FALSE(parse_carmen(without).front_fov_rad.has_value());
+}
+
 TEST(Carmen, MissingFileThrows) {
   EXPECT_THROW(read_carmen_file("/nonexistent/refmap.log"), std::runtime_error);
   EXPECT_THROW(read_carmen_file("/nonexistent/refmap.log.gz"), std::runtime_error);
@@ -65,6 +102,27 @@ TEST(Carmen, ErrorStats) {
   EXPECT_DOUBLE_EQ(s.mean, 4.0);
   EXPECT_DOUBLE_EQ(s.median, 2.5);
   EXPECT_DOUBLE_EQ(s.max, 10.0);
+}
+
+// The real logs of the collection: 361 beams with the field of view stated (csail), 360 beams
+// (freiburg-101), both at the 0.5 deg the logs' PARAM lines give as the resolution.
+TEST(Carmen, RealLogsLayout) {
+  REFMAP_REQUIRE_SHARED("datasets/csail-corrected.log.gz");
+  REFMAP_REQUIRE_SHARED("datasets/freiburg-101-corrected.log.gz");
+  const CarmenLog csail =
+      read_carmen_file(::refmap::testing::shared_path("datasets/csail-corrected.log.gz"));
+  ASSERT_FALSE(csail.scans.empty());
+  ASSERT_EQ(csail.scans.front().ranges.size(), 361U);
+  ASSERT_TRUE(csail.front_fov_rad.has_value());
+  const auto c = flaser_geometry(361, *csail.front_fov_rad);
+  EXPECT_NEAR(c.angle_increment, 0.5 * std::numbers::pi / 180.0, 1e-5);
+  EXPECT_NEAR(c.angle(360), std::numbers::pi / 2.0, 1e-4);
+  const CarmenLog freiburg =
+      read_carmen_file(::refmap::testing::shared_path("datasets/freiburg-101-corrected.log.gz"));
+  ASSERT_FALSE(freiburg.scans.empty());
+  ASSERT_EQ(freiburg.scans.front().ranges.size(), 360U);
+  EXPECT_FALSE(freiburg.front_fov_rad.has_value());
+  EXPECT_NEAR(flaser_geometry(360).angle_increment, 0.5 * std::numbers::pi / 180.0, 1e-7);
 }
 
 // Issue 4 acceptance: the Intel lab log, laser only.
