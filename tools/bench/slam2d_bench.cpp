@@ -105,6 +105,7 @@ void BM_TsdSlam2dPerScan(benchmark::State& state) {
     allocations += static_cast<double>(refmap::bench::g_allocations.load() - allocations_before);
     new_tiles += static_cast<double>(slam.map().allocated_tiles() - tiles_before);
     state.counters["rejected"] = static_cast<double>(slam.rejected());
+    state.counters["wide_searches"] = static_cast<double>(slam.wide_searches());
   }
   state.counters["model_reused"] = timed > 0.0 ? reused / timed : 0.0;
   state.counters["allocs_per_scan"] = timed > 0.0 ? allocations / timed : 0.0;
