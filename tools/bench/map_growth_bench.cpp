@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -109,6 +110,13 @@ std::vector<Eigen::Vector2f> scan(const std::vector<Wall>& walls, const Pose2& p
   return pts;
 }
 
+// This thread's CPU time (us): on a shared machine wall time per scan measures the neighbours.
+double thread_cpu_us() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e6 + static_cast<double>(t.tv_nsec) * 1e-3;
+}
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -147,6 +155,8 @@ void BM_MapGrowth(benchmark::State& state) {
     state.counters["tiles"] = static_cast<double>(map.allocated_tiles());
     state.counters["median_us"] = percentile(us, 0.5);
     state.counters["p99_us"] = percentile(us, 0.99);
+    state.counters["cpu_median_us"] = percentile(cpu_us, 0.5);
+    state.counters["cpu_p99_us"] = percentile(cpu_us, 0.99);
     state.counters["rejected"] = static_cast<double>(slam.rejected());
     state.counters["refused_cells"] = static_cast<double>(map.refused_cells());
   }
