@@ -25,7 +25,8 @@ struct SweepCounts {
   std::vector<Vec3> surface_points;                    // mirror/glass surface echoes
 };
 
-SweepCounts first_sweep(const Simulator3d& sim) {
+// Counts over the half turn that starts at scene time t_start (the first sweep by default).
+SweepCounts first_sweep(const Simulator3d& sim, double t_start = 0.0) {
   const ConstantRateRig rig(sim.scene().rig);
   // 10 rpm: half a turn is 3 s, 120 scans of 25 ms.
   const int scans = static_cast<int>(std::lround(0.5 * 60.0 / sim.scene().rig.rpm / 0.025));
@@ -33,7 +34,7 @@ SweepCounts first_sweep(const Simulator3d& sim) {
   SweepCounts c;
   RenderedScan3 scan;
   for (int k = 0; k < scans; ++k) {
-    const double t0 = k * 0.025;
+    const double t0 = t_start + k * 0.025;
     sim.render_scan(t0, rig, scan);
     for (int step = scan.first_step; step <= scan.last_step; ++step) {
       const RenderedBeam3& b = scan.at_step(step);
@@ -110,6 +111,24 @@ TEST(BundledScenes3d, StairwayShowsGlassDoorsAndWhatLiesBehind) {
   }
   // The stairs rise behind the robot: seen directly.
   EXPECT_TRUE(c.objects[EchoLabel::real_surface].count("stairs"));
+}
+
+TEST(BundledScenes3d, BedroomRobotStandsStillForTenMinutesFacingBothMirrors) {
+  const Simulator3d sim(bundled("bedroom-standing-3d.yaml"));
+  // The path ends at 11 s; then 10 minutes on the spot.
+  const auto& path = sim.scene().trajectory;
+  EXPECT_GE(path.duration(), 11.0 + 600.0);
+  const auto stop = path.pose_at(11.0);
+  const auto end = path.pose_at(path.duration());
+  EXPECT_EQ(stop.x, end.x);
+  EXPECT_EQ(stop.y, end.y);
+  EXPECT_EQ(stop.yaw, end.yaw);
+  // A half turn in the middle of the hold sees both mirrors and the phantoms behind them.
+  SweepCounts c = first_sweep(sim, 300.0);
+  EXPECT_TRUE(c.objects[EchoLabel::mirror_surface].count("mirror-wardrobe"));
+  EXPECT_TRUE(c.objects[EchoLabel::mirror_surface].count("mirror-wall"));
+  EXPECT_GT(c.labels[EchoLabel::mirrored_phantom], 500);
+  EXPECT_EQ(c.labels[EchoLabel::glass_surface] + c.labels[EchoLabel::through_glass], 0);
 }
 
 TEST(BundledScenes3d, EveryBundledThreeDSceneLoads) {
