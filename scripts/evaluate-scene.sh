@@ -1,31 +1,125 @@
 #!/usr/bin/env bash
 # One scored run of a bundled scene: refmap-sim serves it (a UTM-30LX-EW on 127.0.0.1) once
-# through, refmapd maps it live through the real SCIP client and the 2D pipeline, and refmap-eval
-# scores the map against the simulator's ground truth (docs/eval.md).
+# through, refmapd maps it through the real SCIP client and the pipeline, and refmap-eval scores
+# the map against the simulator's ground truth (docs/eval.md, "Scored runs of the bundled scenes").
 #
-#   scripts/evaluate-scene.sh [SCENE] [SPEED]   e.g. office-mirror 2   (default: corridor-glass, 4x)
+#   scripts/evaluate-scene.sh [options] [SCENE] [SPEED]
+#
+#   SCENE              a file stem in config/scenes (default corridor-glass); a *-3d scene runs
+#                      the 3D path (rig.enabled, rig at the scene's constant rate)
+#   SPEED              refmap-sim's scene seconds per host second (default 1: the live default)
+#   --lossless         refmap-sim --speed 0, refmapd --overload wait: every scan is mapped, in
+#                      order (the lossless reference); without it the run is live (refmapd's
+#                      default overload policy: a stage that falls behind drops scans)
+#   --filters on|off   refmapd --filters (default on; off: the naive baseline)
+#   --duration S       do not end with the trajectory: refmap-sim holds the robot at its end and
+#                      refmapd stops after S seconds (a robot that stands still)
+#   --snapshots "T.."  also take the served map (GET map.pgm, map.yaml, objects; with 3D map3d.bt)
+#                      T seconds after refmapd starts, into DIR/snap-T, each scored against the
+#                      same truth (e.g. at the moment the robot stops and after it stood still)
+#   --set KEY=VALUE    passed to refmapd (repeatable)
+#   --out DIR          output directory (default build/run/SCENE-live-SPEEDx-on, ...)
+#   --no-build         use the binaries in build/bin as they are
+#
+# The scores go to DIR/eval.json (refmap-eval --json) and to stdout.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scene=${1:-corridor-glass}
-speed=${2:-4}
-./scripts/install-deps.sh
-./scripts/build.sh
-bin=build/bin
+
+scene=corridor-glass
+speed=1
+lossless=0
+filters=on
+duration=
+snapshots=
+build=1
+out=
+sets=()
+positional=()
+while (($#)); do
+  case $1 in
+    --lossless) lossless=1 ;;
+    --filters) filters=$2; shift ;;
+    --duration) duration=$2; shift ;;
+    --snapshots) snapshots=$2; shift ;;
+    --set) sets+=(--set "$2"); shift ;;
+    --out) out=$2; shift ;;
+    --no-build) build=0 ;;
+    -h | --help) sed -n '2,24p' "$0"; exit 0 ;;
+    -*) echo "evaluate-scene: unknown option $1 (see --help)" >&2; exit 2 ;;
+    *) positional+=("$1") ;;
+  esac
+  shift
+done
+((${#positional[@]} > 0)) && scene=${positional[0]}
+((${#positional[@]} > 1)) && speed=${positional[1]}
+case $filters in on | off) ;; *) echo "evaluate-scene: --filters on|off, not $filters" >&2; exit 2 ;; esac
+file=config/scenes/$scene.yaml
+[[ -f $file ]] || { echo "evaluate-scene: no scene $file" >&2; exit 2; }
+
+if ((build)); then
+  ./scripts/install-deps.sh
+  ./scripts/build.sh
+fi
+bin=${REFMAP_BIN_DIR:-build/bin}
 port=${REFMAP_SIM_PORT:-10940}
-out=${REFMAP_RUN_DIR:-build/run/$scene}
+if ((lossless)); then
+  sim_speed=0 overload=wait mode=lossless
+else
+  sim_speed=$speed overload=auto mode=live-${speed}x
+fi
+out=${out:-${REFMAP_RUN_DIR:-build/run/$scene-$mode-$filters}}
 mkdir -p "$out"
 
-echo "evaluate-scene: refmap-sim serves config/scenes/$scene.yaml on 127.0.0.1:$port at ${speed}x real time"
-"$bin/refmap-sim" --scene "config/scenes/$scene.yaml" --listen "127.0.0.1:$port" --speed "$speed" \
-  --once --truth "$out/truth.json" -q &
+sim_args=(--scene "$file" --listen "127.0.0.1:$port" --speed "$sim_speed" --truth "$out/truth.json" -q)
+http=off
+[[ -n $snapshots ]] && http=127.0.0.1:${REFMAP_HTTP_PORT:-18080}
+refmapd_args=(--scanner "127.0.0.1:$port" --http "$http" --output-dir "$out" --filters "$filters"
+  --overload "$overload" "${sets[@]}")
+if [[ -n $duration ]]; then
+  refmapd_args+=(--duration "$duration")  # refmap-sim holds the robot at the path's end
+else
+  sim_args+=(--once)
+  refmapd_args+=(--stop-on-disconnect)
+fi
+if [[ $scene == *-3d ]]; then
+  refmapd_args+=(--set rig.enabled=true --set rig.angle_source=constant_rate)
+fi
+
+echo "evaluate-scene: refmap-sim serves $file on 127.0.0.1:$port (speed $sim_speed), $mode, filters $filters"
+"$bin/refmap-sim" "${sim_args[@]}" &
 sim=$!
 trap 'kill $sim 2>/dev/null || true' EXIT
 sleep 0.5
-echo "evaluate-scene: refmapd maps it live until the trajectory ends (Ctrl-C stops early and still writes the map)"
-"$bin/refmapd" --scanner "127.0.0.1:$port" --stop-on-disconnect --http off --output-dir "$out"
+echo "evaluate-scene: refmapd maps it (Ctrl-C stops early and still writes the map)"
+take_snapshots() {
+  local start=$SECONDS t
+  for t in $snapshots; do
+    while ((SECONDS - start < t)); do sleep 0.2; done
+    mkdir -p "$out/snap-$t"
+    for f in map.pgm map.yaml objects; do
+      curl -sf "http://$http/api/v1/$f" -o "$out/snap-$t/${f/objects/objects.json}" || true
+    done
+    if [[ $scene == *-3d ]]; then curl -sf "http://$http/api/v1/map3d.bt" -o "$out/snap-$t/map3d.bt" || true; fi
+    echo "evaluate-scene: snapshot at ${t} s in $out/snap-$t"
+  done
+}
+snapper=
+if [[ -n $snapshots ]]; then take_snapshots & snapper=$!; fi
+"$bin/refmapd" "${refmapd_args[@]}"
+[[ -n $snapper ]] && { kill "$snapper" 2>/dev/null || true; }
+# With --duration the simulator is still serving: SIGINT ends it and closes its truth file.
+kill -INT "$sim" 2>/dev/null || true
 wait "$sim" 2>/dev/null || true
 echo
 echo "evaluate-scene: the map against the ground truth:"
+"$bin/refmap-eval" --truth "$out/truth.json" --run "$out" --json >"$out/eval.json"
 "$bin/refmap-eval" --truth "$out/truth.json" --run "$out"
+for t in $snapshots; do
+  [[ -d $out/snap-$t ]] || continue
+  cp "$out/trajectory.json" "$out/snap-$t/"  # places the map frame (its first poses)
+  echo "evaluate-scene: snapshot at ${t} s:"
+  "$bin/refmap-eval" --truth "$out/truth.json" --run "$out/snap-$t" --json >"$out/snap-$t/eval.json" || true
+  "$bin/refmap-eval" --truth "$out/truth.json" --run "$out/snap-$t" || true
+done
 echo
-echo "evaluate-scene: outputs in $out: map.pgm + map.yaml (ROS map_server), trajectory.json, run.json"
+echo "evaluate-scene: outputs in $out: map.pgm + map.yaml (ROS map_server), trajectory.json, run.json, eval.json"
