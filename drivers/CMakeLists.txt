@@ -36,3 +36,12 @@ add_library(refmap_motor STATIC
 target_link_libraries(refmap_motor PUBLIC refmap_motor_codec Boost::headers Threads::Threads
                                           spdlog::spdlog)
 refmap_strict(refmap_motor)
+
+# UrgBenri .ubh recordings (issue 15): a pure text parser, and its conversion to SCIP replies
+# (so a recording replays through the same parser as the sensor).
+set(REFMAP_UBH_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/ubh/ubh_parser.cpp
+  CACHE INTERNAL "UrgBenri parser sources")
+add_library(refmap_ubh STATIC ${REFMAP_UBH_SOURCES} ubh/ubh_to_scip.cpp ubh/ubh_file.cpp)
+target_link_libraries(refmap_ubh PUBLIC refmap_drivers)
+refmap_strict(refmap_ubh)

@@ -21,6 +21,8 @@ endfunction()
 
 refmap_test_suite(refmap_scip_tests DIR drivers/scip LIBS refmap_drivers nlohmann_json::nlohmann_json)
 add_dependencies(refmap_scip_tests refmap-scip-dump refmap-capture)
+refmap_test_suite(refmap_ubh_tests DIR drivers/ubh LIBS refmap_ubh nlohmann_json::nlohmann_json)
+add_dependencies(refmap_ubh_tests refmap-scip-dump refmap-capture refmapd)
 refmap_test_suite(refmap_motor_tests DIR drivers/motor LIBS refmap_motor refmap_motor_emulator)
 add_dependencies(refmap_motor_tests refmap-sim)
 refmap_test_suite(refmap_pipeline_tests DIR pipeline LIBS refmap_pipeline refmap_sim)

@@ -1,9 +1,9 @@
 add_subdirectory(sim)
 add_subdirectory(eval)
 refmap_executable(refmap-scip-dump SOURCES scip_dump/main.cpp
-                  LIBS refmap_drivers nlohmann_json::nlohmann_json Boost::program_options)
+                  LIBS refmap_drivers refmap_ubh nlohmann_json::nlohmann_json Boost::program_options)
 refmap_executable(refmap-capture SOURCES capture/main.cpp
-                  LIBS refmap_drivers refmap_daemon Boost::program_options)
+                  LIBS refmap_drivers refmap_ubh refmap_daemon Boost::program_options)
 add_subdirectory(pull)
 add_subdirectory(fuzz)
 if(REFMAP_BUILD_BENCH)

@@ -136,25 +136,31 @@ DeviceInfo device_info_from_replies(const DeviceReplies& replies) {
 
 // ---- Writer -----------------------------------------------------------------------------
 
-CaptureWriter::CaptureWriter(const std::filesystem::path& path) : path_(path) {
+CaptureWriter::CaptureWriter(const std::filesystem::path& path)
+    : CaptureWriter(path, CaptureHeader{kCaptureVersion,
+                                        now_ns(std::chrono::system_clock::now()),
+                                        now_ns(std::chrono::steady_clock::now())}) {}
+
+CaptureWriter::CaptureWriter(const std::filesystem::path& path, const CaptureHeader& times)
+    : path_(path) {
   file_ = std::fopen(path.c_str(), "wb");
   if (!file_) {
     throw std::runtime_error("cannot create capture " + path.string() + ": " +
                              std::strerror(errno));
   }
   std::lock_guard lock(mutex_);
-  write_header_locked();
+  write_header_locked(times);
 }
 
 CaptureWriter::~CaptureWriter() { close(); }
 
-void CaptureWriter::write_header_locked() {
+void CaptureWriter::write_header_locked(const CaptureHeader& times) {
   std::array<char, kCaptureHeaderSize> h{};
   std::memcpy(h.data(), kCaptureMagic.data(), kCaptureMagic.size());
   put_le<std::uint16_t>(h.data() + 10, kCaptureVersion);
   put_le<std::uint16_t>(h.data() + 12, 0);  // flags, reserved
-  put_le<std::int64_t>(h.data() + 14, now_ns(std::chrono::system_clock::now()));
-  put_le<std::int64_t>(h.data() + 22, now_ns(std::chrono::steady_clock::now()));
+  put_le<std::int64_t>(h.data() + 14, times.created_unix_ns);
+  put_le<std::int64_t>(h.data() + 22, times.created_host_ns);
   put_le<std::uint32_t>(h.data() + 30, crc32(std::string_view(h.data(), 30)));
   write_locked(std::string_view(h.data(), h.size()));
 }

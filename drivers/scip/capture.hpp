@@ -64,6 +64,8 @@ DeviceInfo device_info_from_replies(const DeviceReplies& replies);
 class CaptureWriter : public WireTap {
  public:
   explicit CaptureWriter(const std::filesystem::path& path);
+  // With the header's creation times instead of the clocks' (a conversion of a recording).
+  CaptureWriter(const std::filesystem::path& path, const CaptureHeader& times);
   ~CaptureWriter() override;
   CaptureWriter(const CaptureWriter&) = delete;
   CaptureWriter& operator=(const CaptureWriter&) = delete;
@@ -86,7 +88,7 @@ class CaptureWriter : public WireTap {
   // rotating writer can close at a record boundary, open the next file, write its header
   // and repeat the last SessionStart and DeviceInfo records there.
   void write_locked(std::string_view bytes);
-  void write_header_locked();
+  void write_header_locked(const CaptureHeader& times);
 
   std::filesystem::path path_;
   mutable std::mutex mutex_;

@@ -1,5 +1,6 @@
 // refmap-capture: records a scanner's wire traffic (handshake and scans) to a capture file
-// (drivers/scip/capture.hpp) until SIGINT/SIGTERM or for --duration seconds.
+// (drivers/scip/capture.hpp) until SIGINT/SIGTERM or for --duration seconds; with
+// --from-ubh FILE.ubh OUT.refcap, converts a UrgBenri recording to a capture instead.
 
 #include <boost/program_options.hpp>
 #include <spdlog/spdlog.h>
@@ -15,6 +16,8 @@
 #include "daemon/stop_signal.hpp"
 #include "drivers/scip/capture.hpp"
 #include "drivers/scip/client.hpp"
+#include "drivers/ubh/ubh_file.hpp"
+#include "drivers/ubh/ubh_to_scip.hpp"
 
 namespace {
 
@@ -45,11 +48,46 @@ bool split_scanner(const std::string& text, std::string& host, std::uint16_t& po
   return !host.empty();
 }
 
+// --from-ubh: writes the SCIP session a UrgBenri recording converts to (drivers/ubh).
+int convert_ubh(const std::string& input, const std::string& output) {
+  std::string error;
+  const auto recording = refmap::ubh::read_ubh_file(input, &error);
+  if (!recording) {
+    std::cerr << "refmap-capture: " << error << "\n";
+    return 1;
+  }
+  for (const auto& issue : recording->issues)
+    spdlog::warn("{}:{}: {}", input, issue.line, issue.message);
+  refmap::ubh::ScipSession session;
+  try {
+    session = refmap::ubh::to_scip_session(*recording);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "refmap-capture: " << input << ": " << e.what() << "\n";
+    return 1;
+  }
+  try {
+    CaptureWriter writer(output, session.header);
+    for (const auto& r : session.records) writer.write_record(r.type, r.host_time_ns, r.payload);
+    writer.close();
+    if (!writer.good()) {
+      std::cerr << "refmap-capture: writing " << output << " failed: " << writer.error() << "\n";
+      return 1;
+    }
+    spdlog::info("{}: {} scans ({} damaged lines, {} scans skipped) -> {} ({} bytes)", input,
+                 recording->scans.size(), recording->corrupt_lines, recording->skipped_scans,
+                 output, writer.bytes_written());
+  } catch (const std::exception& e) {
+    std::cerr << "refmap-capture: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   ClientOptions options;
-  std::string scanner, command = "NE0000108001000", output;
+  std::string scanner, command = "NE0000108001000", output, from_ubh;
   double duration_s = 0;
   unsigned port = options.port;
   po::options_description desc("refmap-capture: record a UTM-30LX-EW session to a capture file");
@@ -59,21 +97,33 @@ int main(int argc, char** argv) {
       "scanner", po::value(&scanner), "HOST:PORT (instead of --host/--port)")(
       "command", po::value(&command)->default_value(command), "measurement request")(
       "duration", po::value(&duration_s)->default_value(0), "seconds to record (0: until signal)")(
-      "output,o", po::value(&output)->required(), "capture file to write")(
+      "output,o", po::value(&output), "capture file to write (also the last positional argument)")(
+      "from-ubh", po::value(&from_ubh),
+      "convert this UrgBenri .ubh recording to the capture file instead of recording")(
       "no-time-sync", "skip TM0/TM1/TM2 clock synchronisation")(
       "stop-on-disconnect", "end the recording when the scanner closes the connection");
   po::variables_map vm;
   try {
-    po::store(po::parse_command_line(argc, argv, desc), vm);
+    po::options_description all;
+    all.add(desc).add_options()("output-file", po::value<std::string>(), "");
+    po::positional_options_description positional;
+    positional.add("output-file", 1);
+    po::store(po::command_line_parser(argc, argv).options(all).positional(positional).run(), vm);
     if (vm.count("help")) {
       std::cout << desc << "\n";
       return 0;
     }
     po::notify(vm);
+    if (vm.count("output-file")) {
+      if (!output.empty()) throw po::error("the output is given twice (-o and positional)");
+      output = vm["output-file"].as<std::string>();
+    }
+    if (output.empty()) throw po::error("no capture file to write (-o FILE or OUT)");
   } catch (const std::exception& e) {
     std::cerr << "refmap-capture: " << e.what() << "\n" << desc << "\n";
     return 2;
   }
+  if (!from_ubh.empty()) return convert_ubh(from_ubh, output);
   if (port == 0 || port > 65535) {
     std::cerr << "refmap-capture: --port out of range\n";
     return 2;

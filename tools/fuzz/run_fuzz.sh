@@ -2,12 +2,12 @@
 # Bounded fuzz run for ctest: seeds a corpus from the real captures (when ../shared is there)
 # and from the bundled seeds, then runs a fixed number of inputs with a fixed seed.
 set -euo pipefail
-fuzzer=$1; shared=$2; seeds=$3; runs=${4:-300000}
+fuzzer=$1; shared=$2; seeds=$3; runs=${4:-300000}; pattern=${5:-*.raw}
 corpus=$(mktemp -d)
 trap 'rm -rf "$corpus"' EXIT
 cp "$seeds"/* "$corpus"/ 2>/dev/null || true
 if [ -d "$shared/captures" ]; then
-  for f in "$shared"/captures/*.raw; do cp "$f" "$corpus/"; done
+  for f in "$shared"/captures/$pattern; do cp "$f" "$corpus/"; done
 else
   echo "run_fuzz: $shared/captures not present: fuzzing from the bundled seeds only"
 fi

@@ -1,5 +1,6 @@
-// refmap-scip-dump FILE [--json]: decodes a capture file or a plain byte file of sensor output
-// and prints one line per reply (JSON objects with --json). Documented in docs/tools.md.
+// refmap-scip-dump FILE [--json]: decodes a capture file, a plain byte file of sensor output or
+// a UrgBenri .ubh recording and prints one line per reply (JSON objects with --json).
+// Documented in docs/tools.md.
 //
 // Exit status: 0 if at least one reply was decoded (damage is reported on stderr), 1 if
 // nothing could be decoded, 2 for a usage error or a file that cannot be opened.
@@ -16,6 +17,8 @@
 #include "drivers/scip/capture.hpp"
 #include "drivers/scip/reply_parser.hpp"
 #include "drivers/scip/status.hpp"
+#include "drivers/ubh/ubh_file.hpp"
+#include "drivers/ubh/ubh_to_scip.hpp"
 
 namespace po = boost::program_options;
 using json = nlohmann::ordered_json;  // keys in the order written: command first
@@ -186,6 +189,40 @@ class Dumper : public ReplySink {
   std::uint64_t synthetic_ = 0;
 };
 
+// A .ubh recording is printed as the SCIP session it converts to (refmap-capture --from-ubh):
+// the same lines as for a capture; its damaged lines go to stderr with their line numbers.
+int dump_ubh(const std::string& path, bool as_json) {
+  std::string error;
+  const auto recording = refmap::ubh::read_ubh_file(path, &error);
+  if (!recording) {
+    std::cerr << "refmap-scip-dump: " << error << '\n';
+    return 2;
+  }
+  for (const auto& issue : recording->issues)
+    std::cerr << "refmap-scip-dump: " << path << ":" << issue.line << ": " << issue.message << '\n';
+  if (recording->corrupt_lines > 0)
+    std::cerr << "refmap-scip-dump: " << path << ": " << recording->corrupt_lines
+              << " damaged line(s), " << recording->skipped_scans << " scan(s) skipped\n";
+  if (recording->scans.empty()) {
+    std::cerr << "refmap-scip-dump: " << path << ": no scan could be read\n";
+    return 1;
+  }
+  refmap::ubh::ScipSession session;
+  try {
+    session = refmap::ubh::to_scip_session(*recording);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "refmap-scip-dump: " << path << ": " << e.what() << '\n';
+    return 1;
+  }
+  // Offsets count bytes of the converted SCIP stream (the .ubh has no such bytes).
+  Dumper dumper(as_json, /*capture=*/false);
+  ReplyParser parser;
+  for (const auto& r : session.records)
+    if (r.type == RecordType::SensorBytes) parser.feed(r.payload, dumper);
+  parser.feed(kEndOfReply, dumper);
+  return dumper.decoded() > 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -193,8 +230,8 @@ int main(int argc, char** argv) {
   bool as_json = false;
   po::options_description visible(
       "refmap-scip-dump FILE [--json]\n"
-      "Decodes a refmap capture or a plain byte file of SCIP sensor "
-      "output; one line per reply.\nOptions");
+      "Decodes a refmap capture, a plain byte file of SCIP sensor "
+      "output or a UrgBenri .ubh recording; one line per reply.\nOptions");
   visible.add_options()("help,h", "show this help")(
       "json", po::bool_switch(&as_json), "one JSON object per reply (default: a short line)");
   po::options_description all;
@@ -215,6 +252,7 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  if (refmap::ubh::looks_like_ubh(path)) return dump_ubh(path, as_json);
   CaptureReader reader(path, /*accept_plain_bytes=*/true);
   if (reader.status() == CaptureStatus::IoError) {
     std::cerr << "refmap-scip-dump: " << reader.message() << '\n';
