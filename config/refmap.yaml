@@ -131,6 +131,7 @@ postfilter2d:                  # the 2D Post-Filter's filter chain (appendix A.5
   sector_margin_rad: 0.004363323  # one beam step per side (the thesis' 2.5 deg suits one scan's line)
   min_vote_points: 10          # a vote with fewer points abstains
   intensity_factor_threshold: 1.0  # A.6.2 thres_mean_intens_factor: f > 1 glass, else mirror
+  intensity_range_exponent: 0.0  # sensor fall-off I ~ r^-p undone by vote 1: UTM-30LX fit (docs/simulator.md); eq. 7.5: 2
   icp_min_points: 100          # A.6.2 thres_MinPointsICP
   icp_max_translation_m: 0.10  # A.6.2 thres_MaxDistICPTrans
   icp_max_rotation_rad: 0.17453293  # 10 deg, A.6.2 thres_MaxAngleICPTrans
@@ -142,6 +143,9 @@ loop_closure:                  # the Post-Filter's trigger (appendix A.4; docs/p
   radius_m: 0.5                # thres_x = thres_y = thres_z
   min_pose_gap: 500            # checkAfterPoses
   rearm_distance_m: 1.0        # leave this far (per axis) before the next return counts
+
+robot:                         # the platform carrying the scanner
+  footprint_radius_m: 0.30     # its body around the scanner (m): a Pioneer 3-DX, 455 x 381 mm, scanner at the centre
 
 map_update:                    # how a classified object edits the map (docs/map-update.md)
   segment_margin_m: 0.02       # a beam passes through the object this far beyond its fitted ends
@@ -233,8 +237,9 @@ prefilter3d:                   # 3D Pre-Filter, thesis Algorithms 14-17 (appendi
   merge_gap_m: 0.15            # refmap: thres_mirrorcorner
   vision_cone_threshold_m: 0.05  # appendix A: visionCone_threshold
   min_vote_points: 10          # refmap
-  range_corrected_factor: true # refmap: I r^2 means (false: the thesis' raw means)
+  range_corrected_factor: true # refmap: I r^p means (false: the thesis' raw means)
   intensity_factor_threshold: 1  # appendix A: thres_mean_intens_factor
+  intensity_range_exponent: 0.0  # p: UTM-30LX fit, no fall-off over 0.3-3.4 m (docs/simulator.md); eq. 7.5: 2
   icp_max_translation_m: 0.6   # appendix A: max_Dist_ICP
   icp_max_rotation_rad: 0.175  # appendix A: max_Rot_ICP
   icp_max_fitness: 0.1         # appendix A: fitness_Fct_ICP
@@ -280,8 +285,9 @@ postfilter3d:                  # 3D Post-Filter over the sweep history (appendix
   max_planes_per_cluster: 3    # refmap
   vision_cone_threshold_m: 0.05  # appendix A: visionCone_threshold
   min_vote_points: 10          # refmap
-  range_corrected_factor: true # refmap: I r^2 means (false: the thesis' raw means)
+  range_corrected_factor: true # refmap: I r^p means (false: the thesis' raw means)
   intensity_factor_threshold: 1  # appendix A: thres_mean_intens_factor
+  intensity_range_exponent: 0.0  # p: UTM-30LX fit, no fall-off over 0.3-3.4 m (docs/simulator.md); eq. 7.5: 2
   icp_max_translation_m: 0.6   # appendix A: max_Dist_ICP
   icp_max_rotation_rad: 0.175  # appendix A: max_Rot_ICP
   icp_max_fitness: 0.1         # appendix A: fitness_Fct_ICP

@@ -53,9 +53,9 @@ constexpr int kPhantomRadiusCells = 4;
 // Angle between a fitted mirror line and the true one (rad): end points a few mm off over 0.5 m.
 constexpr float kLineAngleError = 0.01f;
 constexpr int kImageSearchMaxCells = 12;
-// A surface whose mirror image lies this close to a viewpoint is the robot's own reflection (m;
-// refmap-sim's robot body is a 0.15 m disc around the scanner).
-constexpr float kRobotImageRadius = 0.35f;
+// A surface whose mirror image lies within the robot's footprint of a viewpoint (plus the
+// image's error: the line's angle error over twice the depth, and one cell) is the robot's own
+// reflection; the footprint is MapUpdateOptions::robot_footprint_radius_m.
 // Direct sight of a surface in a mirror's shadow: viewpoints at least this far apart (m), within
 // this range (m; appendix A: max_range 30); along the sight line every cell before the surface's
 // own truncation band is known and at least this far (fraction of the truncation radius) in
@@ -69,7 +69,9 @@ constexpr float kDirectBandRise = 0.25f;
 constexpr float kDirectClearance = 0.5f;  // m
 constexpr float kDirectHitTsd = 0.15f;
 constexpr float kDirectHitCells = 2.0f;
-constexpr float kDirectNear = 0.3f;  // m: the robot's own body and the scanner's minimum range
+// Sight lines start outside the robot's own body, and never nearer than the scanner's minimum
+// range (UTM-30LX-EW data sheet: 0.1 m).
+constexpr float kScannerMinRange = 0.1f;
 
 float point_segment_distance(const Eigen::Vector2f& p, const Eigen::Vector2f& a, const Eigen::Vector2f& b) {
   const Eigen::Vector2f ab = b - a;
@@ -99,7 +101,8 @@ float segment_distance(const Eigen::Vector2f& p, const Eigen::Vector2f& q, const
 EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eigen::Vector2f& b,
                               std::span<const Viewpoint> views, float depth, float far_depth,
                               float margin, const std::unordered_set<std::int64_t>& phantoms,
-                              std::span<const PhantomBeam> phantom_beams, bool keep_unexplained) {
+                              std::span<const PhantomBeam> phantom_beams, bool keep_unexplained,
+                              float robot_radius) {
   const Eigen::Vector2f ab = b - a;
   const float length = ab.norm();
   const Eigen::Vector2f u = ab / length;
@@ -154,7 +157,8 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
   const auto robot_image = [&](const Eigen::Vector2f& c, float s_c) {
     const Eigen::Vector2f image = c - 2.0f * s_c * n;
     return std::any_of(views.begin(), views.end(), [&](const Viewpoint& v) {
-      return (v.origin - image).squaredNorm() < kRobotImageRadius * kRobotImageRadius;
+      const float radius = robot_radius + 2.0f * std::abs(s_c) * kLineAngleError + grid.cell_size();
+      return (v.origin - image).squaredNorm() < radius * radius;
     });
   };
   // A surface cell a viewpoint saw directly: the sight line misses the segment and crosses only
@@ -203,7 +207,8 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
       const int steps = static_cast<int>((range - 1.5f * cell_m) / (0.5f * cell_m));
       bool clear = true;
       float lowest = 1.0f;
-      const int first = static_cast<int>(kDirectNear / (0.5f * cell_m));  // free space starts there
+      const float near = std::max(robot_radius, kScannerMinRange);
+      const int first = static_cast<int>(near / (0.5f * cell_m));  // free space starts there
       int known = 0;
       Eigen::Vector2f p = o + static_cast<float>(first) * step;
       for (int k = first; k < steps && clear; ++k, p += step) {
@@ -360,6 +365,9 @@ std::string MapUpdateOptions::validate() const {
   if (!(max_erase_depth_m > 0.0f) || !std::isfinite(max_erase_depth_m)) {
     return "max_erase_depth_m must be a finite number > 0";
   }
+  if (!(robot_footprint_radius_m >= 0.0f && robot_footprint_radius_m <= 5.0f)) {
+    return "robot_footprint_radius_m must be in [0, 5]";
+  }
   if (!(surface.core_cells >= 0.0f) || !std::isfinite(surface.core_cells)) {
     return "surface.core_cells must be a finite number >= 0";
   }
@@ -448,7 +456,7 @@ MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& objec
     const EraseCount erased = erase_seen_through(
         grid, a, b, views, report.erase_depth_m,
         options.erase_far_mirrored_surfaces ? options.max_erase_depth_m : 0.0f, margin, phantoms,
-        phantom_beams, options.keep_real_behind_mirror);
+        phantom_beams, options.keep_real_behind_mirror, options.robot_footprint_radius_m);
     report.cells_erased = erased.cells;
     report.far_cells_erased = erased.far_cells;
     // 3. The true points, along the reflected beams from the mirror on.

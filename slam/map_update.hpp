@@ -72,6 +72,12 @@ struct MapUpdateOptions {
   // mapped surface. A wall behind a free-standing mirror is real and was seen from elsewhere;
   // without this, a replay (updates at its end) would lose it for good.
   bool keep_real_behind_mirror = true;
+  // The robot's own footprint around the scanner (m, [0, 5]; config robot.footprint_radius_m):
+  // a mirror faced squarely shows the robot, so a surface whose mirror image lies this close to
+  // where the robot stood is its own reflection and erased. Default: a Pioneer 3-DX (455 x 381
+  // mm body, the scanner at its centre: circumscribed radius 0.30 m), a common indoor platform
+  // for the UTM-30LX.
+  float robot_footprint_radius_m = 0.30f;
   ForceSurfaceOptions surface;
 
   // Empty when valid, else the reason.

@@ -31,6 +31,7 @@ std::optional<std::string> PostFilterOptions::validate() const {
            check("sector_margin_rad", sector_margin_rad, 0.0f, kPi / 6.0f),
            check("min_vote_points", min_vote_points, 1, 1000000),
            check("intensity_factor_threshold", intensity_factor_threshold, 0.0f, 1000.0f, true),
+           check("intensity_range_exponent", intensity_range_exponent, 0.0f, 4.0f),
            check("icp_min_points", icp_min_points, 3, 1000000),
            check("icp_max_translation_m", icp_max_translation_m, 0.0f, 10.0f),
            check("icp_max_rotation_rad", icp_max_rotation_rad, 0.0f, kPi),

@@ -50,12 +50,16 @@ struct PostFilterOptions {
 
   // --- Votes (Algorithm 12) --------------------------------------------------------------------
   int min_vote_points = 10;  // a vote with fewer surface / behind points abstains
-  // Vote 1 multiplies intensities by range^2 first: the 1/d^2 fall-off holds for every material
-  // (notes/physics.md), and the surface and what is behind it lie at different distances, so
-  // the factor then compares materials, not distances (false: the thesis' raw means). Vote 3
-  // uses raw intensities, as the thesis does: the spread of distances in what a mirror shows is
-  // part of its variation, while what lies behind a pane is one diffuse surface.
+  // Vote 1 multiplies intensities by range^p first, undoing the sensor's fall-off I ~ r^-p:
+  // the surface and what is behind it lie at different distances, so the factor then compares
+  // materials, not distances (false: the thesis' raw means). p is the sensor's, fitted to the
+  // real UTM-30LX captures (docs/simulator.md, "Intensity model"): 0 over 0.3-3.4 m, so by
+  // default the correction changes nothing; 2 is the thesis' eq. 7.5. Vote 3 uses raw
+  // intensities, as the thesis does: the spread of distances in what a mirror shows is part of
+  // its variation, while what lies behind a pane is one diffuse surface.
   bool range_corrected_factor = true;
+  float intensity_range_exponent = 0.0f;
+  float fall_off_exponent() const { return range_corrected_factor ? intensity_range_exponent : 0.0f; }
   // Vote 1: f = mean I(behind) / mean I(surface); f > threshold votes glass, otherwise mirror
   // [thres_mean_intens_factor]. Direction from physics: a pane echoes weakly and the diffuse
   // wall behind it brightly (f >> 1); a mirror's specular peak is ~2.5x white paper while what

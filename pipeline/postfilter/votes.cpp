@@ -12,7 +12,7 @@ namespace refmap::pipeline::postfilter {
 IntensityFactorVote intensity_factor_vote(std::span<const IntensitySample> surface,
                                           std::span<const IntensitySample> behind,
                                           const PostFilterOptions& options) {
-  return intensity_factor(surface, behind, options.range_corrected_factor, options.min_vote_points,
+  return intensity_factor(surface, behind, options.fall_off_exponent(), options.min_vote_points,
                           options.intensity_factor_threshold);
 }
 

@@ -15,6 +15,7 @@
 //     votes glass. Raw intensities, median per scan.
 #pragma once
 
+#include <cmath>
 #include <Eigen/Core>
 #include <cstdint>
 #include <span>
@@ -89,13 +90,19 @@ struct Votes {
 
 // Vote 1's arithmetic for any sample with `intensity` and `range_m` (2D and 3D alike; inline:
 // the 3D Pre-Filter uses it without this library). f = mean behind / mean surface, intensities
-// multiplied by range^2 first when range_corrected; fewer than min_points on a side abstains.
+// multiplied by range^p first (undoing the sensor's fall-off I ~ r^-p; p = 0: raw means);
+// fewer than min_points on a side abstains. A ratio: the same for any intensity unit.
 template <typename Sample>
 IntensityFactorVote intensity_factor(std::span<const Sample> surface, std::span<const Sample> behind,
-                                     bool range_corrected, int min_points, float threshold) {
-  const auto mean = [range_corrected](std::span<const Sample> samples) {
+                                     float range_exponent, int min_points, float threshold) {
+  const auto corrected = [range_exponent](const Sample& s) -> double {
+    if (range_exponent == 0.0f) return s.intensity;
+    if (range_exponent == 2.0f) return static_cast<double>(s.intensity) * s.range_m * s.range_m;
+    return s.intensity * std::pow(static_cast<double>(s.range_m), static_cast<double>(range_exponent));
+  };
+  const auto mean = [&corrected](std::span<const Sample> samples) {
     double sum = 0.0;
-    for (const Sample& s : samples) sum += range_corrected ? s.intensity * s.range_m * s.range_m : s.intensity;
+    for (const Sample& s : samples) sum += corrected(s);
     return samples.empty() ? 0.0 : sum / static_cast<double>(samples.size());
   };
   IntensityFactorVote vote;

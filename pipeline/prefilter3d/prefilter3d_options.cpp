@@ -57,6 +57,7 @@ std::optional<std::string> PreFilter3dOptions::validate() const {
            check("vision_cone_threshold_m", vision_cone_threshold_m, 0.0f, 1.0f, true),
            check("min_vote_points", min_vote_points, 1, 1000000),
            check("intensity_factor_threshold", intensity_factor_threshold, 0.0f, 1000.0f, true),
+           check("intensity_range_exponent", intensity_range_exponent, 0.0f, 4.0f),
            check("icp_max_translation_m", icp_max_translation_m, 0.0f, 10.0f),
            check("icp_max_rotation_rad", icp_max_rotation_rad, 0.0f, kPi),
            check("icp_max_fitness", icp_max_fitness, 0.0f, 100.0f, true),

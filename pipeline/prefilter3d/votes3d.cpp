@@ -14,7 +14,7 @@ namespace refmap::pipeline::prefilter3d {
 IntensityFactorVote3 intensity_factor_vote(std::span<const IntensitySample3> surface,
                                            std::span<const IntensitySample3> behind,
                                            const PreFilter3dOptions& options) {
-  return postfilter::intensity_factor(surface, behind, options.range_corrected_factor, options.min_vote_points,
+  return postfilter::intensity_factor(surface, behind, options.fall_off_exponent(), options.min_vote_points,
                                       options.intensity_factor_threshold);
 }
 

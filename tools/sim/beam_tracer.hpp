@@ -294,11 +294,14 @@ class BeamTracer {
  private:
   bool chance(double p) const { return noise_ ? rng_.uniform() < p : p > 0.0; }
 
-  // Rule 7 (detection) and eq. 7.5: intensity falls with the square of the total path.
+  // Rule 7 (detection) and the range fall-off: I ~ L^-p over the total path L (p fitted to the
+  // real sensor, docs/simulator.md; eq. 7.5's inverse square is p = 2). The intensity scale
+  // changes the reported units only, not what is detected.
   void add(Candidates& cands, double range, double k_cos, double noise_var, EchoLabel label,
            std::uint32_t object, Point p) const {
-    const double intensity = sc_.reference_intensity * k_cos / (range * range);
-    if (intensity >= sc_.min_intensity) cands.add({range, intensity, noise_var, label, object, p});
+    const double intensity = sc_.reference_intensity * k_cos * sc_.range_falloff(range);
+    if (intensity >= sc_.min_intensity)
+      cands.add({range, intensity * sc_.intensity_scale, noise_var, label, object, p});
   }
 
   const World& world_;

@@ -60,6 +60,7 @@ struct Run {
   const std::string& truth_file;
   const std::string& port_file;
   std::optional<std::uint64_t> seed;
+  double intensity_scale;  // --intensity-scale: multiplies the scene's scanner.intensity_scale
   bool quiet;
 
   // The emulated rig motor serves its pty from its own thread (docs/motor.md, "Emulator").
@@ -104,7 +105,9 @@ struct Run {
   }
 
   int serve_2d() {
-    const refmap::sim::Simulator simulator(refmap::sim::load_scene(scene_file));
+    refmap::sim::Scene scene = refmap::sim::load_scene(scene_file);
+    scene.scanner.intensity_scale *= intensity_scale;
+    const refmap::sim::Simulator simulator(std::move(scene));
     config.faults.seed = seed.value_or(simulator.scene().seed);
     std::unique_ptr<refmap::sim::TruthWriter> truth;
     if (!truth_file.empty())
@@ -121,7 +124,9 @@ struct Run {
   // The spun scanner (docs/simulator-3d.md): with --motor-pty the rig turns with the emulated
   // motor (MotorRigAngle), otherwise at the scene's rpm.
   int serve_3d() {
-    const refmap::sim3d::Simulator3d simulator(refmap::sim3d::load_scene3d(scene_file));
+    refmap::sim3d::Scene3d scene = refmap::sim3d::load_scene3d(scene_file);
+    scene.scanner.intensity_scale *= intensity_scale;
+    const refmap::sim3d::Simulator3d simulator(std::move(scene));
     config.faults.seed = seed.value_or(simulator.scene().seed);
     std::unique_ptr<refmap::sim3d::TruthWriter3d> truth;
     if (!truth_file.empty())
@@ -151,6 +156,7 @@ int main(int argc, char** argv) {
   refmap::sim::FaultConfig& f = config.faults;
   std::string scene_file, listen = "127.0.0.1:10940", truth_file, clock = "scene";
   bool once = false, loop = false, quiet = false;
+  double intensity_scale = 1.0;
   std::string port_file;
   std::optional<std::uint64_t> seed;
   // The rig's servo (docs/motor.md, "Emulator"): off unless --motor-pty is given.
@@ -199,6 +205,8 @@ int main(int argc, char** argv) {
       "unplug the motor's pty S seconds after start ...")(
       "motor-replug-seconds", po::value(&motor.faults.replug_seconds)->default_value(1.0),
       "... and re-plug it (same symlink) S seconds later")(
+      "intensity-scale", po::value(&intensity_scale)->default_value(1.0),
+      "multiply every reported intensity by F (units only; docs/simulator.md)")(
       "quiet,q", po::bool_switch(&quiet),
                                                                 "no event log on stderr");
   try {
@@ -226,6 +234,10 @@ int main(int argc, char** argv) {
     std::cerr << "refmap-sim: --clock is scene or host\n";
     return 2;
   }
+  if (!(intensity_scale >= 1e-3 && intensity_scale <= 1e3)) {
+    std::cerr << "refmap-sim: --intensity-scale must be in [0.001, 1000]\n";
+    return 2;
+  }
   if (config.speed < 0.0 || f.corrupt_checks < 0.0 || f.corrupt_checks > 1.0 ||
       f.stall_seconds < 0.0 || f.refuse_seconds < 0.0 || f.tm0_fail_seconds < 0.0) {
     std::cerr << "refmap-sim: --speed and the fault durations must be >= 0, "
@@ -249,7 +261,7 @@ int main(int argc, char** argv) {
     config.log = [](std::string_view line) { std::cerr << "refmap-sim: " << line << '\n'; };
 
   try {
-    Run run{config, motor, scene_file, truth_file, port_file, seed, quiet};
+    Run run{config, motor, scene_file, truth_file, port_file, seed, intensity_scale, quiet};
     return refmap::sim3d::is_scene3d_file(scene_file) ? run.serve_3d() : run.serve_2d();
   } catch (const std::exception& e) {
     std::cerr << "refmap-sim: " << e.what() << '\n';

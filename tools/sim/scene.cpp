@@ -2,6 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <cmath>
 #include <numbers>
 #include <utility>
 
@@ -64,6 +66,12 @@ double ScannerConfig::step_angle(int step) const {
 
 double ScannerConfig::step_time(int step) const {
   return static_cast<double>(step) * scan_period_s / static_cast<double>(ares);
+}
+
+double ScannerConfig::range_falloff(double path_m) const {
+  if (intensity_range_exponent == 0.0) return 1.0;
+  const double l = std::max(path_m, 1e-3);  // a path of 0 never reaches the tracer
+  return intensity_range_exponent == 2.0 ? 1.0 / (l * l) : std::pow(l, -intensity_range_exponent);
 }
 
 namespace {

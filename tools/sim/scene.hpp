@@ -63,8 +63,12 @@ struct ScannerConfig {
   int max_bounces = 4;                  // specular reflections followed per beam
   double beam_divergence_deg = 0.25;    // full footprint angle; 0 disables mixed pixels
   double mixed_probability = 0.5;       // chance that a beam straddling an edge returns a mix
-  double reference_intensity = 4000.0;  // white paper, normal incidence, 1 m
-  double min_intensity = 2.0;           // weaker returns are not detected
+  // Echo intensity I = reference_intensity * k * cos^n(alpha) * L^-p (L the path in m), fitted
+  // to the real UTM-30LX / UTM-30LX-EW captures (docs/simulator.md, "Intensity model").
+  double reference_intensity = 5000.0;     // white paper (k = 1), normal incidence, 1 m
+  double intensity_range_exponent = 0.0;   // p: the captures show no fall-off over 0.3-3.4 m
+  double intensity_scale = 1.0;            // multiplies reported intensities (units only)
+  double min_intensity = 2.0;              // weaker returns (before the scale) are not detected
   // The robot and scanner body in the scan plane, a disc around the scanner that only reflected
   // beams can hit: a mirror faced squarely shows the robot itself (thesis fig. 7.8). 0 disables.
   double self_radius_m = 0.15;
@@ -75,6 +79,8 @@ struct ScannerConfig {
   // Offset of step s from the start of the scan (s): s * scan_period / ARES.
   double step_time(int step) const;
   int step_count() const { return amax - amin + 1; }
+  // L^-p for a path of L m.
+  double range_falloff(double path_m) const;
 };
 
 struct Scene {

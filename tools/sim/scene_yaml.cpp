@@ -149,12 +149,13 @@ Material parse_material(const Context& ctx, const std::string& name, const YAML:
 }
 
 // `height` first: 3D allows the rest.
-constexpr std::array<std::string_view, 19> kScannerKeys = {
+constexpr std::array<std::string_view, 21> kScannerKeys = {
     "height",          "range_noise",         "intensity_noise",   "min_range",
     "max_range",       "amin",                "amax",              "ares",
     "afrt",            "scan_period",         "echo_separation",   "max_echoes",
     "max_bounces",     "beam_divergence_deg", "mixed_probability", "reference_intensity",
-    "min_intensity",   "self_radius",         "self_albedo"};
+    "min_intensity",   "self_radius",         "self_albedo",       "intensity_range_exponent",
+    "intensity_scale"};
 
 }  // namespace
 
@@ -188,6 +189,8 @@ ScannerConfig parse_scanner(const Context& ctx, const YAML::Node& node, ScannerH
   read_number(ctx, node, path, "mixed_probability", s.mixed_probability, 0.0, 1.0);
   read_number(ctx, node, path, "reference_intensity", s.reference_intensity, 0.0, 262143.0);
   read_number(ctx, node, path, "min_intensity", s.min_intensity, 0.0, 262143.0);
+  read_number(ctx, node, path, "intensity_range_exponent", s.intensity_range_exponent, 0.0, 4.0);
+  read_number(ctx, node, path, "intensity_scale", s.intensity_scale, 1e-3, 1e3);
   read_number(ctx, node, path, "self_radius", s.self_radius_m, 0.0, 2.0);
   read_number(ctx, node, path, "self_albedo", s.self_albedo, 0.0, 10.0);
   return s;

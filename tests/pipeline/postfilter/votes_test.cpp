@@ -21,6 +21,7 @@ std::vector<IntensitySample> constant(float intensity, float range_m, int count,
 
 TEST(IntensityFactorVote, RatioOfRangeCorrectedMeans) {
   PostFilterOptions options;
+  options.intensity_range_exponent = 2.0f;  // the thesis' eq. 7.5 fall-off
   // Surface 1000 at 2 m (corrected 4000), behind 250 at 4 m (corrected 4000): f = 1 exactly.
   const auto surface = constant(1000.0f, 2.0f, 20);
   const auto behind = constant(250.0f, 4.0f, 30);
@@ -36,7 +37,8 @@ TEST(IntensityFactorVote, RatioOfRangeCorrectedMeans) {
 }
 
 TEST(IntensityFactorVote, MirrorSurfaceBrightGlassSurfaceDark) {
-  const PostFilterOptions options;
+  PostFilterOptions options;
+  options.intensity_range_exponent = 2.0f;  // inputs built with eq. 7.5's 1/d^2
   // A mirror's specular peak (2.3 x paper) against a wall it shows (0.8 x 0.9^2, further away).
   const IntensityFactorVote mirror = intensity_factor_vote(
       constant(9200.0f, 1.0f, 40), constant(0.65f * 4000.0f / 9.0f, 3.0f, 60), options);
@@ -47,6 +49,29 @@ TEST(IntensityFactorVote, MirrorSurfaceBrightGlassSurfaceDark) {
       constant(120.0f, 1.0f, 40), constant(0.68f * 4000.0f / 16.0f, 4.0f, 60), options);
   EXPECT_EQ(glass.vote, Vote::kGlass);
   EXPECT_GT(glass.value, 10.0f);
+}
+
+// The default: the real UTM-30LX's intensities do not fall with range over 0.3-3.4 m (the fit
+// in docs/simulator.md), so nothing is undone and f compares materials at any distance. Built
+// with that model (reference 5000, k cos^0.5): the vote and its value do not depend on the
+// intensity unit (x 0.2, x 5).
+TEST(IntensityFactorVote, FittedSensorModelAndAnyIntensityUnit) {
+  const PostFilterOptions options;
+  EXPECT_EQ(options.intensity_range_exponent, 0.0f);
+  for (const float unit : {0.2f, 1.0f, 5.0f}) {
+    const float ref = 5000.0f * unit;
+    // Mirror (peak 2.3) at 1.5 m; the wall it shows (0.8 x 0.9^2, cos 0.8) at a 4 m path.
+    const auto mirror = intensity_factor_vote(constant(2.3f * ref, 1.5f, 40),
+                                              constant(0.8f * 0.81f * std::sqrt(0.8f) * ref, 4.0f, 60),
+                                              options);
+    EXPECT_EQ(mirror.vote, Vote::kMirror) << "unit " << unit;
+    EXPECT_NEAR(mirror.value, 0.8f * 0.81f * std::sqrt(0.8f) / 2.3f, 1e-4f);
+    // A pane (0.03) at 1 m; the wall behind it (0.8 x 0.92^2) at 3 m.
+    const auto glass = intensity_factor_vote(constant(0.03f * ref, 1.0f, 40),
+                                             constant(0.8f * 0.8464f * ref, 3.0f, 60), options);
+    EXPECT_EQ(glass.vote, Vote::kGlass) << "unit " << unit;
+    EXPECT_NEAR(glass.value, 0.8f * 0.8464f / 0.03f, 1e-2f);
+  }
 }
 
 TEST(IntensityFactorVote, AbstainsWithTooFewPoints) {
