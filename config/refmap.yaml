@@ -131,7 +131,7 @@ postfilter2d:                  # the 2D Post-Filter's filter chain (appendix A.5
   sector_margin_rad: 0.004363323  # one beam step per side (the thesis' 2.5 deg suits one scan's line)
   min_vote_points: 10          # a vote with fewer points abstains
   intensity_factor_threshold: 1.0  # A.6.2 thres_mean_intens_factor: f > 1 glass, else mirror
-  intensity_range_exponent: 0.0  # sensor fall-off I ~ r^-p undone by vote 1: UTM-30LX fit (docs/simulator.md); eq. 7.5: 2
+  intensity_range_exponent: 2.0  # sensor fall-off I ~ r^-p undone by vote 1: eq. 7.5 / refmap-sim; the real UTM-30LX: 0 (docs/simulator.md)
   icp_min_points: 100          # A.6.2 thres_MinPointsICP
   icp_max_translation_m: 0.10  # A.6.2 thres_MaxDistICPTrans
   icp_max_rotation_rad: 0.17453293  # 10 deg, A.6.2 thres_MaxAngleICPTrans
@@ -239,7 +239,7 @@ prefilter3d:                   # 3D Pre-Filter, thesis Algorithms 14-17 (appendi
   min_vote_points: 10          # refmap
   range_corrected_factor: true # refmap: I r^p means (false: the thesis' raw means)
   intensity_factor_threshold: 1  # appendix A: thres_mean_intens_factor
-  intensity_range_exponent: 0.0  # p: UTM-30LX fit, no fall-off over 0.3-3.4 m (docs/simulator.md); eq. 7.5: 2
+  intensity_range_exponent: 2.0  # p: eq. 7.5 / refmap-sim; the real UTM-30LX: 0, no fall-off over 0.3-3.4 m (docs/simulator.md)
   icp_max_translation_m: 0.6   # appendix A: max_Dist_ICP
   icp_max_rotation_rad: 0.175  # appendix A: max_Rot_ICP
   icp_max_fitness: 0.1         # appendix A: fitness_Fct_ICP
@@ -287,7 +287,7 @@ postfilter3d:                  # 3D Post-Filter over the sweep history (appendix
   min_vote_points: 10          # refmap
   range_corrected_factor: true # refmap: I r^p means (false: the thesis' raw means)
   intensity_factor_threshold: 1  # appendix A: thres_mean_intens_factor
-  intensity_range_exponent: 0.0  # p: UTM-30LX fit, no fall-off over 0.3-3.4 m (docs/simulator.md); eq. 7.5: 2
+  intensity_range_exponent: 2.0  # p: eq. 7.5 / refmap-sim; the real UTM-30LX: 0, no fall-off over 0.3-3.4 m (docs/simulator.md)
   icp_max_translation_m: 0.6   # appendix A: max_Dist_ICP
   icp_max_rotation_rad: 0.175  # appendix A: max_Rot_ICP
   icp_max_fitness: 0.1         # appendix A: fitness_Fct_ICP

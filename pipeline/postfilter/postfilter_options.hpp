@@ -52,13 +52,13 @@ struct PostFilterOptions {
   int min_vote_points = 10;  // a vote with fewer surface / behind points abstains
   // Vote 1 multiplies intensities by range^p first, undoing the sensor's fall-off I ~ r^-p:
   // the surface and what is behind it lie at different distances, so the factor then compares
-  // materials, not distances (false: the thesis' raw means). p is the sensor's, fitted to the
-  // real UTM-30LX captures (docs/simulator.md, "Intensity model"): 0 over 0.3-3.4 m, so by
-  // default the correction changes nothing; 2 is the thesis' eq. 7.5. Vote 3 uses raw
+  // materials, not distances (false: the thesis' raw means). p must be the sensor's: 2 is the
+  // thesis' eq. 7.5 and refmap-sim's default; the real UTM-30LX captures give 0 over 0.3-3.4 m
+  // (docs/simulator.md, "Intensity model"): set 0 for the real sensor. Vote 3 uses raw
   // intensities, as the thesis does: the spread of distances in what a mirror shows is part of
   // its variation, while what lies behind a pane is one diffuse surface.
   bool range_corrected_factor = true;
-  float intensity_range_exponent = 0.0f;
+  float intensity_range_exponent = 2.0f;
   float fall_off_exponent() const { return range_corrected_factor ? intensity_range_exponent : 0.0f; }
   // Vote 1: f = mean I(behind) / mean I(surface); f > threshold votes glass, otherwise mirror
   // [thres_mean_intens_factor]. Direction from physics: a pane echoes weakly and the diffuse

@@ -73,11 +73,11 @@ struct PreFilter3dOptions {
   // --- Votes (Algorithm 16) ---------------------------------------------------------------------
   int min_vote_points = 10;  // [refmap, as the 2D Post-Filter] fewer surface / behind echoes: abstain
   // Vote 1, meanIntensFactorCheck() (eq. 6.16, 6.17): f = mean I(behind) / mean I(surface), each
-  // intensity times range^p first (p: the sensor's fall-off I ~ r^-p, fitted to the real
-  // UTM-30LX: 0, docs/simulator.md; 2 is eq. 7.5; range_corrected_factor false: the thesis' raw
-  // means); f > threshold votes glass, otherwise mirror (the 2D rule).
+  // intensity times range^p first (p: the sensor's fall-off I ~ r^-p; 2 is eq. 7.5 and
+  // refmap-sim's default, the real UTM-30LX gives 0, docs/simulator.md; range_corrected_factor
+  // false: the thesis' raw means); f > threshold votes glass, otherwise mirror (the 2D rule).
   bool range_corrected_factor = true;
-  float intensity_range_exponent = 0.0f;
+  float intensity_range_exponent = 2.0f;
   float fall_off_exponent() const { return range_corrected_factor ? intensity_range_exponent : 0.0f; }
   float intensity_factor_threshold = 1.0f;  // [thres_mean_intens_factor]
   // Vote 2, transformationCheck(): the behind echoes mirrored across the plane, registered to

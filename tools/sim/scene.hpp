@@ -63,10 +63,11 @@ struct ScannerConfig {
   int max_bounces = 4;                  // specular reflections followed per beam
   double beam_divergence_deg = 0.25;    // full footprint angle; 0 disables mixed pixels
   double mixed_probability = 0.5;       // chance that a beam straddling an edge returns a mix
-  // Echo intensity I = reference_intensity * k * cos^n(alpha) * L^-p (L the path in m), fitted
-  // to the real UTM-30LX / UTM-30LX-EW captures (docs/simulator.md, "Intensity model").
-  double reference_intensity = 5000.0;     // white paper (k = 1), normal incidence, 1 m
-  double intensity_range_exponent = 0.0;   // p: the captures show no fall-off over 0.3-3.4 m
+  // Echo intensity I = reference_intensity * k * cos^n(alpha) * L^-p (L the path in m). The
+  // defaults are still the thesis' eq. 7.5 (p = 2); the real captures give p = 0 and 5000
+  // (docs/simulator.md, "Intensity model", which says why the default is not switched yet).
+  double reference_intensity = 4000.0;     // white paper (k = 1), normal incidence, 1 m
+  double intensity_range_exponent = 2.0;   // p
   double intensity_scale = 1.0;            // multiplies reported intensities (units only)
   double min_intensity = 2.0;              // weaker returns (before the scale) are not detected
   // The robot and scanner body in the scan plane, a disc around the scanner that only reflected

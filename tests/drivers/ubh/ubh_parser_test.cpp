@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 
 #include "drivers/ubh/ubh_file.hpp"
@@ -12,6 +14,21 @@ namespace refmap::ubh {
 namespace {
 
 constexpr const char* kRecording = "captures/utm-30lx-ew-me-52scans.ubh";
+
+// ../shared beside the checkout, or $REFMAP_SHARED (a git worktree lives elsewhere).
+std::filesystem::path recording_path() {
+  if (const char* dir = std::getenv("REFMAP_SHARED"); dir != nullptr && *dir != '\0')
+    return std::filesystem::path(dir) / kRecording;
+  return refmap::testing::shared_path(kRecording);
+}
+
+#define REQUIRE_RECORDING()                                                              \
+  do {                                                                                   \
+    if (!std::filesystem::exists(recording_path()))                                      \
+      GTEST_SKIP() << recording_path()                                                   \
+                   << " missing (../shared or $REFMAP_SHARED): skipping a test that needs" \
+                      " Hokuyo's real recording";                                        \
+  } while (0)
 
 // A header with a 4-step range (steps 10..13), as UrgBenri writes it.
 std::string header() {
@@ -26,9 +43,9 @@ std::string scan(long t, const std::string& values) {
 }
 
 TEST(UbhParser, ReadsHokuyosRecording) {
-  REFMAP_REQUIRE_SHARED(kRecording);
+  REQUIRE_RECORDING();
   std::string error;
-  const auto rec = read_ubh_file(refmap::testing::shared_path(kRecording), &error);
+  const auto rec = read_ubh_file(recording_path(), &error);
   ASSERT_TRUE(rec) << error;
   EXPECT_EQ(rec->corrupt_lines, 0u);
   EXPECT_EQ(rec->skipped_scans, 0u);
@@ -100,7 +117,7 @@ TEST(UbhParser, DamagedLinesAreCountedAndTheirScansSkipped) {
   EXPECT_EQ(rec.skipped_scans, 8u);
   ASSERT_FALSE(rec.issues.empty());
   EXPECT_NE(rec.issues[0].message.find("3|x"), std::string::npos) << rec.issues[0].message;
-  EXPECT_EQ(rec.issues[0].line, 35u);  // header 22 lines, first scan 6, then the value line
+  EXPECT_EQ(rec.issues[0].line, 34u);  // header 22 lines, first scan 6, the second's 6th
 }
 
 TEST(UbhParser, GarbageNeverCrashes) {

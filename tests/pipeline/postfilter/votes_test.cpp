@@ -51,13 +51,13 @@ TEST(IntensityFactorVote, MirrorSurfaceBrightGlassSurfaceDark) {
   EXPECT_GT(glass.value, 10.0f);
 }
 
-// The default: the real UTM-30LX's intensities do not fall with range over 0.3-3.4 m (the fit
-// in docs/simulator.md), so nothing is undone and f compares materials at any distance. Built
-// with that model (reference 5000, k cos^0.5): the vote and its value do not depend on the
-// intensity unit (x 0.2, x 5).
+// The real UTM-30LX's intensities do not fall with range over 0.3-3.4 m (the fit in
+// docs/simulator.md): with p = 0 nothing is undone and f compares materials at any distance.
+// Built with that model (reference 5000, k cos^0.5): the vote and its value do not depend on
+// the intensity unit (x 0.2, x 5).
 TEST(IntensityFactorVote, FittedSensorModelAndAnyIntensityUnit) {
-  const PostFilterOptions options;
-  EXPECT_EQ(options.intensity_range_exponent, 0.0f);
+  PostFilterOptions options;
+  options.intensity_range_exponent = 0.0f;
   for (const float unit : {0.2f, 1.0f, 5.0f}) {
     const float ref = 5000.0f * unit;
     // Mirror (peak 2.3) at 1.5 m; the wall it shows (0.8 x 0.9^2, cos 0.8) at a 4 m path.

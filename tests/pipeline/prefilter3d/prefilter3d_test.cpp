@@ -167,7 +167,7 @@ TEST(PlaneGeometry, SamePlaneNeedsParallelCoplanarAndNear) {
 
 TEST(Votes3d, IntensityFactorCorrectsRangeAndReadsHighAsGlass) {
   PreFilter3dOptions o;
-  o.intensity_range_exponent = 2.0f;  // the thesis' eq. 7.5 (default: the fitted 0, no correction)
+  o.intensity_range_exponent = 2.0f;  // the thesis' eq. 7.5 (the default; the real sensor: 0)
   // A pane: weak surface echoes at 1.5 m, the diffuse wall at 2 m behind it brighter.
   std::vector<IntensitySample3> surface(20, {800.0f, 1.5f}), behind(20, {2500.0f, 2.0f});
   IntensityFactorVote3 v = intensity_factor_vote(surface, behind, o);
