@@ -159,12 +159,15 @@ void UbhParser::on_value(std::string_view value) {
 void UbhParser::on_header_value(std::string_view value) {
   UbhHeader& h = out_.header;
   h.keys.emplace_back(pending_key_, std::string(value));
-  const std::pair<const char*, int*> numbers[] = {
-      {"frontStep", &h.front_step},   {"minDistance", &h.min_distance_mm},
-      {"maxDistance", &h.max_distance_mm}, {"motorSpeed", &h.motor_speed_rpm},
-      {"totalSteps", &h.total_steps}, {"scanMsec", &h.scan_msec},
-      {"startStep", &h.start_step},   {"endStep", &h.end_step},
-      {"grouping", &h.grouping}};
+  const std::pair<const char*, int*> numbers[] = {{"frontStep", &h.front_step},
+                                                  {"minDistance", &h.min_distance_mm},
+                                                  {"maxDistance", &h.max_distance_mm},
+                                                  {"motorSpeed", &h.motor_speed_rpm},
+                                                  {"totalSteps", &h.total_steps},
+                                                  {"scanMsec", &h.scan_msec},
+                                                  {"startStep", &h.start_step},
+                                                  {"endStep", &h.end_step},
+                                                  {"grouping", &h.grouping}};
   for (const auto& [name, field] : numbers) {
     if (pending_key_ != name) continue;
     const auto v = parse_number<int>(value);

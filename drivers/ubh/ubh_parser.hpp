@@ -40,8 +40,8 @@ struct UbhHeader {
 };
 
 struct UbhScan {
-  std::int64_t timestamp_ms = 0;  // [timestamp]: the sensor's clock
-  std::string logtime;            // [logtime]: "YYYY-MM-DD hh:mm:ss.mmm" as written
+  std::int64_t timestamp_ms = 0;        // [timestamp]: the sensor's clock
+  std::string logtime;                  // [logtime]: "YYYY-MM-DD hh:mm:ss.mmm" as written
   std::vector<scip::StepEchoes> steps;  // one echo a step (the recording holds no more)
 };
 

@@ -73,15 +73,14 @@ ScipSession to_scip_session(const UbhRecording& recording) {
 
   const std::int64_t t0 = recording.scans.front().timestamp_ms * kNsPerMs;
   session.header.created_host_ns = t0;
-  session.header.created_unix_ns =
-      parse_logtime_ns(recording.scans.front().logtime).value_or(0);
+  session.header.created_unix_ns = parse_logtime_ns(recording.scans.front().logtime).value_or(0);
 
-  const std::string vv = info_reply(
-      "VV", {{"VEND", "unknown (UrgBenri recording, " + or_unknown(h.app) + ")"},
-             {"PROD", or_unknown(h.model)},
-             {"FIRM", "unknown"},
-             {"PROT", "SCIP 2.0"},
-             {"SERI", or_unknown(h.serial)}});
+  const std::string vv =
+      info_reply("VV", {{"VEND", "unknown (UrgBenri recording, " + or_unknown(h.app) + ")"},
+                        {"PROD", or_unknown(h.model)},
+                        {"FIRM", "unknown"},
+                        {"PROT", "SCIP 2.0"},
+                        {"SERI", or_unknown(h.serial)}});
   const auto num = [](int v) { return v >= 0 ? std::to_string(v) : std::string("0"); };
   const std::string pp = info_reply("PP", {{"MODL", or_unknown(h.model)},
                                            {"DMIN", num(h.min_distance_mm)},

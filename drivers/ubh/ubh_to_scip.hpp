@@ -20,7 +20,7 @@ struct ScipRecord {
 };
 
 struct ScipSession {
-  scip::CaptureHeader header;       // created times from the first scan's [logtime]
+  scip::CaptureHeader header;        // created times from the first scan's [logtime]
   scip::MeasurementRequest request;  // the scan replies' echo
   std::vector<ScipRecord> records;   // in file order
 };

@@ -34,12 +34,12 @@ std::filesystem::path recording_path() {
   return refmap::testing::shared_path(kRecording);
 }
 
-#define REQUIRE_RECORDING()                                                              \
-  do {                                                                                   \
-    if (!std::filesystem::exists(recording_path()))                                      \
-      GTEST_SKIP() << recording_path()                                                   \
+#define REQUIRE_RECORDING()                                                                \
+  do {                                                                                     \
+    if (!std::filesystem::exists(recording_path()))                                        \
+      GTEST_SKIP() << recording_path()                                                     \
                    << " missing (../shared or $REFMAP_SHARED): skipping a test that needs" \
-                      " Hokuyo's real recording";                                        \
+                      " Hokuyo's real recording";                                          \
   } while (0)
 const std::string kBin = REFMAP_BIN_DIR;
 
@@ -115,9 +115,8 @@ TEST_F(UbhConvert, ReplayGivesTheRecordedScans) {
 TEST_F(UbhConvert, DumpPrintsTheScans) {
   REQUIRE_RECORDING();
   const fs::path out = dir_ / "dump.txt";
-  const std::string cmd = "'" + kBin + "/refmap-scip-dump' --json '" +
-                          recording_path().string() + "' > '" +
-                          out.string() + "'";
+  const std::string cmd = "'" + kBin + "/refmap-scip-dump' --json '" + recording_path().string() +
+                          "' > '" + out.string() + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   std::vector<nlohmann::json> scans;
   std::istringstream lines(refmap::testing::read_file(out));
@@ -142,9 +141,9 @@ TEST_F(UbhConvert, MissingStepRangeIsAClearError) {
   const auto rec = read_ubh_file(input, nullptr);
   ASSERT_TRUE(rec);
   EXPECT_THROW(to_scip_session(*rec), std::invalid_argument);
-  ChildProcess convert({kBin + "/refmap-capture", "--from-ubh", input.string(),
-                        (dir_ / "bad.refcap").string()},
-                       dir_ / "bad.log");
+  ChildProcess convert(
+      {kBin + "/refmap-capture", "--from-ubh", input.string(), (dir_ / "bad.refcap").string()},
+      dir_ / "bad.log");
   EXPECT_EQ(convert.wait(30s).value_or(-1), 1);
   EXPECT_NE(convert.log().find("startStep"), std::string::npos) << convert.log();
 }

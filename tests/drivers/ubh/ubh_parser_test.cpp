@@ -22,12 +22,12 @@ std::filesystem::path recording_path() {
   return refmap::testing::shared_path(kRecording);
 }
 
-#define REQUIRE_RECORDING()                                                              \
-  do {                                                                                   \
-    if (!std::filesystem::exists(recording_path()))                                      \
-      GTEST_SKIP() << recording_path()                                                   \
+#define REQUIRE_RECORDING()                                                                \
+  do {                                                                                     \
+    if (!std::filesystem::exists(recording_path()))                                        \
+      GTEST_SKIP() << recording_path()                                                     \
                    << " missing (../shared or $REFMAP_SHARED): skipping a test that needs" \
-                      " Hokuyo's real recording";                                        \
+                      " Hokuyo's real recording";                                          \
   } while (0)
 
 // A header with a 4-step range (steps 10..13), as UrgBenri writes it.
@@ -98,10 +98,9 @@ TEST(UbhParser, WindowsLineEndingsReadTheSame) {
 // Each damaged scan is skipped and counted; the good ones around it are kept.
 TEST(UbhParser, DamagedLinesAreCountedAndTheirScansSkipped) {
   const std::string good = "1|2;3|4;5|6;7|8";
-  const std::string text = header() + scan(1, good) +
-                           scan(2, "1|2;3|x;5|6;7|8") +          // not a number
-                           scan(3, "1|2;3;5|6;7|8") +            // no intensity
-                           scan(4, "1|2;3|4;5|6") +              // a step short
+  const std::string text = header() + scan(1, good) + scan(2, "1|2;3|x;5|6;7|8") +  // not a number
+                           scan(3, "1|2;3;5|6;7|8") +                               // no intensity
+                           scan(4, "1|2;3|4;5|6") +                                 // a step short
                            scan(5, "1|2;;5|6;7|8") +             // an empty pair inside
                            scan(6, "1|2;3|4;5|6;7|999999999") +  // beyond 18 bits
                            "[timestamp]\nsoon\n[logtime]\nx\n[scan]\n" + good + "\n" +
