@@ -302,12 +302,13 @@ std::optional<CheckpointError> decode_grid(const RawSection& s, std::uint16_t ve
     box = {std::min(box[0], t[0]), std::min(box[1], t[1]), std::max(box[2], t[0]),
            std::max(box[3], t[1])};
   }
-  const auto table = static_cast<std::uint64_t>(box[2] - box[0] + 1) *
-                     static_cast<std::uint64_t>(box[3] - box[1] + 1);
+  // The grid's table holds one entry per block of 32 x 32 tiles (slam/tsd_grid.hpp).
+  const auto table = static_cast<std::uint64_t>((box[2] >> 5) - (box[0] >> 5) + 1) *
+                     static_cast<std::uint64_t>((box[3] >> 5) - (box[1] >> 5) + 1);
   if (table > n * n + kMaxTableTilesPerTile * count) {
     return bad(CheckpointErrorKind::InconsistentSizes, std::to_string(count) +
                                                            " tiles spread over a table of " +
-                                                           std::to_string(table) + " tiles");
+                                                           std::to_string(table) + " blocks");
   }
   slam::TsdGrid grid(expected ? *expected : o);
   const auto refused = [&] {

@@ -31,7 +31,8 @@ inline constexpr std::size_t kSectionOverhead = 16;       // tag, length, CRC
 
 // Bounds a file must respect before the decoder allocates for it: the initial tile table is
 // 4^(size_exp - tile_exp) pointers, a tile 4^tile_exp cells; tiles lie within +-2^29 cells and
-// the table they span holds at most the initial one plus 1024 entries (8 KiB) per stored tile.
+// the block table they span (a block: 32 x 32 tiles) holds at most 4^(size_exp - tile_exp) plus
+// 1024 entries (8 KiB) per stored tile.
 inline constexpr int kMaxSizeExp = 16;
 inline constexpr int kMaxTileTableExp = 10;
 inline constexpr int kMaxTileExp = 8;

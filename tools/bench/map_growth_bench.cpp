@@ -135,11 +135,14 @@ void BM_MapGrowth(benchmark::State& state) {
   for (const Pose2& p : path) scans.push_back(scan(walls, p, beams, near));
   for (auto _ : state) {
     refmap::slam::TsdSlam2d slam(refmap::slam::TsdSlam2dOptions{}, beams);
-    std::vector<double> us;
+    std::vector<double> us, cpu_us;
     us.reserve(scans.size());
+    cpu_us.reserve(scans.size());
     for (const auto& s : scans) {
       const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = thread_cpu_us();
       slam.process(s);
+      cpu_us.push_back(thread_cpu_us() - c0);
       us.push_back(
           std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     }
