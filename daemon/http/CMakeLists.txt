@@ -9,8 +9,9 @@ add_library(refmap_http STATIC
   rate_limiter.cpp
   live_queue.cpp
   api_router.cpp
+  cross_origin.cpp
   api_server.cpp)
 target_include_directories(refmap_http PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_http PUBLIC refmap_pipeline Boost::headers nlohmann_json::nlohmann_json
-                      PNG::PNG Threads::Threads PRIVATE refmap_pcd)
+                      PNG::PNG Threads::Threads PRIVATE refmap_pcd spdlog::spdlog)
 refmap_strict(refmap_http)

@@ -8,6 +8,7 @@
 
 #include "daemon/cloud/pcd_encoding.hpp"
 #include "daemon/http/api_json.hpp"
+#include "daemon/http/cross_origin.hpp"
 
 namespace refmap::daemon::http {
 
@@ -148,11 +149,25 @@ Response ApiRouter::handle(const Request& request) {
   const std::size_t q = target.find('?');
   const std::string_view path = target.substr(0, q);
   const std::string_view query = q == std::string_view::npos ? "" : target.substr(q + 1);
-  try {
-    return dispatch(request, path, query);
-  } catch (const std::exception& e) {
-    return error_response(500, "internal", e.what(), request.version());
+  Response res = [&] {
+    if (auto refused = refuse_foreign_origin(options_, request)) {
+      counters_.count(Rejection::kForbiddenOrigin);
+      return std::move(*refused);
+    }
+    try {
+      return dispatch(request, path, query);
+    } catch (const std::exception& e) {
+      return error_response(500, "internal", e.what(), request.version());
+    }
+  }();
+  if (request.method() == bhttp::verb::head) {
+    // The GET's headers, Content-Length included, without its body (RFC 9110 9.3.2).
+    const std::size_t length = res.body().size();
+    res.body().clear();
+    res.content_length(length);
   }
+  add_cors_headers(options_, request, res);
+  return res;
 }
 
 unsigned ApiRouter::map3d_part(std::string_view path, std::string_view query) {
@@ -186,9 +201,11 @@ Response ApiRouter::dispatch(const Request& request, std::string_view path,
     counters_.count(Rejection::kNotFound);
     return error_response(404, "not_found", "no such resource: " + std::string(path), v);
   }
-  if (request.method() != route->method) {
+  if (request.method() == bhttp::verb::options) return preflight(options_, request, route->method);
+  const bool head_of_get = request.method() == bhttp::verb::head && route->method == bhttp::verb::get;
+  if (request.method() != route->method && !head_of_get) {
     counters_.count(Rejection::kMethodNotAllowed);
-    const std::string allowed(bhttp::to_string(route->method));
+    const std::string allowed = allowed_methods(route->method);
     Response res = error_response(405, "method_not_allowed", path == kLivePath
                                                                  ? "use a WebSocket GET"
                                                                  : "allowed: " + allowed,

@@ -9,6 +9,7 @@
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <future>
+#include <map>
 #include <optional>
 #include <thread>
 #include <unordered_map>
@@ -18,6 +19,8 @@
 #include "daemon/http/api_router.hpp"
 #include "daemon/http/live_queue.hpp"
 #include "daemon/http/rate_limiter.hpp"
+
+#include <spdlog/spdlog.h>
 
 namespace refmap::daemon::http {
 
@@ -69,6 +72,31 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
 class LiveSession;
 
+// One connection's share of its client address (HTTP or WebSocket; moved on upgrade): the
+// per-address count grows while it lives.
+class AddressSlot {
+ public:
+  AddressSlot() = default;
+  AddressSlot(std::map<net::ip::address, int>& table, const net::ip::address& address)
+      : table_(&table), address_(address) {
+    ++(*table_)[address_];
+  }
+  AddressSlot(AddressSlot&& other) noexcept : table_(other.table_), address_(other.address_) {
+    other.table_ = nullptr;
+  }
+  AddressSlot& operator=(AddressSlot&&) = delete;
+  AddressSlot(const AddressSlot&) = delete;
+  ~AddressSlot() {
+    if (table_ == nullptr) return;
+    const auto it = table_->find(address_);
+    if (--it->second == 0) table_->erase(it);
+  }
+
+ private:
+  std::map<net::ip::address, int>* table_ = nullptr;
+  net::ip::address address_;
+};
+
 struct ApiServer::Impl {
   Impl(HttpOptions o, ApiBackend& b, LiveFeed* f, const pipeline::TrajectoryLog* t)
       : options(std::move(o)),
@@ -82,6 +110,7 @@ struct ApiServer::Impl {
   void stop();
   void accept();
   void on_accept(beast::error_code ec, tcp::socket socket);
+  void refuse_at_once(tcp::socket& socket);
   void schedule_tick();
   void tick();
   void shutdown_all();
@@ -100,6 +129,7 @@ struct ApiServer::Impl {
   // Server thread state.
   std::unordered_map<Connection*, std::weak_ptr<Connection>> connections;
   std::vector<LiveSession*> live_clients;
+  std::map<net::ip::address, int> per_address;  // open connections by client address
   int rejecting = 0;
   bool stopping = false;
   std::size_t poses_sent = 0;  // trajectory entries already pushed as "poses"
@@ -135,8 +165,9 @@ void Connection::enlist() { server_.connections.emplace(this, weak_from_this());
 
 class LiveSession final : public Connection {
  public:
-  LiveSession(ApiServer::Impl& server, beast::tcp_stream&& stream)
+  LiveSession(ApiServer::Impl& server, beast::tcp_stream&& stream, AddressSlot&& slot)
       : Connection(server),
+        slot_(std::move(slot)),
         ws_(std::move(stream)),
         queue_(static_cast<std::size_t>(server.options.live_queue_frames),
                static_cast<std::uint64_t>(server.options.live_drop_limit)),
@@ -281,6 +312,7 @@ class LiveSession final : public Connection {
     deadline_.cancel();
   }
 
+  AddressSlot slot_;
   websocket::stream<beast::tcp_stream> ws_;
   Request request_;
   LiveQueue queue_;
@@ -296,11 +328,13 @@ class LiveSession final : public Connection {
 
 class HttpSession final : public Connection {
  public:
-  HttpSession(ApiServer::Impl& server, tcp::socket&& socket, bool reject)
-      : Connection(server), stream_(std::move(socket)), wait_timer_(stream_.get_executor()), reject_(reject) {
-    beast::error_code ec;
-    const auto remote = stream_.socket().remote_endpoint(ec);
-    if (!ec) remote_ = remote.address();
+  HttpSession(ApiServer::Impl& server, tcp::socket&& socket, const net::ip::address& remote, bool reject)
+      : Connection(server),
+        slot_(server.per_address, remote),
+        stream_(std::move(socket)),
+        wait_timer_(stream_.get_executor()),
+        remote_(remote),
+        reject_(reject) {
     if (reject_) ++server_.rejecting;
   }
   ~HttpSession() override {
@@ -325,20 +359,43 @@ class HttpSession final : public Connection {
   void shutdown() override { cut(); }
 
  private:
+  // The first request's head must arrive within request_head_timeout_s of the connection's
+  // start; a kept-alive connection may idle for idle_timeout_s, then its next head gets as long.
   void read() {
     parser_.emplace();
     parser_->header_limit(server_.options.max_header_bytes);
     parser_->body_limit(server_.options.max_body_bytes);
+    if (!served_any_ || buffer_.size() > 0) return read_head();
     stream_.expires_after(millis(server_.options.idle_timeout_s));
-    bhttp::async_read(stream_, buffer_, *parser_,
-                      [self = self<HttpSession>()](beast::error_code ec, std::size_t) {
-                        self->on_read(ec);
-                      });
+    stream_.async_read_some(buffer_.prepare(kFirstRead),
+                            [self = self<HttpSession>()](beast::error_code ec, std::size_t n) {
+                              self->buffer_.commit(n);
+                              if (ec == net::error::eof) return self->linger();  // the client is done
+                              if (ec) return self->cut();
+                              self->read_head();
+                            });
+  }
+
+  void read_head() {
+    stream_.expires_after(millis(server_.options.request_head_timeout_s));
+    bhttp::async_read_header(stream_, buffer_, *parser_,
+                             [self = self<HttpSession>()](beast::error_code ec, std::size_t) {
+                               if (ec || self->parser_->is_done()) return self->on_read(ec);
+                               self->stream_.expires_after(millis(self->server_.options.idle_timeout_s));
+                               bhttp::async_read(self->stream_, self->buffer_, *self->parser_,
+                                                 [self](beast::error_code body_ec, std::size_t) {
+                                                   self->on_read(body_ec);
+                                                 });
+                             });
   }
 
   void on_read(beast::error_code ec) {
     if (ec == bhttp::error::end_of_stream) return linger();  // the client is done
     if (ec) {
+      if (ec == beast::error::timeout && !parser_->is_header_done()) {
+        server_.counters.count(Rejection::kHeadTimeout);
+        return cut();  // said nothing, or too slowly: no time for manners
+      }
       if (ec.category() != bhttp::make_error_code(bhttp::error::end_of_stream).category() &&
           ec != bhttp::error::partial_message) {
         return cut();  // reset, timeout, cut at stop
@@ -379,7 +436,7 @@ class HttpSession final : public Connection {
     const std::string_view target = sv(request.target());
     if (websocket::is_upgrade(request) && target.substr(0, target.find('?')) == kLivePath) {
       server_.counters.count_response(101);
-      auto live = std::make_shared<LiveSession>(server_, std::move(stream_));
+      auto live = std::make_shared<LiveSession>(server_, std::move(stream_), std::move(slot_));
       live->start(std::move(request));
       return;  // the stream is the live session's now
     }
@@ -409,6 +466,7 @@ class HttpSession final : public Connection {
   }
 
   void respond(Response&& res, bool close) {
+    served_any_ = true;
     server_.counters.count_response(res.result_int());
     res.keep_alive(!close);
     response_ = std::move(res);
@@ -445,6 +503,8 @@ class HttpSession final : public Connection {
     wait_timer_.cancel();
   }
 
+  static constexpr std::size_t kFirstRead = 1024;
+  AddressSlot slot_;
   beast::tcp_stream stream_;
   net::steady_timer wait_timer_;
   Request waiting_;  // a GET waiting for the 3D map's encoding
@@ -456,6 +516,7 @@ class HttpSession final : public Connection {
   std::array<char, 4096> scratch_{};
   std::size_t drained_ = 0;
   bool reject_;
+  bool served_any_ = false;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -485,7 +546,12 @@ std::string ApiServer::Impl::start() {
       try {
         ioc.run();
         break;
-      } catch (const std::exception&) {
+      } catch (const std::exception& e) {
+        counters.handler_exceptions.fetch_add(1, std::memory_order_relaxed);
+        spdlog::error("http: a handler failed: {} (the server goes on)", e.what());
+      } catch (...) {
+        counters.handler_exceptions.fetch_add(1, std::memory_order_relaxed);
+        spdlog::error("http: a handler failed with a non-standard exception (the server goes on)");
       }
     }
     finished.set_value();
@@ -504,13 +570,18 @@ void ApiServer::Impl::on_accept(beast::error_code ec, tcp::socket socket) {
     counters.connections_accepted.fetch_add(1, std::memory_order_relaxed);
     beast::error_code ignored;
     socket.set_option(tcp::no_delay(true), ignored);
+    const auto remote = socket.remote_endpoint(ignored).address();
+    const auto mine = per_address.find(remote);
     const bool full = static_cast<std::int64_t>(connections.size()) - rejecting >=
                       options.max_connections;
-    if (full && rejecting >= kMaxRejecting) {
+    if (mine != per_address.end() && mine->second >= options.max_connections_per_address) {
+      counters.count(Rejection::kTooManyFromAddress);
+      refuse_at_once(socket);
+    } else if (full && rejecting >= kMaxRejecting) {
       counters.count(Rejection::kTooManyConnections);
       socket.close(ignored);  // a flood: no time for manners
     } else {
-      std::make_shared<HttpSession>(*this, std::move(socket), full)->start();
+      std::make_shared<HttpSession>(*this, std::move(socket), remote, full)->start();
     }
   } else if (ec != net::error::operation_aborted) {
     // Out of file descriptors, say: accepting again at once would spin; let connections end.
@@ -521,6 +592,23 @@ void ApiServer::Impl::on_accept(beast::error_code ec, tcp::socket socket) {
     return;
   }
   accept();
+}
+
+// A best-effort 503 in one non-blocking write (it fits any socket buffer), then close: the
+// client's address holds its share of connections, and this one gets no session at all.
+void ApiServer::Impl::refuse_at_once(tcp::socket& socket) {
+  static const std::string kAnswer = [] {
+    const std::string body = error_body("too_many_from_address",
+                                        "this address has its share of connections open; close one first");
+    return "HTTP/1.1 503 Service Unavailable\r\nServer: refmapd\r\nContent-Type: application/json\r\n"
+           "Retry-After: 1\r\nConnection: close\r\nContent-Length: " +
+           std::to_string(body.size()) + "\r\n\r\n" + body;
+  }();
+  beast::error_code ignored;
+  socket.non_blocking(true, ignored);
+  socket.write_some(net::buffer(kAnswer), ignored);
+  socket.shutdown(tcp::socket::shutdown_both, ignored);
+  socket.close(ignored);
 }
 
 void ApiServer::Impl::schedule_tick() {

@@ -20,6 +20,12 @@ const char* to_string(Rejection r) {
       return "rate_limited";
     case Rejection::kTooManyConnections:
       return "too_many_connections";
+    case Rejection::kTooManyFromAddress:
+      return "too_many_from_address";
+    case Rejection::kForbiddenOrigin:
+      return "origin_not_allowed";
+    case Rejection::kHeadTimeout:
+      return "head_timeout";
     case Rejection::kCount:
       break;
   }
@@ -83,6 +89,9 @@ std::string to_prometheus(const HttpCounters& c) {
   family(out, "refmap_http_ws_slow_disconnects_total", "counter",
          "WebSocket clients closed with 1008 for being too slow.");
   sample(out, "refmap_http_ws_slow_disconnects_total", "", c.ws_slow_disconnects.load(relaxed));
+  family(out, "refmap_http_handler_exceptions_total", "counter",
+         "Exceptions that escaped a handler of the server loop (each logged; the loop went on).");
+  sample(out, "refmap_http_handler_exceptions_total", "", c.handler_exceptions.load(relaxed));
   return out;
 }
 

@@ -19,6 +19,9 @@ enum class Rejection : std::uint8_t {
   kHeaderTooLarge,     // 431
   kRateLimited,        // 429
   kTooManyConnections, // 503 at accept
+  kTooManyFromAddress, // closed at accept: the client address has its share of connections
+  kForbiddenOrigin,    // 403 a state-changing request from a browser origin not allowed
+  kHeadTimeout,        // closed: the request head did not arrive in time
   kCount
 };
 const char* to_string(Rejection r);
@@ -35,6 +38,7 @@ struct HttpCounters {
   Counter ws_frames_sent{0};
   Counter ws_frames_dropped{0};
   Counter ws_slow_disconnects{0};  // closed with 1008 "too slow"
+  Counter handler_exceptions{0};   // exceptions that escaped a handler of the server loop
 
   void count_response(unsigned status) {
     const unsigned cls = status / 100;

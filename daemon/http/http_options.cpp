@@ -16,6 +16,29 @@ std::string out_of_range(const char* field, T value, const char* allowed) {
 
 }  // namespace
 
+std::string origin_problem(std::string_view origin) {
+  // An Origin is serialised as scheme "://" host [":" port], nothing after (RFC 6454 6.1).
+  const std::size_t scheme_end = origin.find("://");
+  if (scheme_end == std::string_view::npos || scheme_end == 0) return "must be scheme://host[:port]";
+  const std::string_view scheme = origin.substr(0, scheme_end);
+  if (scheme != "http" && scheme != "https") return "must start with http:// or https://";
+  const std::string_view rest = origin.substr(scheme_end + 3);
+  if (rest.empty()) return "has no host";
+  for (const char ch : rest) {
+    if (ch == '/' || ch == '?' || ch == '#' || ch == ' ' || static_cast<unsigned char>(ch) < 0x21) {
+      return "must be scheme://host[:port] with no path, no trailing slash and no spaces";
+    }
+  }
+  return {};
+}
+
+bool HttpOptions::origin_allowed(std::string_view origin) const {
+  for (const std::string& o : allowed_origins) {
+    if (o == origin) return true;
+  }
+  return false;
+}
+
 std::string HttpOptions::validate() const {
   boost::system::error_code ec;
   boost::asio::ip::make_address(address, ec);
@@ -26,6 +49,15 @@ std::string HttpOptions::validate() const {
     return out_of_range("max_body_bytes", max_body_bytes, "must be in [0, 67108864]");
   if (max_connections < 1 || max_connections > 100000)
     return out_of_range("max_connections", max_connections, "must be in [1, 100000]");
+  if (max_connections_per_address < 1 || max_connections_per_address > 100000)
+    return out_of_range("max_connections_per_address", max_connections_per_address, "must be in [1, 100000]");
+  if (!(request_head_timeout_s > 0.0 && request_head_timeout_s <= 600.0))
+    return out_of_range("request_head_timeout_s", request_head_timeout_s, "must be in (0, 600]");
+  for (const std::string& o : allowed_origins) {
+    if (const std::string problem = origin_problem(o); !problem.empty()) {
+      return "allowed_origins: " + o + ": " + problem;
+    }
+  }
   if (!(rate_limit_per_s >= 0.0 && rate_limit_per_s <= 1e6))
     return out_of_range("rate_limit_per_s", rate_limit_per_s, "must be in [0, 1e6] (0: off)");
   if (!(rate_limit_burst >= 1.0 && rate_limit_burst <= 1e6))

@@ -240,10 +240,10 @@ TEST_F(ApiServerTest, UnknownPathsAndWrongMethodsAreRefused) {
   expect_error(get("/api/v2/status"), 404, "not_found");
   Response res = post("/api/v1/status");
   expect_error(res, 405, "method_not_allowed");
-  EXPECT_EQ(res[bhttp::field::allow], "GET");
+  EXPECT_EQ(res[bhttp::field::allow], "GET, HEAD, OPTIONS");
   res = get("/api/v1/save");
   expect_error(res, 405, "method_not_allowed");
-  EXPECT_EQ(res[bhttp::field::allow], "POST");
+  EXPECT_EQ(res[bhttp::field::allow], "POST, OPTIONS");
   res = fetch(loop_, port_, make_request(bhttp::verb::delete_, "/api/v1/map.png"));
   EXPECT_EQ(res.result_int(), 405);
   // The live endpoint without the upgrade.
