@@ -15,6 +15,7 @@ scanner:
   connect_timeout_ms: 2000     # refmap
   reply_timeout_ms: 1000       # refmap: handshake replies
   stall_timeout_ms: 1000       # refmap: no scan for this long (40 scans at 25 ms) = fault, reconnect
+  reconnect_max_s: 1           # refmap: reconnect backoff doubles from 0.1 s up to this: a returning scanner streams within ~1 s
   time_sync: true              # refmap: SCIP TM clock sync (appendix A.2: calibrate_time false is the ROS driver's latency calibration)
   time_sync_queries: 10        # refmap: TM1 queries per sync
 
@@ -100,9 +101,14 @@ http:                          # live map server, docs/api.md
   address: 127.0.0.1           # loopback only; 0.0.0.0 to serve the robot's network
   port: 8080                   # 0: any free port
   token: ""                    # bearer token required by POST endpoints ("": none)
+  allow_unauthenticated: false # true: serve a non-loopback address without a token (refused at start otherwise)
+  allowed_origins: []          # browser origins (http://host:port) that may POST and read via CORS; others: 403 on POST
   max_header_bytes: 8192       # larger request headers: 431
   max_body_bytes: 65536        # larger request bodies: 413
   max_connections: 64          # more at once: 503
+  max_connections_per_address: 16  # HTTP + WebSocket from one client address; more: closed at accept
+  request_head_timeout_s: 5    # request line + headers must arrive within this, else the connection is closed
+  idle_timeout_s: 30           # a kept-alive connection may idle this long between requests
   rate_limit_per_s: 50         # requests per second per client address (token bucket): 429 beyond
   rate_burst: 100              # bucket size
   live_map_rate_hz: 1          # WebSocket map updates at most this often

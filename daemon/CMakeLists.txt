@@ -15,7 +15,7 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/embedded_scene.hpp.in
 
 # refmap_daemon: configuration, wiring of sources, pipeline and outputs; refmapd is a thin front
 # end over it.
-add_library(refmap_daemon STATIC config.cpp config_registry.cpp run_outputs.cpp stop_signal.cpp
+add_library(refmap_daemon STATIC config.cpp config_registry.cpp output_files.cpp run_outputs.cpp stop_signal.cpp
                                  sim_process.cpp scan_source.cpp service.cpp objects_json.cpp)
 target_include_directories(refmap_daemon PUBLIC ${PROJECT_SOURCE_DIR}
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

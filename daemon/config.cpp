@@ -2,6 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <boost/asio/ip/address.hpp>
+
 #include <fstream>
 #include <algorithm>
 #include <set>
@@ -71,9 +73,9 @@ std::string list_text(const ConfigKey& key, const YAML::Node& node, std::string_
   std::string text = "[";
   for (std::size_t i = 0; i < node.size(); ++i) {
     const YAML::Node item = node[i];
-    if (!item.IsScalar() || item.Tag() == "!") {
+    if (!item.IsScalar() || (item.Tag() == "!" && !key.text)) {
       fail(source, std::string(key.key) + ": must be " + key.type + " (item " + std::to_string(i + 1) +
-                       " is not a plain number)");
+                       (key.text ? " is not a plain value)" : " is not a plain number)"));
     }
     text += (i == 0 ? "" : ", ") + item.Scalar();
   }
@@ -150,10 +152,16 @@ Config parse_config(std::string_view yaml, std::string_view source_name) {
 }
 
 Config load_config(const std::filesystem::path& path) {
+  // A directory opens as a stream that reads nothing: it would run on the defaults.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ConfigError(path.string() + ": is a directory, not a configuration file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path.string() + ": cannot open the configuration file");
   std::ostringstream text;
   text << in.rdbuf();
+  if (in.bad()) throw ConfigError(path.string() + ": cannot read the configuration file");
   return parse_config(text.str(), path.string());
 }
 
@@ -185,6 +193,16 @@ Config startup_config(const std::optional<std::filesystem::path>& file,
   }
   for (const std::string& assignment : assignments) apply_assignment(config, assignment);
   return config;
+}
+
+std::optional<std::string> exposure_problem(const Config& config) {
+  const HttpConfig& h = config.http;
+  if (!h.enabled || !h.token.empty() || h.allow_unauthenticated) return std::nullopt;
+  boost::system::error_code ec;
+  const auto address = boost::asio::ip::make_address(h.address, ec);
+  if (!ec && address.is_loopback()) return std::nullopt;
+  return "http.token is empty but http.address = " + h.address +
+         " is reachable from the network: set http.token (or http.allow_unauthenticated: true)";
 }
 
 std::string dump_config(const Config& config) {

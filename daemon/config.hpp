@@ -50,9 +50,15 @@ struct HttpConfig {  // http.*: the live map server (docs/api.md)
   std::string address = "127.0.0.1";  // loopback only unless configured
   std::uint16_t port = 8080;          // 0: any free port (logged, and in the status)
   std::string token;                  // bearer token for POST endpoints; empty: none required
+  // Serving a non-loopback address without a token is refused at start unless this is true.
+  bool allow_unauthenticated = false;
+  std::vector<std::string> allowed_origins;  // browser origins allowed to POST and read (CORS)
   std::uint32_t max_header_bytes = 8192;
   std::uint32_t max_body_bytes = 65536;
   std::uint32_t max_connections = 64;
+  std::uint32_t max_connections_per_address = 16;  // HTTP + WebSocket from one client address
+  double request_head_timeout_s = 5.0;  // the request line and headers must arrive within this
+  double idle_timeout_s = 30.0;         // a kept-alive connection may idle this long
   double rate_limit_per_s = 50.0;  // requests per client address, token bucket
   double rate_burst = 100.0;
   double live_map_rate_hz = 1.0;  // WebSocket map updates
@@ -109,6 +115,11 @@ struct Config {
   // filters and overload follow pipeline.filters and the resolved pipeline.overload.
   pipeline::Pipeline3dOptions pipeline3d;
 };
+
+// The start-up checks that involve the machine's exposure rather than one key's range: a
+// non-loopback http.address without http.token (unless http.allow_unauthenticated). One line
+// naming the key, or nullopt. Run after every source of configuration has been applied.
+std::optional<std::string> exposure_problem(const Config& config);
 
 // Where refmapd looks when no --config is given.
 inline constexpr std::string_view kSystemConfigPath = "/etc/refmap/refmap.yaml";

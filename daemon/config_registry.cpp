@@ -10,6 +10,9 @@
 #include <utility>
 #include <vector>
 
+#include <boost/asio/ip/address.hpp>
+
+#include "daemon/http/http_options.hpp"
 #include "drivers/scip/command.hpp"
 
 namespace refmap::daemon::detail {
@@ -137,6 +140,20 @@ ConfigKey milliseconds(std::string_view key, Field field, Bounds bounds, std::in
           [field](const Config& c) { return shortest(field(c).count()); }};
 }
 
+// A duration kept in milliseconds, given in seconds.
+template <typename Field>
+ConfigKey seconds_as_ms(std::string_view key, Field field, Bounds bounds) {
+  return {key, "a number (seconds)", false,
+          [field, bounds](Config& c, std::string_view text) -> Problem {
+            const auto v = parse_real(text);
+            if (!v) return "must be a number (seconds)";
+            if (!bounds.contains(*v)) return "must be in " + bounds.describe();
+            field(c) = std::chrono::milliseconds(std::llround(*v * 1000.0));
+            return std::nullopt;
+          },
+          [field](const Config& c) { return shortest(static_cast<double>(field(c).count()) / 1000.0); }};
+}
+
 template <typename Field>
 ConfigKey boolean(std::string_view key, Field field) {
   return {key, "true or false", false,
@@ -254,6 +271,34 @@ std::optional<std::vector<std::string_view>> split_list(std::string_view text) {
     if (comma == std::string_view::npos) return items;
     text.remove_prefix(comma + 1);
   }
+}
+
+// A list of text items ([] when empty); each item passes `check`.
+template <typename Field>
+ConfigKey text_list(std::string_view key, Field field, std::string_view type,
+                    std::function<Problem(std::string_view)> check) {
+  ConfigKey k{key, std::string(type), true,
+              [field, check](Config& c, std::string_view text) -> Problem {
+                const auto items = split_list(text);
+                if (!items) return "must be a list [a, b, ...] with no empty item";
+                std::vector<std::string> values;
+                for (std::string_view item : *items) {
+                  if (item.size() >= 2 && (item.front() == '"' || item.front() == '\'') && item.back() == item.front()) {
+                    item = item.substr(1, item.size() - 2);
+                  }
+                  if (auto problem = check(item)) return "item '" + std::string(item) + "' " + *problem;
+                  values.emplace_back(item);
+                }
+                field(c) = std::move(values);
+                return std::nullopt;
+              },
+              [field](const Config& c) {
+                std::string out = "[";
+                for (const std::string& v : field(c)) out += (out.size() == 1 ? "" : ", ") + v;
+                return out + "]";
+              }};
+  k.list = true;
+  return k;
 }
 
 template <typename T>
@@ -377,6 +422,7 @@ std::vector<ConfigKey> make_registry() {
                    {1, 600000}),
       milliseconds("scanner.reply_timeout_ms", REFMAP_FIELD(scanner.reply_timeout), {1, 600000}),
       milliseconds("scanner.stall_timeout_ms", REFMAP_FIELD(scanner.stall_timeout), {1, 600000}),
+      seconds_as_ms("scanner.reconnect_max_s", REFMAP_FIELD(scanner.backoff_max), Bounds{0.1, 600}),
       boolean("scanner.time_sync", REFMAP_FIELD(scanner.time_sync)),
       integer("scanner.time_sync_queries", REFMAP_FIELD(scanner.time_sync_queries), Bounds{1, 100}),
 
@@ -496,14 +542,27 @@ std::vector<ConfigKey> make_registry() {
       boolean("http.enabled", REFMAP_FIELD(http.enabled)),
       text("http.address", REFMAP_FIELD(http.address), "an IP address",
            [](std::string_view v) -> Problem {
-             if (v.empty()) return "must be an IP address such as 127.0.0.1";
-             return no_blanks(v);
+             // A literal: the server binds it as given, and a host name would need a resolver
+             // (and could name several addresses).
+             boost::system::error_code ec;
+             boost::asio::ip::make_address(std::string(v), ec);
+             if (v.empty() || ec) return "must be an IPv4 or IPv6 address literal such as 127.0.0.1 or ::1";
+             return std::nullopt;
            }),
       integer("http.port", REFMAP_FIELD(http.port), Bounds{0, 65535}),
       text("http.token", REFMAP_FIELD(http.token), "a token", no_blanks),
+      boolean("http.allow_unauthenticated", REFMAP_FIELD(http.allow_unauthenticated)),
+      text_list("http.allowed_origins", REFMAP_FIELD(http.allowed_origins), "a list of origins [http://host:port, ...]",
+                [](std::string_view v) -> Problem {
+                  if (const std::string problem = http::origin_problem(v); !problem.empty()) return problem;
+                  return std::nullopt;
+                }),
       integer("http.max_header_bytes", REFMAP_FIELD(http.max_header_bytes), Bounds{1024, 1 << 20}),
       integer("http.max_body_bytes", REFMAP_FIELD(http.max_body_bytes), Bounds{0, 64 << 20}),
       integer("http.max_connections", REFMAP_FIELD(http.max_connections), Bounds{1, 10000}),
+      integer("http.max_connections_per_address", REFMAP_FIELD(http.max_connections_per_address), Bounds{1, 10000}),
+      real("http.request_head_timeout_s", REFMAP_FIELD(http.request_head_timeout_s), positive(600)),
+      real("http.idle_timeout_s", REFMAP_FIELD(http.idle_timeout_s), positive(3600)),
       real("http.rate_limit_per_s", REFMAP_FIELD(http.rate_limit_per_s), positive(1e6)),
       real("http.rate_burst", REFMAP_FIELD(http.rate_burst), Bounds{1, 1e6}),
       real("http.live_map_rate_hz", REFMAP_FIELD(http.live_map_rate_hz), positive(50)),

@@ -10,6 +10,9 @@
 #include <spdlog/spdlog.h>
 
 #include "daemon/config.hpp"
+#include "daemon/output_files.hpp"
+#include "daemon/run_outputs.hpp"
+#include "daemon/scan_source.hpp"
 #include "daemon/service.hpp"
 #include "daemon/stop_signal.hpp"
 #include "daemon/systemd/logging.hpp"
@@ -188,6 +191,19 @@ int main(int argc, char** argv) {
   if (print_config) {
     std::cout << daemon::dump_config(config);
     return 0;
+  }
+  if (const auto problem = daemon::exposure_problem(config)) return fail(*problem);
+  // Whatever would end the run with nothing to show is found before the source starts.
+  if (config.mode == daemon::Mode::Replay && !config.replay.file.empty()) {
+    if (const std::string problem = daemon::check_replay_input(config.replay.file); !problem.empty()) {
+      return fail(problem);
+    }
+  }
+  if (!run.output_dir.empty()) {
+    const std::uint64_t need = daemon::output_bytes_bound(config.pipeline.slam.grid, config.rig_enabled);
+    if (const std::string problem = daemon::check_output_directory(run.output_dir, need); !problem.empty()) {
+      return fail(problem);
+    }
   }
   if (const std::string error = systemd::configure_logging(config.log_level, config.log_target);
       !error.empty()) {

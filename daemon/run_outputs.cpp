@@ -1,6 +1,5 @@
 #include "daemon/run_outputs.hpp"
 
-#include <fstream>
 
 #include "slam/occupancy_export.hpp"
 
@@ -45,24 +44,28 @@ nlohmann::json stats_to_json(const pipeline::PipelineStats& s) {
             {"push", latency_to_json(s.push)}}}};
 }
 
-std::string write_run_outputs(const std::filesystem::path& dir, const pipeline::Pipeline2d& pipeline,
-                              const nlohmann::json& run_info) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return "cannot create " + dir.string() + ": " + ec.message();
+bool add_run_outputs(OutputSet& out, const pipeline::Pipeline2d& pipeline, const nlohmann::json& run_info) {
   if (const auto grid = pipeline.occupancy()) {
-    if (!slam::write_map(*grid, dir / "map")) return "cannot write " + (dir / "map.pgm").string();
+    if (!out.add("map.pgm", slam::to_pgm(*grid)) || !out.add("map.yaml", slam::to_map_yaml(*grid, "map.pgm"))) {
+      return false;
+    }
   }
-  const auto write_json = [&](const std::string& name, const nlohmann::json& j) {
-    return slam::write_text(dir / name, j.dump(1) + "\n");
-  };
-  if (!write_json("trajectory.json", trajectory_to_json(pipeline.trajectory()))) {
-    return "cannot write " + (dir / "trajectory.json").string();
-  }
+  if (!out.add("trajectory.json", trajectory_to_json(pipeline.trajectory()).dump(1) + "\n")) return false;
   nlohmann::json run = run_info;
   run["stats"] = stats_to_json(pipeline.stats());
-  if (!write_json("run.json", run)) return "cannot write " + (dir / "run.json").string();
-  return {};
+  return out.add("run.json", run.dump(1) + "\n");
+}
+
+std::uint64_t output_bytes_bound(const slam::TsdGridOptions& grid, bool three_d) {
+  // map.pgm: one byte per cell of the whole grid (its largest crop) plus a short header.
+  const std::uint64_t side = 1ull << grid.size_exp;
+  const std::uint64_t map = side * side + 4096;
+  // The JSON files: trajectory.json takes about 150 bytes a pose, 16 MiB hold ~100,000 poses
+  // (40 minutes at 40 scans/s); objects.json at most 20,000 back-projected points.
+  constexpr std::uint64_t kJson = 16ull << 20;
+  // 3D: map3d.bt and cloud.pcd of a building-sized OctoMap.
+  constexpr std::uint64_t k3d = 64ull << 20;
+  return map + kJson + (three_d ? k3d : 0);
 }
 
 }  // namespace refmap::daemon

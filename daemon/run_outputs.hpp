@@ -2,11 +2,13 @@
 // (map_server), trajectory.json, run.json (counters and latencies).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "daemon/output_files.hpp"
 #include "pipeline/pipeline2d.hpp"
 
 namespace refmap::daemon {
@@ -15,8 +17,11 @@ nlohmann::json trajectory_to_json(const std::vector<pipeline::TrajectoryEntry>& 
 nlohmann::json latency_to_json(const pipeline::LatencySummary& s);
 nlohmann::json stats_to_json(const pipeline::PipelineStats& stats);
 
-// Writes every output file; returns the first error as a message (empty on success).
-std::string write_run_outputs(const std::filesystem::path& dir, const pipeline::Pipeline2d& pipeline,
-                              const nlohmann::json& run_info);
+// Stages map.pgm + map.yaml, trajectory.json and run.json in `out` (committed by the caller with
+// the other outputs, all or none). False on the first failure; out.error() names the file.
+bool add_run_outputs(OutputSet& out, const pipeline::Pipeline2d& pipeline, const nlohmann::json& run_info);
+
+// An upper bound of the space the outputs take, checked at start (check_output_directory).
+std::uint64_t output_bytes_bound(const slam::TsdGridOptions& grid, bool three_d);
 
 }  // namespace refmap::daemon

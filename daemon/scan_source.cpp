@@ -15,12 +15,14 @@ SourceCounters ScannerSource::counters() const {
   s.bytes = c.bytes.load();
   s.check_errors = c.check_errors.load();
   s.resyncs = c.resyncs.load();
+  s.skipped_blocks = c.skipped_blocks.load();
   s.parse_errors = c.parse_errors.load();
   s.reconnects = c.reconnects.load();
   s.stalls = c.stalls.load();
   s.connect_failures = c.connect_failures.load();
   s.handshake_failures = c.handshake_failures.load();
   s.dropped_scans = c.dropped_scans.load();
+  s.rejected_scans = c.rejected_scans.load();
   s.error_status = c.error_status.load();
   s.time_synchronised = c.time_synchronised.load();
   s.clock_offset_ms = static_cast<double>(c.clock_offset_ns.load()) * 1e-6;
@@ -60,4 +62,39 @@ SimSource::SimSource(const SimLaunch& launch, scip::ClientOptions options, scip:
   scanner_ = std::make_unique<ScannerSource>(std::move(options), sink, tap);
 }
 
+namespace {
+
+// Stops the replay at its first scan.
+class FirstScan final : public scip::ScanSink {
+ public:
+  void attach(scip::ReplaySource& replay) { replay_ = &replay; }
+  void on_scan(const scip::TimedScan&) override {
+    seen_ = true;
+    replay_->stop();
+  }
+  bool seen() const { return seen_; }
+
+ private:
+  scip::ReplaySource* replay_ = nullptr;
+  bool seen_ = false;
+};
+
+}  // namespace
+
+std::string check_replay_input(const std::filesystem::path& file) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (!std::filesystem::exists(status)) return "--replay " + file.string() + ": no such file";
+  if (!std::filesystem::is_regular_file(status)) return "--replay " + file.string() + ": not a regular file";
+  FirstScan first;
+  scip::ReplaySource replay(file, scip::ReplayOptions{}, first);
+  first.attach(replay);
+  const scip::ReplayReport report = replay.run();
+  if (first.seen()) return {};
+  std::string why = std::to_string(report.parse_errors) + " parse errors";
+  if (!report.complete() && !report.end_message.empty()) why += "; " + report.end_message;
+  return "--replay " + file.string() + ": no decodable scan in the file (" + why + ")";
+}
+
 }  // namespace refmap::daemon
+

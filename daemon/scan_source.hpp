@@ -18,12 +18,16 @@ namespace refmap::daemon {
 
 // What the status and the metrics report of a source; every field is read atomically.
 struct SourceCounters {
-  std::uint64_t scans = 0, bytes = 0, check_errors = 0, resyncs = 0, parse_errors = 0,
+  std::uint64_t scans = 0, bytes = 0, check_errors = 0, resyncs = 0, skipped_blocks = 0, parse_errors = 0,
                 reconnects = 0, stalls = 0, connect_failures = 0, handshake_failures = 0,
-                dropped_scans = 0, error_status = 0;
+                dropped_scans = 0, rejected_scans = 0, error_status = 0;
   bool time_synchronised = false;
   double clock_offset_ms = 0.0, drift_ppm = 0.0;
 };
+
+// Before a replay starts: the file exists, is a regular file and yields at least one decodable
+// scan (a file of random bytes or a text file would replay 0 scans). One line, or empty.
+std::string check_replay_input(const std::filesystem::path& file);
 
 class ScanSource {
  public:

@@ -74,7 +74,11 @@ http::HttpOptions to_http_options(const HttpConfig& c) {
   o.token = c.token;
   o.max_header_bytes = c.max_header_bytes;
   o.max_body_bytes = c.max_body_bytes;
+  o.allowed_origins = c.allowed_origins;
   o.max_connections = static_cast<int>(c.max_connections);
+  o.max_connections_per_address = static_cast<int>(c.max_connections_per_address);
+  o.request_head_timeout_s = c.request_head_timeout_s;
+  o.idle_timeout_s = c.idle_timeout_s;
   o.rate_limit_per_s = c.rate_limit_per_s;
   o.rate_limit_burst = c.rate_burst;
   o.live_map_rate_hz = c.live_map_rate_hz;
@@ -282,7 +286,8 @@ struct Service::Parts {
   std::unique_ptr<pipeline::postfilter::PostFilterStage> postfilter;
   pipeline::ObserverFanout observers;
   std::unique_ptr<pipeline::Pipeline2d> pipe;
-  std::unique_ptr<persistence::Checkpointer> checkpointer;  // with state_dir
+  // With state_dir. Published: SIGHUP may replace it while the server's thread holds the old one.
+  std::atomic<std::shared_ptr<persistence::Checkpointer>> checkpointer;
   std::unique_ptr<persistence::SessionRecorder> recorder;   // with record: true; outlives source
   std::unique_ptr<ScanSource> source;
   ReplayScanSource* replay = nullptr;  // when mode replay
@@ -296,7 +301,7 @@ struct Service::Parts {
   std::atomic<bool> finished{false};  // the pipelines finished and the outputs written
   std::unique_ptr<http::ApiServer> server;
   systemd::ServiceNotifier notifier;
-  std::unique_ptr<systemd::HeartbeatWatchdog> watchdog;
+  std::atomic<std::shared_ptr<systemd::HeartbeatWatchdog>> watchdog;  // replaced by SIGHUP, as above
   std::string scene;  // mode sim
   fs::path motor_pty;  // mode sim with the motor: refmap-sim's emulated servo
 
@@ -313,6 +318,7 @@ Service::Service(Config config, RunOptions run)
 Service::~Service() = default;
 
 int Service::run(StopSignal& signals) {
+  published_.store(std::make_shared<const Config>(config_));
   parts_ = std::make_unique<Parts>();
   Parts& p = *parts_;
   const bool live = config_.mode != Mode::Replay;
@@ -461,10 +467,11 @@ int Service::run(StopSignal& signals) {
   }
 
   if (!config_.state_dir.empty()) {
-    p.checkpointer = std::make_unique<persistence::Checkpointer>(
+    auto checkpointer = std::make_shared<persistence::Checkpointer>(
         checkpoint_options(config_), [this] { return objects()["objects"]; },
         nlohmann::json{{"mode", to_string(config_.mode)}});
-    p.checkpointer->start(*p.pipe);
+    checkpointer->start(*p.pipe);
+    p.checkpointer.store(std::move(checkpointer));
   }
 
   running_ = true;
@@ -476,10 +483,13 @@ int Service::run(StopSignal& signals) {
   spdlog::info("refmapd: mode {}: {} (filters {})", to_string(config_.mode), p.source->input(),
                options.filters ? "on" : "off");
 
-  p.watchdog = std::make_unique<systemd::HeartbeatWatchdog>(
-      p.notifier, watchdog_options(config_), [&p] { return p.stalled_for(); },
-      [this] { return status_line(); });
-  p.watchdog->start();
+  {
+    auto watchdog = std::make_shared<systemd::HeartbeatWatchdog>(
+        p.notifier, watchdog_options(config_), [&p] { return p.stalled_for(); },
+        [this] { return status_line(); });
+    watchdog->start();
+    p.watchdog.store(std::move(watchdog));
+  }
 
   // The end of the run: the source stopped, the pipelines finished in order (the 3D stage
   // first: its last sweeps wait for the 2D poses), the final Post-Filter runs, the outputs. With
@@ -503,8 +513,8 @@ int Service::run(StopSignal& signals) {
     p.finished = true;
 
     int code = 0;
-    if (p.checkpointer && !p.checkpointer->final(*p.pipe)) {
-      spdlog::error("refmapd: final checkpoint failed: {}", p.checkpointer->stats().last_error);
+    if (const auto checkpointer = p.checkpointer.load(); checkpointer && !checkpointer->final(*p.pipe)) {
+      spdlog::error("refmapd: final checkpoint failed: {}", checkpointer->stats().last_error);
       code = 1;
     }
     if (p.recorder) p.recorder->close();
@@ -533,27 +543,22 @@ int Service::run(StopSignal& signals) {
                                         {"postfilter", latency_to_json(st.postfilter)}}}};
         if (p.motor) info["motor"] = motor_health_json(p.motor->health());
       }
-      if (const std::string error = write_run_outputs(run_.output_dir, *p.pipe, info); !error.empty()) {
-        spdlog::error("refmapd: {}", error);
-        code = 1;
-      }
-      if (p.postfilter || p.pipe3d) {
+      // All or none: a failure leaves the previous outputs whole (docs/refmapd.md, "Outputs").
+      OutputSet out(run_.output_dir);
+      bool staged = add_run_outputs(out, *p.pipe, info);
+      if (staged && (p.postfilter || p.pipe3d)) {
         const nlohmann::json objects = objects_document(pipeline::postfilter::ObjectsSnapshot::kMaxBackprojected);
-        if (!slam::write_text(run_.output_dir / "objects.json", objects.dump(1) + "\n")) {
-          spdlog::error("refmapd: cannot write {}", (run_.output_dir / "objects.json").string());
-          code = 1;
-        }
+        staged = out.add("objects.json", objects.dump(1) + "\n");
       }
-      if (const slam3d::OccupancyMap3d* map3d = p.pipe3d ? p.pipe3d->map() : nullptr) {
+      if (const slam3d::OccupancyMap3d* map3d = p.pipe3d ? p.pipe3d->map() : nullptr; staged && map3d) {
         // The final map (after the last Post-Filter run), and its occupied voxel centres.
-        const std::pair<const char*, std::string> files[] = {{"map3d.bt", map3d->to_bt()},
-                                                             {"cloud.pcd", occupied_pcd(map3d->occupied_centres())}};
-        for (const auto& [name, bytes] : files) {
-          if (!slam::write_text(run_.output_dir / name, bytes)) {
-            spdlog::error("refmapd: cannot write {}", (run_.output_dir / name).string());
-            code = 1;
-          }
-        }
+        staged = out.add("map3d.bt", map3d->to_bt()) && out.add("cloud.pcd", occupied_pcd(map3d->occupied_centres()));
+      }
+      if (!staged || !out.commit()) {
+        spdlog::error("refmapd: outputs not written ({}); the previous files in {} are unchanged", out.error(),
+                      run_.output_dir.string());
+        outputs_failed_ = true;
+        code = kExitOutputsFailed;
       }
     }
     return code;
@@ -595,9 +600,9 @@ int Service::run(StopSignal& signals) {
   const auto stats = p.pipe->stats();
   spdlog::info("refmapd: {} scans processed, {} dropped, {} rejected registrations{}",
                stats.slam.processed, stats.dropped_total(), stats.rejected_registrations,
-               run_.output_dir.empty() ? "" : "; outputs in " + run_.output_dir.string());
+               run_.output_dir.empty() || outputs_failed_ ? "" : "; outputs in " + run_.output_dir.string());
   if (p.server) p.server->stop();
-  p.watchdog->stop();
+  p.watchdog.load()->stop();
   return code;
 }
 
@@ -614,10 +619,11 @@ void Service::sample_rate() {
 
 std::string Service::status_line() const {
   const Parts& p = *parts_;
+  const auto cfg = published_.load();  // the watchdog's thread: the published configuration
   const auto s = p.pipe->stats();
   std::ostringstream out;
   out.precision(3);
-  out << to_string(config_.mode) << ' ' << p.source->input() << ": " << p.source->link() << ", "
+  out << to_string(cfg->mode) << ' ' << p.source->input() << ": " << p.source->link() << ", "
       << scan_rate_hz_.load() << " scans/s, " << s.slam.processed << " processed, "
       << s.dropped_total() << " dropped";
   if (const auto snap = p.pipe->snapshot()) out << ", map v" << snap->version;
@@ -626,10 +632,11 @@ std::string Service::status_line() const {
 
 nlohmann::json Service::status() const {
   const Parts& p = *parts_;
+  const auto cfg = published_.load();  // the server's thread: the published configuration
   const auto s = p.pipe->stats();
   const SourceCounters c = p.source->counters();
   nlohmann::json j = {
-      {"mode", to_string(config_.mode)},
+      {"mode", to_string(cfg->mode)},
       {"uptime_s", seconds_since(started_)},
       {"running", running_.load()},
       {"finished", p.finished.load()},  // --keep-serving: the pipelines finished, the final maps served
@@ -646,11 +653,13 @@ nlohmann::json Service::status() const {
         {"check_errors", c.check_errors},
         {"parse_errors", c.parse_errors},
         {"resyncs", c.resyncs},
+        {"skipped_blocks", c.skipped_blocks},
         {"reconnects", c.reconnects},
         {"stalls", c.stalls},
         {"connect_failures", c.connect_failures},
         {"handshake_failures", c.handshake_failures},
         {"sensor_dropped_scans", c.dropped_scans},
+        {"rejected_scans", c.rejected_scans},
         {"error_status", c.error_status},
         {"bytes", c.bytes},
         {"rejected_registrations", s.rejected_registrations},
@@ -680,14 +689,14 @@ nlohmann::json Service::status() const {
                        {"objects_version", snap->version}};
   }
   if (!p.scene.empty()) j["source"]["scene"] = p.scene;
-  j["rig"] = {{"enabled", config_.rig_enabled}};
+  j["rig"] = {{"enabled", cfg->rig_enabled}};
   if (p.pipe3d) {
     const pipeline::Pipeline3dOptions& o = p.pipe3d->options();
     j["rig"]["angle_source"] = to_string(o.angle_source);
-    j["rig"]["rpm"] = o.angle_source == pipeline::RigAngleSource::Motor ? config_.motor.rpm : o.constant_rpm;
+    j["rig"]["rpm"] = o.angle_source == pipeline::RigAngleSource::Motor ? cfg->motor.rpm : o.constant_rpm;
     if (p.motor) {
       j["motor"] = motor_health_json(p.motor->health());
-      j["motor"]["device"] = p.motor_pty.empty() ? config_.motor.device : p.motor_pty.string();
+      j["motor"]["device"] = p.motor_pty.empty() ? cfg->motor.device : p.motor_pty.string();
     }
     const pipeline::Pipeline3dStats st = p.pipe3d->stats();
     j["map3d"] = {{"scans_in", st.scans_in},
@@ -747,9 +756,9 @@ nlohmann::json Service::status() const {
     j["map"] = nullptr;
   }
   if (p.server) j["http"] = {{"port", p.server->port()}};
-  if (p.checkpointer) {
-    const persistence::CheckpointerStats cs = p.checkpointer->stats();
-    j["checkpoint"] = {{"directory", config_.state_dir}, {"written", cs.written}, {"failures", cs.failures},
+  if (const auto checkpointer = p.checkpointer.load()) {
+    const persistence::CheckpointerStats cs = checkpointer->stats();
+    j["checkpoint"] = {{"directory", cfg->state_dir}, {"written", cs.written}, {"failures", cs.failures},
                        {"skipped", cs.skipped}, {"timeouts", cs.timeouts}, {"last_bytes", cs.last_bytes},
                        {"last_duration_ms", cs.last_duration_ms}, {"last_unix_ns", cs.last_unix_ns},
                        {"last_scans", cs.last_scans}, {"last_error", cs.last_error}};
@@ -759,9 +768,9 @@ nlohmann::json Service::status() const {
     j["recording"] = {{"current", r.current.string()}, {"files_started", r.files_started},
                       {"files_deleted", r.files_deleted}, {"bytes", r.bytes_written}, {"error", r.error}};
   }
-  if (p.watchdog) {
-    j["watchdog"] = {{"pings", p.watchdog->pings()}, {"stalled", p.watchdog->stalled()},
-                     {"stalls", p.watchdog->stalls()}};
+  if (const auto watchdog = p.watchdog.load()) {
+    j["watchdog"] = {{"pings", watchdog->pings()}, {"stalled", watchdog->stalled()},
+                     {"stalls", watchdog->stalls()}};
   }
   return j;
 }
@@ -793,7 +802,7 @@ std::uint64_t Service::objects_version() const {
   return two + parts_->objects3d_changes.load(std::memory_order_acquire);
 }
 
-bool Service::map3d_enabled() const { return config_.rig_enabled; }
+bool Service::map3d_enabled() const { return published_.load()->rig_enabled; }
 
 std::shared_ptr<const pipeline::Map3dSnapshot> Service::map3d() const {
   return parts_ && parts_->pipe3d ? parts_->pipe3d->snapshot() : nullptr;
@@ -816,7 +825,7 @@ std::string Service::metrics() const {
   prometheus(out, "refmap_scans_received_total", "counter", "Scans decoded by the driver.", static_cast<double>(c.scans));
   prometheus(out, "refmap_scans_processed_total", "counter", "Scans through the SLAM stage.", static_cast<double>(s.slam.processed));
   prometheus(out, "refmap_scans_dropped_total", "counter", "Scans dropped under overload.", static_cast<double>(s.dropped_total()));
-  prometheus(out, "refmap_check_errors_total", "counter", "SCIP lines with a bad check character.", static_cast<double>(c.check_errors));
+  prometheus(out, "refmap_check_errors_total", "counter", "SCIP replies discarded for a bad check character.", static_cast<double>(c.check_errors));
   prometheus(out, "refmap_parse_errors_total", "counter", "SCIP parse errors (any kind).", static_cast<double>(c.parse_errors));
   prometheus(out, "refmap_reconnects_total", "counter", "Scanner connections after the first.", static_cast<double>(c.reconnects));
   prometheus(out, "refmap_stalls_total", "counter", "Scanner streams that stalled.", static_cast<double>(c.stalls));
@@ -827,8 +836,8 @@ std::string Service::metrics() const {
   if (const auto snap = p.pipe->snapshot()) {
     prometheus(out, "refmap_map_version", "gauge", "Map snapshots published.", static_cast<double>(snap->version));
   }
-  if (p.checkpointer) {
-    const persistence::CheckpointerStats cs = p.checkpointer->stats();
+  if (const auto checkpointer = p.checkpointer.load()) {
+    const persistence::CheckpointerStats cs = checkpointer->stats();
     prometheus(out, "refmap_checkpoints_written_total", "counter", "Checkpoints written.", static_cast<double>(cs.written));
     prometheus(out, "refmap_checkpoint_failures_total", "counter", "Checkpoint writes that failed.", static_cast<double>(cs.failures));
     prometheus(out, "refmap_checkpoint_last_bytes", "gauge", "Size of the last checkpoint.", static_cast<double>(cs.last_bytes));
@@ -886,17 +895,18 @@ CommandReply Service::command(std::string_view name, const nlohmann::json& /*bod
   if (name == "reset") {
     pipeline::MapEdit edit;
     edit.kind = pipeline::MapEdit::Kind::Reset;
-    if (!p.pipe->submit_edit(edit)) {
-      return {503, {{"error", "busy"}, {"reason", "the map edit queue is full; try again"}}};
+    if (!p.pipe->submit_command(edit)) {
+      return {503, {{"error", "busy"}, {"reason", "the map command queue is full; try again"}}};
     }
     spdlog::info("refmapd: map reset requested over HTTP");
     return {202, {{"accepted", "reset"}, {"reason", "a new map starts with the next scan"}}};
   }
   if (name == "save") {
-    if (!p.checkpointer) {
+    const auto checkpointer = p.checkpointer.load();  // held: a reload may replace it meanwhile
+    if (!checkpointer) {
       return {409, {{"error", "no_state_dir"}, {"reason", "checkpoints need state_dir (--state-dir)"}}};
     }
-    p.checkpointer->request_now();
+    checkpointer->request_now();
     return {202, {{"accepted", "save"}, {"reason", "a checkpoint is written after the next scan"}}};
   }
   if (name == "postfilter") {
@@ -932,21 +942,25 @@ void Service::reload() {
     apply_override(config_, key, config_value(fresh, key), "reload");
     if (key == "logging.level") {
       if (const auto level = systemd::parse_log_level(config_.log_level)) spdlog::set_level(*level);
-    } else if (key == "checkpoint.interval_s" && p.checkpointer) {
-      // The checkpointer's period is fixed per thread: replace it (it waits for a write).
-      p.checkpointer->stop();
-      p.checkpointer = std::make_unique<persistence::Checkpointer>(
+    } else if (key == "checkpoint.interval_s" && p.checkpointer.load()) {
+      // The checkpointer's period is fixed per thread: stop the old one (it waits for a write),
+      // then publish a new one. A request that holds the old one finishes with it.
+      p.checkpointer.load()->stop();
+      auto fresh_checkpointer = std::make_shared<persistence::Checkpointer>(
           checkpoint_options(config_), [this] { return objects()["objects"]; },
           nlohmann::json{{"mode", to_string(config_.mode)}});
-      p.checkpointer->start(*p.pipe);
+      fresh_checkpointer->start(*p.pipe);
+      p.checkpointer.store(std::move(fresh_checkpointer));
     } else if (key == "watchdog.stall_limit_s") {
-      p.watchdog->stop();
-      p.watchdog = std::make_unique<systemd::HeartbeatWatchdog>(
+      p.watchdog.load()->stop();
+      auto watchdog = std::make_shared<systemd::HeartbeatWatchdog>(
           p.notifier, watchdog_options(config_), [&p] { return p.stalled_for(); },
           [this] { return status_line(); });
-      p.watchdog->start();
+      watchdog->start();
+      p.watchdog.store(std::move(watchdog));
     }
   }
+  published_.store(std::make_shared<const Config>(config_));
   reloads_.fetch_add(1, std::memory_order_relaxed);
   const auto join = [](const std::vector<std::string>& keys) {
     std::string out;

@@ -69,7 +69,9 @@ class Service final : public ApiBackend {
   // back-projected points.
   nlohmann::json objects_document(std::size_t max_points) const;
 
-  Config config_;
+  Config config_;  // the main thread's
+  // What the other threads (server, watchdog) read: an immutable copy, swapped on reload.
+  std::atomic<std::shared_ptr<const Config>> published_;
   RunOptions run_;
   std::chrono::steady_clock::time_point started_;
   std::unique_ptr<Parts> parts_;
@@ -78,6 +80,10 @@ class Service final : public ApiBackend {
   std::uint64_t rate_scans_ = 0;
   std::chrono::steady_clock::time_point rate_time_;
   std::atomic<std::uint64_t> reloads_{0};
+  bool outputs_failed_ = false;  // main thread
 };
+
+// refmapd's exit status when the run's outputs could not be written (the previous ones stay).
+inline constexpr int kExitOutputsFailed = 3;
 
 }  // namespace refmap::daemon

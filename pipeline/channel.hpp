@@ -88,7 +88,13 @@ class Channel {
     signal(space_);
   }
 
-  std::size_t depth() const { return queue_.read_available(); }
+  // Any thread: items pushed minus items taken, from the two signal counters (spsc_queue's own
+  // read_available() is for the consumer only). Between a push and its signal it may lag by one.
+  std::size_t depth() const {
+    const auto d = static_cast<std::int32_t>(items_.load(std::memory_order_acquire) -
+                                             space_.load(std::memory_order_acquire));
+    return d > 0 ? static_cast<std::size_t>(d) : 0;
+  }
   std::size_t capacity() const { return capacity_; }
   std::uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
   std::uint64_t refused() const { return refused_.load(std::memory_order_relaxed); }

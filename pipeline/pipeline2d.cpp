@@ -25,6 +25,7 @@ Pipeline2d::Pipeline2d(const Pipeline2dOptions& options, ScanObserver* observer,
       to_prefilter_(options.queue_capacity),
       to_slam_(options.queue_capacity),
       edits_(64),
+      commands_(8),
       resume_(std::move(resume)) {
   points_.reserve(kMaxScanPoints);
   if (resume_) {
@@ -166,6 +167,7 @@ void Pipeline2d::run_slam() {
 }
 
 bool Pipeline2d::submit_edit(const MapEdit& edit) { return edits_.push(edit); }
+bool Pipeline2d::submit_command(const MapEdit& edit) { return commands_.push(edit); }
 
 void Pipeline2d::remember_mirror(const slam::ReflectiveObject& mirror) {
   // The same mirror refitted replaces its earlier self (ends within 30 cm).
@@ -190,28 +192,31 @@ std::size_t Pipeline2d::apply_pending_edits() {
 
 void Pipeline2d::apply_edits() {
   if (!slam_) return;  // no map yet: edits wait for the first scan
-  while (const auto edit = edits_.try_pop()) {
-    if (edit->kind == MapEdit::Kind::Reset) {
-      // A command, not the per-scan path: a fresh map is allocated here.
-      slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
-      have_previous_pose_ = false;
-      resets_.fetch_add(1, std::memory_order_relaxed);
-    } else if (edit->kind == MapEdit::Kind::ApplyObject) {
-      if (edit->update) {
-        const MapEdit::ObjectUpdate& u = *edit->update;
-        slam::apply_object_update(slam_->map(), u.object, u.observations, u.options);
-        if (u.object.kind == slam::ObjectKind::kMirror) remember_mirror(u.object);
-        object_updates_.fetch_add(1, std::memory_order_relaxed);
-      }
-    } else if (edit->kind == MapEdit::Kind::ForceSurface) {
-      slam::force_surface(slam_->map(), edit->a, edit->b, edit->side_normal);
-    } else {
-      const int n = std::clamp(edit->polygon_size, 0, MapEdit::kMaxPolygon);
-      slam::clear_region(slam_->map(), std::span<const Eigen::Vector2f>(edit->polygon.data(), static_cast<std::size_t>(n)));
+  while (const auto edit = edits_.try_pop()) apply_edit(*edit);
+  while (const auto command = commands_.try_pop()) apply_edit(*command);
+}
+
+void Pipeline2d::apply_edit(const MapEdit& edit) {
+  if (edit.kind == MapEdit::Kind::Reset) {
+    // A command, not the per-scan path: a fresh map is allocated here.
+    slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
+    have_previous_pose_ = false;
+    resets_.fetch_add(1, std::memory_order_relaxed);
+  } else if (edit.kind == MapEdit::Kind::ApplyObject) {
+    if (edit.update) {
+      const MapEdit::ObjectUpdate& u = *edit.update;
+      slam::apply_object_update(slam_->map(), u.object, u.observations, u.options);
+      if (u.object.kind == slam::ObjectKind::kMirror) remember_mirror(u.object);
+      object_updates_.fetch_add(1, std::memory_order_relaxed);
     }
-    slam_->invalidate_model();
-    edits_applied_.fetch_add(1, std::memory_order_relaxed);
+  } else if (edit.kind == MapEdit::Kind::ForceSurface) {
+    slam::force_surface(slam_->map(), edit.a, edit.b, edit.side_normal);
+  } else {
+    const int n = std::clamp(edit.polygon_size, 0, MapEdit::kMaxPolygon);
+    slam::clear_region(slam_->map(), std::span<const Eigen::Vector2f>(edit.polygon.data(), static_cast<std::size_t>(n)));
   }
+  slam_->invalidate_model();
+  edits_applied_.fetch_add(1, std::memory_order_relaxed);
 }
 
 std::shared_ptr<SlamState> Pipeline2d::make_state() const {
@@ -273,7 +278,7 @@ PipelineStats Pipeline2d::stats() const {
   s.push = push_latency_.summary();
   s.rejected_registrations = rejected_.load(std::memory_order_relaxed);
   s.map_edits = edits_applied_.load(std::memory_order_relaxed);
-  s.map_edits_refused = edits_.refused();
+  s.map_edits_refused = edits_.refused() + commands_.refused();
   s.map_resets = resets_.load(std::memory_order_relaxed);
   s.object_updates = object_updates_.load(std::memory_order_relaxed);
   s.mirror_filtered_points = mirror_filtered_.load(std::memory_order_relaxed);

@@ -129,8 +129,12 @@ class Pipeline2d : public scip::ScanSink {
   void on_device(const scip::DeviceInfo& device) override;
   void on_scan(const scip::TimedScan& scan) override;
 
-  // Any one thread (e.g. the Post-Filter's). False if the edit queue is full (counted).
+  // The Post-Filter's thread only (the single producer of its queue). False if the edit queue
+  // is full (counted).
   bool submit_edit(const MapEdit& edit);
+  // The command thread only (the HTTP server's POST /reset): a queue of its own, so that each
+  // single-producer queue has exactly one producer. Applied after the map edits waiting.
+  bool submit_command(const MapEdit& edit);
 
   // Closes the input, lets the stages drain, joins them. Idempotent.
   void finish();
@@ -166,6 +170,7 @@ class Pipeline2d : public scip::ScanSink {
   void publish_snapshot();
   std::shared_ptr<SlamState> make_state() const;
   void apply_edits();
+  void apply_edit(const MapEdit& edit);
   void remember_mirror(const slam::ReflectiveObject& mirror);
   template <typename T>
   std::optional<T*> take(Channel<T*>& channel, BufferPool<T>& pool);
@@ -179,7 +184,8 @@ class Pipeline2d : public scip::ScanSink {
   BufferPool<MaskedScan> masked_pool_;
   Channel<LaserScan*> to_prefilter_;
   Channel<MaskedScan*> to_slam_;
-  Channel<MapEdit> edits_;
+  Channel<MapEdit> edits_;     // producer: the Post-Filter
+  Channel<MapEdit> commands_;  // producer: the command (HTTP) thread
 
   // SLAM stage state (SLAM thread only until finish()).
   std::unique_ptr<slam::TsdSlam2d> slam_;

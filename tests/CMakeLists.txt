@@ -37,8 +37,8 @@ refmap_test_suite(refmap_daemon_tests DIR daemon LIBS refmap_daemon yaml-cpp)
 add_dependencies(refmap_daemon_tests refmapd refmap-sim refmap-eval refmap-capture)  # tests exec them
 add_subdirectory(tools/sim)
 # Issue 5's libraries each bring their own suite (their CMakeLists.txt call refmap_test_suite).
+# No existence check: a suite whose folder went missing is a configuration error, not a suite
+# silently dropped from the run.
 foreach(dir daemon/http daemon/systemd daemon/persistence tools/pull pipeline/postfilter daemon/cloud daemon/3d)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+  add_subdirectory(${dir})
 endforeach()

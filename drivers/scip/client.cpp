@@ -110,6 +110,7 @@ struct Client::Impl final : ReplySink {
   DeviceInfo device;
   double scan_period_ms = 25.0;
   bool have_previous = false;
+  std::uint64_t rejected_since_scan = 0;  // parse errors while streaming since the last scan
   std::uint64_t previous_ms = 0;
   int previous_remaining = 0;
   Clock::time_point last_scan{};
@@ -186,6 +187,7 @@ struct Client::Impl final : ReplySink {
     const ParserCounters& p = parser.counters();
     counters.check_errors = p.check_errors;
     counters.resyncs = p.resyncs;
+    counters.skipped_blocks = p.skipped_blocks;
     counters.error_status = p.error_status;
   }
 
@@ -248,6 +250,7 @@ struct Client::Impl final : ReplySink {
   }
 
   void begin_stream() {
+    rejected_since_scan = 0;
     awaiting_start = false;
     streaming = true;
     have_previous = false;
@@ -255,6 +258,7 @@ struct Client::Impl final : ReplySink {
   }
 
   void on_error(const ParseError& error) override {
+    if (streaming) ++rejected_since_scan;  // a reply that arrived and was not a scan for us
     const std::uint64_t n = ++counters.parse_errors;
     if (n <= 10 || n % 1000 == 0) {
       spdlog::warn("scip {}: {} at byte {} ({}): {} [{} so far]", name, to_string(error.kind),
@@ -280,8 +284,12 @@ struct Client::Impl final : ReplySink {
         lost = std::max<std::uint64_t>(
             lost, static_cast<std::uint64_t>(previous_remaining - scan.echo.num_scans - 1));
       }
-      counters.dropped_scans += lost;
+      // Replies that arrived but failed to decode are refmapd's discards, not the sensor's.
+      const std::uint64_t ours = std::min(lost, rejected_since_scan);
+      counters.rejected_scans += ours;
+      counters.dropped_scans += lost - ours;
     }
+    rejected_since_scan = 0;
     have_previous = true;
     previous_ms = sensor_ms;
     previous_remaining = scan.echo.num_scans;

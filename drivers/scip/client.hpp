@@ -28,7 +28,7 @@ struct ClientOptions {
   std::chrono::milliseconds reply_timeout{1000};  // handshake replies
   std::chrono::milliseconds stall_timeout{1000};  // no scan for this long = fault, reconnect
   std::chrono::milliseconds backoff_initial{100};
-  std::chrono::milliseconds backoff_max{5000};
+  std::chrono::milliseconds backoff_max{1000};  // scanner.reconnect_max_s: a returning scanner waits at most this
   bool time_sync = true;
   int time_sync_queries = 10;
   bool stop_on_disconnect = false;  // batch runs: end run() when the peer closes
@@ -84,8 +84,12 @@ class WireTap {
 };
 
 struct ClientCounters {
-  std::atomic<std::uint64_t> scans{0}, bytes{0}, check_errors{0}, resyncs{0}, reconnects{0},
-      dropped_scans{0}, stalls{0}, parse_errors{0}, error_status{0};
+  // check_errors: replies discarded for a bad check character; resyncs: bursts of skipped
+  // bytes (skipped_blocks: every block skipped); dropped_scans: scans the sensor's time stamps
+  // say were sent but never arrived (the sensor's or the wire's loss); rejected_scans: gaps in
+  // the stamps where a reply did arrive but failed to decode (refmapd discarded it).
+  std::atomic<std::uint64_t> scans{0}, bytes{0}, check_errors{0}, resyncs{0}, skipped_blocks{0},
+      reconnects{0}, dropped_scans{0}, rejected_scans{0}, stalls{0}, parse_errors{0}, error_status{0};
   // reconnects: connections made after the first one. Faults that end a session attempt:
   std::atomic<std::uint64_t> connect_failures{0};    // refused, unreachable, timed out
   std::atomic<std::uint64_t> handshake_failures{0};  // no or bad answer to QT/VV/PP/II/start

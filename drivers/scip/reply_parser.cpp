@@ -108,9 +108,20 @@ void ReplyParser::report(ReplySink& sink, ParseErrorKind kind, std::string_view 
   sink.on_error(ParseError{kind, reply_offset_, std::string(echo), std::move(message)});
 }
 
+void ReplyParser::count_skip() {
+  ++counters_.skipped_blocks;
+  if (in_sync_) ++counters_.resyncs;  // the first skip after a good reply starts a burst
+  in_sync_ = false;
+}
+
+void ReplyParser::delivered() {
+  ++counters_.replies;
+  in_sync_ = true;
+}
+
 void ReplyParser::start_discarding(ReplySink& sink, std::string message) {
   report(sink, ParseErrorKind::Oversized, {}, std::move(message));
-  ++counters_.resyncs;
+  count_skip();
   buffer_.clear();
   line_ends_.clear();
   line_start_ = 0;
@@ -177,7 +188,7 @@ void ReplyParser::decode_reply(ReplySink& sink) {
   for (std::size_t first = 0; first + 1 < n; ++first) {
     if (plausible_echo(line(first)) && valid_status_line(line(first + 1))) {
       if (first > 0) {
-        ++counters_.resyncs;
+        count_skip();
         report(sink, ParseErrorKind::Garbage, {},
                std::to_string(first) + " line(s) before a reply skipped");
       }
@@ -192,7 +203,7 @@ void ReplyParser::decode_reply(ReplySink& sink) {
     report(sink, ParseErrorKind::Garbage, {},
            std::to_string(line_ends_.size()) + " line(s) that are not a reply skipped");
   }
-  ++counters_.resyncs;
+  count_skip();
 }
 
 void ReplyParser::decode_from(std::size_t first, ReplySink& sink) {
@@ -220,7 +231,7 @@ void ReplyParser::decode_from(std::size_t first, ReplySink& sink) {
     return;
   }
   // Any other reply (BM, QT, RS, an error status, a command unknown to us) has no data.
-  ++counters_.replies;
+  delivered();
   if (!reply.ok()) ++counters_.error_status;
   sink.on_reply(reply);
 }
@@ -231,7 +242,7 @@ void ReplyParser::decode_measurement(const MeasurementRequest& request, std::siz
   const bool has_data = t.continuous ? reply.status == "99" : reply.status == "00";
   if (!has_data) {
     // The start acknowledgement of a continuous command, or an error status: no data.
-    ++counters_.replies;
+    delivered();
     if (!reply.ok()) ++counters_.error_status;
     sink.on_reply(reply);
     return;
@@ -317,7 +328,7 @@ void ReplyParser::decode_measurement(const MeasurementRequest& request, std::siz
     return;
   }
   reply.body = &scan_;
-  ++counters_.replies;
+  delivered();
   ++counters_.scans;
   sink.on_reply(reply);
 }
@@ -361,7 +372,7 @@ void ReplyParser::decode_key_values(std::size_t first, Reply& reply, ReplySink& 
     }
     reply.body = std::move(info);
   }
-  ++counters_.replies;
+  delivered();
   sink.on_reply(reply);
 }
 
@@ -381,7 +392,7 @@ void ReplyParser::decode_time(std::size_t first, Reply& reply, ReplySink& sink) 
     return;
   }
   reply.body = TimeInfo{*value};
-  ++counters_.replies;
+  delivered();
   sink.on_reply(reply);
 }
 

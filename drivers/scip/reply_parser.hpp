@@ -40,7 +40,10 @@ struct ParserCounters {
   std::uint64_t malformed = 0;
   std::uint64_t oversized = 0;
   std::uint64_t garbage = 0;
-  std::uint64_t resyncs = 0;        // times bytes were skipped to find the next reply
+  std::uint64_t skipped_blocks = 0;  // blocks of bytes skipped to find the next reply
+  // Bursts of skipping: stretches of skipped blocks between delivered replies (a noisy second
+  // is one resync however many blocks it took). Before any reply the stream counts as in sync.
+  std::uint64_t resyncs = 0;
 };
 
 class ReplySink {
@@ -78,6 +81,8 @@ class ReplyParser {
   void report(ReplySink& sink, ParseErrorKind kind, std::string_view echo, std::string message);
   std::string_view line(std::size_t i) const;
   void start_discarding(ReplySink& sink, std::string message);
+  void count_skip();  // a block skipped: counted, and a new burst if the stream was in sync
+  void delivered();   // a reply went to the sink: in sync again
 
   Limits limits_;
   std::string buffer_;                 // bytes of the reply being received, LFs removed
@@ -86,6 +91,7 @@ class ReplyParser {
   std::uint64_t stream_offset_ = 0;
   std::uint64_t reply_offset_ = 0;     // stream offset of the current reply's first byte
   bool discarding_ = false;            // skipping an oversized reply up to an empty line
+  bool in_sync_ = true;                // no skip since the last delivered reply
   bool discard_line_empty_ = true;
   std::string data_;                   // joined data-line payloads of a scan
   Scan scan_;

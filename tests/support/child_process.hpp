@@ -3,10 +3,12 @@
 #pragma once
 
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -22,9 +24,11 @@ namespace refmap::testing {
 
 class ChildProcess {
  public:
-  // `env`: extra "NAME=value" entries on top of this process's environment.
+  // `env`: extra "NAME=value" entries on top of this process's environment. `file_size_limit`
+  // (bytes): RLIMIT_FSIZE of the child, with SIGXFSZ ignored, so that a write beyond it fails
+  // with EFBIG as on a full disk.
   ChildProcess(std::vector<std::string> argv, std::filesystem::path log,
-               std::vector<std::string> env = {})
+               std::vector<std::string> env = {}, std::optional<std::uint64_t> file_size_limit = std::nullopt)
       : log_(std::move(log)) {
     std::vector<char*> args;
     for (std::string& a : argv) args.push_back(a.data());
@@ -44,6 +48,11 @@ class ChildProcess {
       sigset_t none;
       sigemptyset(&none);
       ::sigprocmask(SIG_SETMASK, &none, nullptr);
+      if (file_size_limit) {
+        ::signal(SIGXFSZ, SIG_IGN);  // inherited across exec: writes fail instead of killing
+        const rlimit limit{*file_size_limit, *file_size_limit};
+        ::setrlimit(RLIMIT_FSIZE, &limit);
+      }
       ::execve(args[0], args.data(), envp.data());
       ::_exit(127);
     }

@@ -117,11 +117,10 @@ TEST_F(Resume, ResumingAfterAPushGivesTheIdenticalMap) {
   const Resumed resumed = checkpoint_and_resume(scans_, k, o, dir.path());
   ASSERT_TRUE(resumed.state);
   ASSERT_FALSE(resumed.results.empty());
-  if (resumed.results.front().iterations == 0 && resumed.results.front().pushed) {
-    GTEST_SKIP() << "TsdSlam2d::restore() leaves its scan count at 0, so the first resumed scan "
-                    "founds the map at the checkpoint's pose instead of being registered "
-                    "(docs/persistence.md, 'Resume'): bit-identity needs that fixed";
-  }
+  // TsdSlam2d::restore() keeps the scan count, so the first resumed scan is registered against
+  // the restored map rather than founding a new one at the checkpoint's pose.
+  EXPECT_FALSE(resumed.results.front().iterations == 0 && resumed.results.front().pushed)
+      << "the first resumed scan founded the map instead of being registered";
   EXPECT_EQ(resumed.state->scans, kScans);
   EXPECT_TRUE(testing::same_cells(resumed.state->grid, straight.state->grid));
   EXPECT_EQ(slam::to_pgm(slam::to_occupancy(resumed.state->grid)),
