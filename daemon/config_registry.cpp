@@ -546,7 +546,7 @@ std::vector<ConfigKey> make_registry() {
              // (and could name several addresses).
              boost::system::error_code ec;
              boost::asio::ip::make_address(std::string(v), ec);
-             if (v.empty() || ec) return "must be an IPv4 or IPv6 address literal such as 127.0.0.1 or ::1";
+             if (v.empty() || ec) return "must be an IP address literal (IPv4 or IPv6) such as 127.0.0.1 or ::1";
              return std::nullopt;
            }),
       integer("http.port", REFMAP_FIELD(http.port), Bounds{0, 65535}),
