@@ -2,11 +2,13 @@
 // (map_server), trajectory.json, run.json (counters and latencies).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "daemon/output_files.hpp"
 #include "pipeline/pipeline2d.hpp"
 
 namespace refmap::daemon {
@@ -17,8 +19,11 @@ nlohmann::json stats_to_json(const pipeline::PipelineStats& stats);
 // {bytes, peak_bytes, tiles, refused_cells, extent_m: [x_min, y_min, x_max, y_max] or null}
 nlohmann::json map_size_to_json(const pipeline::MapSizeStats& map);
 
-// Writes every output file; returns the first error as a message (empty on success).
-std::string write_run_outputs(const std::filesystem::path& dir, const pipeline::Pipeline2d& pipeline,
-                              const nlohmann::json& run_info);
+// Stages map.pgm + map.yaml, trajectory.json and run.json in `out` (committed by the caller with
+// the other outputs, all or none). False on the first failure; out.error() names the file.
+bool add_run_outputs(OutputSet& out, const pipeline::Pipeline2d& pipeline, const nlohmann::json& run_info);
+
+// An upper bound of the space the outputs take, checked at start (check_output_directory).
+std::uint64_t output_bytes_bound(const slam::TsdGridOptions& grid, bool three_d);
 
 }  // namespace refmap::daemon
