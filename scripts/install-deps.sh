@@ -11,6 +11,7 @@ packages=(
   zlib1g-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   liboctomap-dev libpcl-dev           # the 3D path (issue 7): OctoMap map, PCL filters
+  chromium                            # the live page's test in a real browser (docs/page.md)
 )
 
 missing=()
@@ -20,9 +21,13 @@ for p in "${packages[@]}"; do
   fi
 done
 
+# The npm packages the tests run against (tests/node/: Foxglove's reference client, the MCAP
+# reader), after the Debian packages.
+node_deps="$(dirname "$0")/install-node-deps.sh"
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
+  exec "$node_deps"
 fi
 
 echo "install-deps: installing ${missing[*]}"
@@ -35,3 +40,4 @@ export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -q
 $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
 echo "install-deps: done"
+exec "$node_deps"

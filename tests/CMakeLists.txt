@@ -36,6 +36,7 @@ refmap_test_suite(refmap_sim3d_tests DIR tools/sim3d LIBS refmap_sim3d)
 refmap_test_suite(refmap_daemon_tests DIR daemon LIBS refmap_daemon yaml-cpp)
 add_dependencies(refmap_daemon_tests refmapd refmap-sim refmap-eval refmap-capture)  # tests exec them
 add_subdirectory(tools/sim)
+add_subdirectory(node)  # issue 17: against the npm reference clients
 # Issue 5's libraries each bring their own suite (their CMakeLists.txt call refmap_test_suite).
 foreach(dir daemon/http daemon/systemd daemon/persistence tools/pull pipeline/postfilter daemon/cloud daemon/3d)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

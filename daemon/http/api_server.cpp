@@ -16,6 +16,8 @@
 
 #include "daemon/http/api_json.hpp"
 #include "daemon/http/api_router.hpp"
+#include "daemon/http/foxglove_hub.hpp"
+#include "daemon/http/foxglove_publisher.hpp"
 #include "daemon/http/live_queue.hpp"
 #include "daemon/http/rate_limiter.hpp"
 
@@ -76,7 +78,9 @@ struct ApiServer::Impl {
         feed(f),
         trajectory(t),
         router(options, backend, trajectory, counters),
-        limiter(options.rate_limit_per_s, options.rate_limit_burst) {}
+        limiter(options.rate_limit_per_s, options.rate_limit_burst),
+        foxglove_hub(options, counters, backend.map3d_enabled()),
+        foxglove(options, router, trajectory, foxglove_hub) {}
 
   std::string start();
   void stop();
@@ -96,6 +100,8 @@ struct ApiServer::Impl {
   HttpCounters counters;
   ApiRouter router;
   RateLimiter limiter;
+  foxglove::FoxgloveHub foxglove_hub;  // the Foxglove WebSocket protocol (docs/foxglove.md)
+  foxglove::FoxglovePublisher foxglove;
 
   // Server thread state.
   std::unordered_map<Connection*, std::weak_ptr<Connection>> connections;
@@ -377,6 +383,11 @@ class HttpSession final : public Connection {
       return respond(std::move(res), !request.keep_alive());
     }
     const std::string_view target = sv(request.target());
+    if (websocket::is_upgrade(request) && foxglove::wants_foxglove(request)) {
+      server_.counters.count_response(101);
+      server_.foxglove_hub.accept(std::move(stream_), std::move(request));
+      return;  // the stream is the Foxglove session's now
+    }
     if (websocket::is_upgrade(request) && target.substr(0, target.find('?')) == kLivePath) {
       server_.counters.count_response(101);
       auto live = std::make_shared<LiveSession>(server_, std::move(stream_));
@@ -591,7 +602,13 @@ void ApiServer::Impl::greet(LiveSession& client) {
 
 void ApiServer::Impl::tick() {
   const auto now = Clock::now();
-  if (feed != nullptr) feed->drain([this](const LiveScanFrame& frame) { router.scan().set(frame); });
+  if (feed != nullptr) {
+    feed->drain([this, now](const LiveScanFrame& frame) {
+      router.scan().set(frame);
+      foxglove.on_scan(frame, now);
+    });
+  }
+  foxglove.tick(now);
 
   // Poses [from, to) as one frame: a replay at speed adds many per tick, and one frame per
   // pose would fill a fast client's queue as surely as a slow one's.
@@ -667,6 +684,7 @@ void ApiServer::Impl::shutdown_all() {
     if (auto c = weak.lock()) open.push_back(std::move(c));
   }
   for (auto& c : open) c->shutdown();
+  foxglove_hub.shutdown_all();
 }
 
 void ApiServer::Impl::stop() {
@@ -693,6 +711,29 @@ std::string ApiServer::start() {
 
 std::uint16_t ApiServer::port() const { return impl_->bound_port.load(std::memory_order_acquire); }
 void ApiServer::stop() { impl_->stop(); }
+void ApiServer::record_to(foxglove::MessageSink* sink) { impl_->foxglove.set_recorder(sink); }
+
+void ApiServer::finish_recording() {
+  if (!impl_->thread.joinable()) {
+    impl_->foxglove.set_recorder(nullptr);
+    return;
+  }
+  std::promise<void> done;
+  net::post(impl_->ioc, [this, &done] {
+    Impl& s = *impl_;
+    // What the feed still holds, then the final state, then no more.
+    if (s.feed != nullptr) {
+      s.feed->drain([&s](const LiveScanFrame& frame) {
+        s.router.scan().set(frame);
+        s.foxglove.on_scan(frame, Clock::now());
+      });
+    }
+    s.foxglove.flush();
+    s.foxglove.set_recorder(nullptr);
+    done.set_value();
+  });
+  done.get_future().wait();
+}
 const HttpCounters& ApiServer::counters() const { return impl_->counters; }
 const HttpOptions& ApiServer::options() const { return impl_->options; }
 

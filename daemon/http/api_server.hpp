@@ -16,6 +16,10 @@
 
 namespace refmap::daemon::http {
 
+namespace foxglove {
+class MessageSink;
+}
+
 class ApiServer {
  public:
   // `feed` and `trajectory` may be null (no scans / no poses to serve); whatever is given must
@@ -34,6 +38,13 @@ class ApiServer {
   // Closes the listener and every connection (WebSocket clients get 1001 "going away" when
   // they can take it) and joins the thread. Idempotent; any thread but the server's.
   void stop();
+
+  // Issue 17: every Foxglove message (docs/foxglove.md) also goes to `sink`, unpaced (an MCAP
+  // recording). Before start() only; `sink` must outlive the server or finish_recording().
+  void record_to(foxglove::MessageSink* sink);
+  // The final state (map, trajectory, objects, 3D map) to the sink, which is then detached. Done
+  // on the server thread; waits for it. Any thread but the server's.
+  void finish_recording();
 
   const HttpCounters& counters() const;
   const HttpOptions& options() const;

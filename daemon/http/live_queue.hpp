@@ -4,7 +4,7 @@
 // - Event frames (pose, scan) are bounded: when `max_events` wait, a new one is dropped and
 //   counted. When the queue runs empty again the client has caught up and is told how many it
 //   missed ({"type":"dropped","frames":N}).
-// - State frames (map, objects, map3d) are never dropped: a new one replaces the waiting one of the
+// - State frames (map, objects, map3d, trajectory) are never dropped: a new one replaces the waiting one of the
 //   same kind, so at most one of each waits.
 // - Control frames (hello, dropped) are always queued.
 // - More than `drop_limit` drops without catching up in between: the client is too slow.
@@ -18,7 +18,8 @@
 
 namespace refmap::daemon::http {
 
-enum class FrameKind : std::uint8_t { kControl, kMap, kObjects, kEvent, kMap3d };
+// kTrajectory: the Foxglove trajectory (the whole path, state like the map).
+enum class FrameKind : std::uint8_t { kControl, kMap, kObjects, kEvent, kMap3d, kTrajectory };
 
 class LiveQueue {
  public:
@@ -42,6 +43,7 @@ class LiveQueue {
 
   bool empty() const { return frames_.empty(); }
   bool in_flight() const { return in_flight_; }
+  FrameKind front_kind() const { return frames_.front().kind; }  // the one next() gave; not empty()
   std::size_t waiting_events() const { return events_; }
   std::uint64_t drops_unreported() const { return drops_; }
   std::uint64_t drops_total() const { return drops_total_; }
