@@ -120,6 +120,7 @@ int main(int argc, char** argv) {
   Flags flags;
   daemon::RunOptions run;
   std::string output_dir;
+  std::string record_mcap;
   double speed = 0.0;
   bool print_config = false;
   po::options_description desc(
@@ -147,6 +148,8 @@ int main(int argc, char** argv) {
       "output-dir", po::value(&output_dir),
       "at the end, write map.pgm, map.yaml, trajectory.json, run.json here")(
       "duration", po::value(&run.duration_s), "stop after this many seconds (0: until the source ends)")(
+      "record-mcap", po::value(&record_mcap),
+      "record the Foxglove channels (map, scans, poses, objects, 3D) into this MCAP file")(
       "keep-serving", po::bool_switch(&run.keep_serving),
       "when the source ends, keep serving the map until SIGINT/SIGTERM")(
       "filters", po::value(&flags.filters), "on: Pre-Filter; off: echo 1 unfiltered (baseline)")(
@@ -176,6 +179,7 @@ int main(int argc, char** argv) {
   if (vm.count("set")) run.assignments = vm["set"].as<std::vector<std::string>>();
   run.apply_flags = [flags](daemon::Config& c) { flags.apply(c); };
   run.output_dir = output_dir;
+  run.record_mcap = record_mcap;
   for (int i = 1; i < argc; ++i) run.flags_summary += (i > 1 ? " " : "") + std::string(argv[i]);
 
   daemon::Config config;

@@ -12,6 +12,7 @@
 #include "daemon/cloud/pcd_encoding.hpp"
 #include "daemon/http/api_json.hpp"
 #include "daemon/http/api_server.hpp"
+#include "daemon/http/mcap_recorder.hpp"
 #include "daemon/objects_json.hpp"
 #include "daemon/persistence/checkpoint_store.hpp"
 #include "daemon/persistence/checkpointer.hpp"
@@ -294,6 +295,7 @@ struct Service::Parts {
   std::thread source_thread;
   std::atomic<bool> source_ended{false};
   std::atomic<bool> finished{false};  // the pipelines finished and the outputs written
+  std::unique_ptr<http::foxglove::McapRecorder> mcap;  // --record-mcap; outlives the server writing to it
   std::unique_ptr<http::ApiServer> server;
   systemd::ServiceNotifier notifier;
   std::unique_ptr<systemd::HeartbeatWatchdog> watchdog;
@@ -406,6 +408,7 @@ int Service::run(StopSignal& signals) {
       case Mode::Sim: {
         SimLaunch launch;
         launch.work_dir = scratch_directory(config_);
+        launch.remove_work_dir = config_.state_dir.empty();  // refmapd-PID in the temporary directory
         launch.binary = find_sim_binary(config_.sim.binary);
         launch.scene = resolve_scene(config_.sim.scene, launch.work_dir);
         launch.speed = config_.sim.speed;
@@ -448,9 +451,21 @@ int Service::run(StopSignal& signals) {
     return 1;
   }
 
+  if (!run_.record_mcap.empty() && !config_.http.enabled) {
+    spdlog::error("refmapd: --record-mcap records what the map server publishes: it needs the server (not --http off)");
+    return 1;
+  }
   if (config_.http.enabled) {
     p.server = std::make_unique<http::ApiServer>(to_http_options(config_.http), *this, &p.feed,
                                                  &p.pipe->trajectory_log());
+    if (!run_.record_mcap.empty()) {
+      p.mcap = std::make_unique<http::foxglove::McapRecorder>(run_.record_mcap, p.pipe3d != nullptr, "refmapd");
+      if (!p.mcap->error().empty()) {
+        spdlog::error("refmapd: --record-mcap: {}", p.mcap->error());
+        return 1;
+      }
+      p.server->record_to(p.mcap.get());
+    }
     if (const std::string error = p.server->start(); !error.empty()) {
       spdlog::error("refmapd: http: {}", error);
       return 1;
@@ -508,6 +523,16 @@ int Service::run(StopSignal& signals) {
       code = 1;
     }
     if (p.recorder) p.recorder->close();
+    if (p.mcap) {
+      p.server->finish_recording();
+      const std::uint64_t messages = p.mcap->messages();
+      if (const std::string error = p.mcap->close(); !error.empty()) {
+        spdlog::error("refmapd: --record-mcap: {}", error);
+        code = 1;
+      } else {
+        spdlog::info("refmapd: {} messages recorded in {}", messages, run_.record_mcap.string());
+      }
+    }
     if (!run_.output_dir.empty()) {
       nlohmann::json info = {{"source", to_string(config_.mode)},
                              {"input", p.source->input()},

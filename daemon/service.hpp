@@ -35,6 +35,7 @@ struct RunOptions {
   double duration_s = 0.0;           // 0: until the source ends or a signal
   bool stop_on_disconnect = false;   // scanner: end the run when the peer closes
   bool keep_serving = false;         // after the source ends, serve until a signal
+  std::filesystem::path record_mcap;  // issue 17: the Foxglove channels into this MCAP file
   std::string flags_summary;         // for run.json: how refmapd was started
 };
 
