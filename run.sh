@@ -11,10 +11,13 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 http=127.0.0.1:8080
+scene=corridor-glass  # refmapd's default (sim.scene)
 args=()
 while (($#)); do
   case $1 in
     --http) http=$2; shift 2 ;;
+    --scene) scene=$2; args+=("$1" "$2"); shift 2 ;;
+    --scene=*) scene=${1#--scene=}; args+=("$1"); shift ;;
     *) args+=("$1"); shift ;;
   esac
 done
@@ -25,9 +28,11 @@ mkdir -p "$out"
 base="http://$http/api/v1"
 cat <<MSG
 
-run.sh: refmapd maps the corridor-glass scene from refmap-sim; open while it runs:
+run.sh: refmapd maps the $scene scene from refmap-sim; open while it runs:
+  live page (open this first)          http://$http/
   map (PNG, refresh to watch it grow)  $base/map.png
   status (JSON)                        $base/status
+  Foxglove (Open connection, WebSocket) ws://$http/foxglove
   live updates (WebSocket)             ws://$http/api/v1/live    e.g. build/bin/refmap-pull --url http://$http live --map-out map.png
   map for ROS map_server               $base/map.pgm  $base/map.yaml
 Ctrl-C stops; the final map, trajectory and run statistics go to $out/.

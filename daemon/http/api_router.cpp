@@ -8,6 +8,7 @@
 
 #include "daemon/cloud/pcd_encoding.hpp"
 #include "daemon/http/api_json.hpp"
+#include "daemon/http/live_page.hpp"
 
 namespace refmap::daemon::http {
 
@@ -45,7 +46,10 @@ struct Route {
   bhttp::verb method;
 };
 
-constexpr std::array<Route, 14> kRoutes{{
+constexpr std::array<Route, 17> kRoutes{{
+    {"/", bhttp::verb::get},  // the live page (docs/page.md)
+    {"/refmap.js", bhttp::verb::get},
+    {"/refmap.css", bhttp::verb::get},
     {"/api/v1/status", bhttp::verb::get},
     {"/api/v1/map.pgm", bhttp::verb::get},
     {"/api/v1/map.yaml", bhttp::verb::get},
@@ -194,6 +198,11 @@ Response ApiRouter::dispatch(const Request& request, std::string_view path,
                                                                  : "allowed: " + allowed,
                                   v);
     res.set(bhttp::field::allow, allowed);
+    return res;
+  }
+  if (const auto page = live_page_file(path)) {
+    Response res = make_response(bhttp::status::ok, page->content_type, std::string(page->body), v);
+    res.set(bhttp::field::cache_control, "no-cache");
     return res;
   }
   const std::string_view name = path.starts_with(kApiPrefix) ? path.substr(kApiPrefix.size()) : path;
