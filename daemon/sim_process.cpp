@@ -80,6 +80,7 @@ fs::path find_sim_binary(const std::string& configured) {
 SimProcess::SimProcess(const SimLaunch& launch) {
   std::error_code ec;
   fs::create_directories(launch.work_dir, ec);
+  if (launch.remove_work_dir) remove_dir_ = launch.work_dir;
   const fs::path port_file = launch.work_dir / ("refmap-sim-" + std::to_string(::getpid()) + ".port");
   fs::remove(port_file, ec);
 
@@ -133,7 +134,11 @@ SimProcess::SimProcess(const SimLaunch& launch) {
                  std::to_string(launch.start_timeout.count()) + " ms");
 }
 
-SimProcess::~SimProcess() { terminate(); }
+SimProcess::~SimProcess() {
+  terminate();
+  std::error_code ec;
+  if (!remove_dir_.empty()) fs::remove_all(remove_dir_, ec);
+}
 
 bool SimProcess::running() {
   if (pid_ <= 0) return false;

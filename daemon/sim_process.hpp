@@ -36,6 +36,7 @@ struct SimLaunch {
   std::filesystem::path binary;
   std::filesystem::path scene;
   std::filesystem::path work_dir;  // the port file goes here
+  bool remove_work_dir = false;    // a private scratch directory: removed once the simulator has exited
   double speed = 1.0;
   bool loop = true;
   std::vector<std::string> extra_args;  // e.g. fault flags
@@ -61,6 +62,7 @@ class SimProcess {
 
   pid_t pid_ = -1;
   std::uint16_t port_ = 0;
+  std::filesystem::path remove_dir_;  // SimLaunch::remove_work_dir
 };
 
 }  // namespace refmap::daemon

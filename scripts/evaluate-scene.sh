@@ -11,16 +11,24 @@ speed=${2:-4}
 ./scripts/install-deps.sh
 ./scripts/build.sh
 bin=build/bin
-port=${REFMAP_SIM_PORT:-10940}
 out=${REFMAP_RUN_DIR:-build/run/$scene}
 mkdir -p "$out"
 
-echo "evaluate-scene: refmap-sim serves config/scenes/$scene.yaml on 127.0.0.1:$port at ${speed}x real time"
-"$bin/refmap-sim" --scene "config/scenes/$scene.yaml" --listen "127.0.0.1:$port" --speed "$speed" \
-  --once --truth "$out/truth.json" -q &
+# Any free port (REFMAP_SIM_PORT to choose one); refmap-sim writes the bound one to a port file.
+port_file="$out/sim.port"
+rm -f "$port_file"
+"$bin/refmap-sim" --scene "config/scenes/$scene.yaml" --listen "127.0.0.1:${REFMAP_SIM_PORT:-0}" --speed "$speed" \
+  --once --truth "$out/truth.json" --port-file "$port_file" -q &
 sim=$!
 trap 'kill $sim 2>/dev/null || true' EXIT
-sleep 0.5
+for _ in $(seq 200); do
+  [ -s "$port_file" ] && break
+  kill -0 "$sim" 2>/dev/null || { echo "evaluate-scene: refmap-sim did not start" >&2; exit 1; }
+  sleep 0.05
+done
+[ -s "$port_file" ] || { echo "evaluate-scene: refmap-sim wrote no port file in 10 s" >&2; exit 1; }
+port=$(cat "$port_file")
+echo "evaluate-scene: refmap-sim serves config/scenes/$scene.yaml on 127.0.0.1:$port at ${speed}x real time"
 echo "evaluate-scene: refmapd maps it live until the trajectory ends (Ctrl-C stops early and still writes the map)"
 "$bin/refmapd" --scanner "127.0.0.1:$port" --stop-on-disconnect --http off --output-dir "$out"
 wait "$sim" 2>/dev/null || true

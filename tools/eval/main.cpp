@@ -193,9 +193,13 @@ const std::map<std::string, std::function<int(const std::vector<std::string>&)>>
 
 int usage(std::ostream& out) {
   out << "usage: refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json] [--unmapped]\n"
-         "       refmap-eval carmen FILE [--json]\n"
+         "       refmap-eval carmen FILE [--json] [--max-scans N] [--per-scan] [SLAM options]\n"
          "  --truth/--run         a refmapd run against refmap-sim's ground truth (2D or 3D)\n"
-         "  carmen FILE           2D TSD-SLAM over a CARMEN log against its reference poses\n";
+         "  carmen FILE           2D TSD-SLAM over a CARMEN log against its reference poses;\n"
+         "                        its options (--max-scans, --per-scan, --max-correction-translation,\n"
+         "                        --max-correction-sin-rotation, --motion-damping, --free-score,\n"
+         "                        --prior-translation, --prior-rotation, --weak-ratio):\n"
+         "                        refmap-eval carmen --help\n";
   return 2;
 }
 
