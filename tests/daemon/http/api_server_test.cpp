@@ -236,7 +236,7 @@ TEST_F(ApiServerTest, CommandsNeedTheTokenAndAJsonBody) {
 TEST_F(ApiServerTest, UnknownPathsAndWrongMethodsAreRefused) {
   start();
   expect_error(get("/api/v1/nothing"), 404, "not_found");
-  expect_error(get("/"), 404, "not_found");
+  expect_error(get("/index.html"), 404, "not_found");  // "/" is the live page (docs/page.md)
   expect_error(get("/api/v2/status"), 404, "not_found");
   Response res = post("/api/v1/status");
   expect_error(res, 405, "method_not_allowed");
