@@ -61,7 +61,6 @@ if ((build)); then
   ./scripts/build.sh
 fi
 bin=${REFMAP_BIN_DIR:-build/bin}
-port=${REFMAP_SIM_PORT:-10940}
 if ((lossless)); then
   sim_speed=0 overload=wait mode=lossless
 else
@@ -70,10 +69,14 @@ fi
 out=${out:-${REFMAP_RUN_DIR:-build/run/$scene-$mode-$filters}}
 mkdir -p "$out"
 
-sim_args=(--scene "$file" --listen "127.0.0.1:$port" --speed "$sim_speed" --truth "$out/truth.json" -q)
+# Any free port (REFMAP_SIM_PORT to choose one); refmap-sim writes the bound one to a port file.
+port_file="$out/sim.port"
+rm -f "$port_file"
+sim_args=(--scene "$file" --listen "127.0.0.1:${REFMAP_SIM_PORT:-0}" --speed "$sim_speed" --truth "$out/truth.json"
+  --port-file "$port_file" -q)
 http=off
 [[ -n $snapshots ]] && http=127.0.0.1:${REFMAP_HTTP_PORT:-18080}
-refmapd_args=(--scanner "127.0.0.1:$port" --http "$http" --output-dir "$out" --filters "$filters"
+refmapd_args=(--http "$http" --output-dir "$out" --filters "$filters"
   --overload "$overload" "${sets[@]}")
 if [[ -n $duration ]]; then
   refmapd_args+=(--duration "$duration")  # refmap-sim holds the robot at the path's end
@@ -85,11 +88,18 @@ if [[ $scene == *-3d ]]; then
   refmapd_args+=(--set rig.enabled=true --set rig.angle_source=constant_rate)
 fi
 
-echo "evaluate-scene: refmap-sim serves $file on 127.0.0.1:$port (speed $sim_speed), $mode, filters $filters"
 "$bin/refmap-sim" "${sim_args[@]}" &
 sim=$!
 trap 'kill $sim 2>/dev/null || true' EXIT
-sleep 0.5
+for _ in $(seq 200); do
+  [ -s "$port_file" ] && break
+  kill -0 "$sim" 2>/dev/null || { echo "evaluate-scene: refmap-sim did not start" >&2; exit 1; }
+  sleep 0.05
+done
+[ -s "$port_file" ] || { echo "evaluate-scene: refmap-sim wrote no port file in 10 s" >&2; exit 1; }
+port=$(cat "$port_file")
+refmapd_args=(--scanner "127.0.0.1:$port" "${refmapd_args[@]}")
+echo "evaluate-scene: refmap-sim serves $file on 127.0.0.1:$port (speed $sim_speed), $mode, filters $filters"
 echo "evaluate-scene: refmapd maps it (Ctrl-C stops early and still writes the map)"
 take_snapshots() {
   local start=$SECONDS t
