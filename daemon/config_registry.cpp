@@ -153,6 +153,8 @@ ConfigKey mebibytes(std::string_view key, Field field, Bounds bounds) {
             return std::nullopt;
           },
           [field](const Config& c) { return shortest(field(c) >> 20); }};
+}
+
 // A duration kept in milliseconds, given in seconds.
 template <typename Field>
 ConfigKey seconds_as_ms(std::string_view key, Field field, Bounds bounds) {
