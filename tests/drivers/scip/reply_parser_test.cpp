@@ -254,6 +254,21 @@ TEST(ReplyParser, ResynchronisesAfterGarbage) {
   EXPECT_GE(parser.counters().resyncs, 2u);
 }
 
+// Issue 16: resyncs counts bursts of skipping, skipped_blocks every block skipped. Three junk
+// blocks in a row, a good reply, two more junk blocks, a good reply: 2 bursts, 5 blocks.
+TEST(ReplyParser, ResyncsCountBurstsAndSkippedBlocksCountBlocks) {
+  std::string stream;
+  for (int i = 0; i < 3; ++i) stream += "junk " + std::to_string(i) + "\n\n";
+  append_status_reply(stream, "BM", "00");
+  for (int i = 0; i < 2; ++i) stream += "noise\n\n";
+  append_status_reply(stream, "QT", "00");
+  ReplyParser parser;
+  const RecordingSink sink = parse_all(stream, parser);
+  ASSERT_EQ(sink.replies.size(), 2u);
+  EXPECT_EQ(parser.counters().skipped_blocks, 5u);
+  EXPECT_EQ(parser.counters().resyncs, 2u);
+}
+
 // Found by the fuzz target: a PP field too large for an int (with a valid check character)
 // overflowed the decimal conversion. It reads as absent (0); the other fields are unaffected.
 TEST(ReplyParser, APpFieldTooLargeForAnIntReadsAsAbsent) {
