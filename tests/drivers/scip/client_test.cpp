@@ -241,7 +241,10 @@ TEST_F(ClientTest, BadCheckCharacterIsCountedAndTheStreamContinues) {
   EXPECT_EQ(c.parse_errors, 1u);
   EXPECT_EQ(c.reconnects, 0u);
   EXPECT_EQ(missing_indices(sink.scans()), std::vector<int>{5});
-  EXPECT_EQ(c.dropped_scans, 1u) << "the lost scan leaves a 50 ms stamp gap";
+  // The corrupt scan arrived and was discarded: its 50 ms stamp gap is a rejected scan, not one
+  // the sensor or the wire lost.
+  EXPECT_EQ(c.rejected_scans, 1u) << "the discarded scan leaves a 50 ms stamp gap";
+  EXPECT_EQ(c.dropped_scans, 0u);
   for (const auto& s : sink.scans()) EXPECT_TRUE(s.matches);
 }
 
