@@ -184,7 +184,21 @@ async function main() {
 
     const pgm = parsePgm((await get(port, "/api/v1/map.pgm")).body);
     const yaml = (await get(port, "/api/v1/map.yaml")).body.toString();
-    const occupied = checkGrid(late.latest("/map").message, pgm, yaml);
+    // The publisher sends a map snapshot on its next tick after the server encodes it, so the
+    // grid a client was handed on subscribing may be one publication older than the PGM just
+    // fetched; the finished map no longer changes, so the grid must equal it within a few ticks.
+    let occupied;
+    let mismatch;
+    const matched = await waitFor("the final grid on /map", 10, () => {
+      try {
+        occupied = checkGrid(late.latest("/map").message, pgm, yaml);
+        return true;
+      } catch (e) {
+        mismatch = e;
+        return false;
+      }
+    }).catch(() => false);
+    if (!matched) throw mismatch;
 
     // The trajectory: every pose of GET /api/v1/trajectory, in order.
     const trajectory = (await getJson(port, "/api/v1/trajectory")).poses;
