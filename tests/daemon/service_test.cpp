@@ -316,7 +316,9 @@ TEST_F(ServiceTest, LoadOf50MapPullersAnd10LiveFollowersLeavesTheMapUnchanged) {
         {"--replay", capture.string(), "--paced", "--speed", "1", "--keep-serving", "--output-dir",
          (dir_ / name).string(), "--http", "127.0.0.1:" + std::to_string(port), "--set",
          "http.rate_limit_per_s=1000000", "--set", "http.rate_burst=1000000", "--set",
-         "http.max_connections=200"},
+         "http.max_connections=200", "--set",
+         // 60 clients on one loopback address stand for clients on 60 hosts.
+         "http.max_connections_per_address=200"},
         name + ".log");
     EXPECT_FALSE(wait_status(port, [](const nlohmann::json&) { return true; }, 30s).is_null());
     std::atomic<bool> done{false};
