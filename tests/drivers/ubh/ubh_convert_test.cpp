@@ -27,20 +27,7 @@ using refmap::testing::ChildProcess;
 
 constexpr const char* kRecording = "captures/utm-30lx-ew-me-52scans.ubh";
 
-// ../shared beside the checkout, or $REFMAP_SHARED (a git worktree lives elsewhere).
-std::filesystem::path recording_path() {
-  if (const char* dir = std::getenv("REFMAP_SHARED"); dir != nullptr && *dir != '\0')
-    return std::filesystem::path(dir) / kRecording;
-  return refmap::testing::shared_path(kRecording);
-}
-
-#define REQUIRE_RECORDING()                                                                \
-  do {                                                                                     \
-    if (!std::filesystem::exists(recording_path()))                                        \
-      GTEST_SKIP() << recording_path()                                                     \
-                   << " missing (../shared or $REFMAP_SHARED): skipping a test that needs" \
-                      " Hokuyo's real recording";                                          \
-  } while (0)
+std::filesystem::path recording_path() { return refmap::testing::shared_path(kRecording); }
 const std::string kBin = REFMAP_BIN_DIR;
 
 struct Collected : scip::ScanSink {
@@ -67,7 +54,7 @@ class UbhConvert : public ::testing::Test {
 };
 
 TEST_F(UbhConvert, ReplayGivesTheRecordedScans) {
-  REQUIRE_RECORDING();
+  REFMAP_REQUIRE_SHARED(kRecording);
   const fs::path input = recording_path();
   const fs::path capture = dir_ / "hokuyo.refcap";
   ChildProcess convert({kBin + "/refmap-capture", "--from-ubh", input.string(), capture.string()},
@@ -113,7 +100,7 @@ TEST_F(UbhConvert, ReplayGivesTheRecordedScans) {
 }
 
 TEST_F(UbhConvert, DumpPrintsTheScans) {
-  REQUIRE_RECORDING();
+  REFMAP_REQUIRE_SHARED(kRecording);
   const fs::path out = dir_ / "dump.txt";
   const std::string cmd = "'" + kBin + "/refmap-scip-dump' --json '" + recording_path().string() +
                           "' > '" + out.string() + "'";

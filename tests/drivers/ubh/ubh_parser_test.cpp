@@ -15,20 +15,7 @@ namespace {
 
 constexpr const char* kRecording = "captures/utm-30lx-ew-me-52scans.ubh";
 
-// ../shared beside the checkout, or $REFMAP_SHARED (a git worktree lives elsewhere).
-std::filesystem::path recording_path() {
-  if (const char* dir = std::getenv("REFMAP_SHARED"); dir != nullptr && *dir != '\0')
-    return std::filesystem::path(dir) / kRecording;
-  return refmap::testing::shared_path(kRecording);
-}
-
-#define REQUIRE_RECORDING()                                                                \
-  do {                                                                                     \
-    if (!std::filesystem::exists(recording_path()))                                        \
-      GTEST_SKIP() << recording_path()                                                     \
-                   << " missing (../shared or $REFMAP_SHARED): skipping a test that needs" \
-                      " Hokuyo's real recording";                                          \
-  } while (0)
+std::filesystem::path recording_path() { return refmap::testing::shared_path(kRecording); }
 
 // A header with a 4-step range (steps 10..13), as UrgBenri writes it.
 std::string header() {
@@ -43,7 +30,7 @@ std::string scan(long t, const std::string& values) {
 }
 
 TEST(UbhParser, ReadsHokuyosRecording) {
-  REQUIRE_RECORDING();
+  REFMAP_REQUIRE_SHARED(kRecording);
   std::string error;
   const auto rec = read_ubh_file(recording_path(), &error);
   ASSERT_TRUE(rec) << error;
