@@ -57,8 +57,15 @@ CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOpti
         std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0)
             .count();
     report.trajectory.push_back(r.pose);
-    report.per_scan.push_back(
-        {r.accepted, r.coarse_used, r.wide_search, r.relocalised, r.inlier_fraction, 0.0, 0.0});
+    report.per_scan.push_back({r.accepted,
+                               r.coarse_used,
+                               r.wide_search,
+                               r.relocalised,
+                               r.inlier_fraction,
+                               0.0,
+                               0.0,
+                               {},
+                               {}});
     report.peak_map_bytes =
         std::max(report.peak_map_bytes, slam.map().allocated_tiles() * tile_bytes);
   }
@@ -69,6 +76,8 @@ CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOpti
     rot.push_back(std::abs(slam::wrap_angle(est.yaw - ref.yaw)) * 180.0 / std::numbers::pi);
     report.per_scan[i].trans_err_m = trans.back();
     report.per_scan[i].rot_err_deg = rot.back();
+    report.per_scan[i].motion = est;
+    report.per_scan[i].reference_motion = ref;
   }
   report.scans = slam.scans();
   report.rejected = slam.rejected();

@@ -26,6 +26,9 @@ struct CarmenScanRecord {
   float inlier_fraction = 0.0f;
   double trans_err_m = 0.0;
   double rot_err_deg = 0.0;
+  // The motion ending at this scan, in the previous scan's frame: estimated and reference.
+  slam::Pose2 motion;
+  slam::Pose2 reference_motion;
 };
 
 struct CarmenEvalReport {

@@ -10,8 +10,8 @@
 #include <functional>
 #include <iostream>
 #include <map>
-#include <stdexcept>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -40,9 +40,10 @@ po::options_description carmen_options(CarmenArgs& a) {
                                             "CARMEN log (.log or .log.gz)")(
       "json", "print the result as one JSON object")(
       "max-scans", po::value(&a.max_scans), "use only the first N scans of the log (0: all)")(
-      "per-scan", "also print one line per scan: index, accepted, path (local, coarse, wide: the "
-                  "wide search ran, reloc: its pose was taken), inlier fraction, translation and "
-                  "rotation error of the motion ending there")(
+      "per-scan",
+      "also print one line per scan: index, accepted, path (local, coarse, wide: the "
+      "wide search ran, reloc: its pose was taken), inlier fraction, translation and "
+      "rotation error of the motion ending there")(
       "size-exp", po::value(&slam.grid.size_exp),
       "map side 2^N cells (slam2d.size_exp; default 11)")(
       "wide-search", po::value(&a.wide_search),
@@ -101,9 +102,13 @@ int run_carmen(const std::vector<std::string>& args) {
   if (vm.count("per-scan") != 0U) {
     for (std::size_t i = 0; i < r.per_scan.size(); ++i) {
       const auto& s = r.per_scan[i];
-      std::fprintf(stderr, "scan %zu accepted %d path %s inliers %.3f trans_err %.4f rot_err %.3f\n",
+      std::fprintf(stderr,
+                   "scan %zu accepted %d path %s inliers %.3f trans_err %.4f rot_err %.3f "
+                   "motion %.3f %.3f %.2f reference %.3f %.3f %.2f\n",
                    i, s.accepted ? 1 : 0, scan_path(s), s.inlier_fraction, s.trans_err_m,
-                   s.rot_err_deg);
+                   s.rot_err_deg, s.motion.x, s.motion.y, s.motion.yaw * 180.0 / M_PI,
+                   s.reference_motion.x, s.reference_motion.y,
+                   s.reference_motion.yaw * 180.0 / M_PI);
     }
   }
   if (vm.count("json") != 0U) {
@@ -123,13 +128,15 @@ int run_carmen(const std::vector<std::string>& args) {
                               {"mean_scan_us", r.mean_scan_us}};
     std::cout << j.dump(2) << '\n';
   } else {
-    std::printf("scans %lld, rejected %lld, relocalisations %lld, wide searches %lld, malformed lines %d, "
-                "%.0f us per scan\n",
-                static_cast<long long>(r.scans), static_cast<long long>(r.rejected),
-                static_cast<long long>(r.relocalisations), static_cast<long long>(r.wide_searches),
-                log.malformed, r.mean_scan_us);
-    std::printf("map extent [m]: x %.2f .. %.2f, y %.2f .. %.2f; peak map bytes %zu\n", r.map_extent_m[0],
-                r.map_extent_m[2], r.map_extent_m[1], r.map_extent_m[3], r.peak_map_bytes);
+    std::printf(
+        "scans %lld, rejected %lld, relocalisations %lld, wide searches %lld, malformed lines %d, "
+        "%.0f us per scan\n",
+        static_cast<long long>(r.scans), static_cast<long long>(r.rejected),
+        static_cast<long long>(r.relocalisations), static_cast<long long>(r.wide_searches),
+        log.malformed, r.mean_scan_us);
+    std::printf("map extent [m]: x %.2f .. %.2f, y %.2f .. %.2f; peak map bytes %zu\n",
+                r.map_extent_m[0], r.map_extent_m[2], r.map_extent_m[1], r.map_extent_m[3],
+                r.peak_map_bytes);
     std::printf("relative translation error [m]:   mean %.4f  median %.4f  max %.4f\n",
                 r.trans_m.mean, r.trans_m.median, r.trans_m.max);
     std::printf("relative rotation error [deg]:    mean %.4f  median %.4f  max %.4f\n",
@@ -142,35 +149,40 @@ void print_scores(const std::string& title, const nlohmann::json& r) {
   auto fraction = [](const nlohmann::json& v) {
     return v.is_null() ? std::string("-") : std::to_string(v.get<double>());
   };
-  std::printf("%s: ATE rmse %.4f m, max %.4f m (%zu poses); phantom fraction %.4f (%zu of %zu cells)\n",
-              title.c_str(), r["ate_rmse_m"].get<double>(), r["ate_max_m"].get<double>(),
-              r["poses_matched"].get<std::size_t>(), r["phantom_fraction"].get<double>(),
-              r["phantom_cells"].get<std::size_t>(), r["occupied_cells"].get<std::size_t>());
+  std::printf(
+      "%s: ATE rmse %.4f m, max %.4f m (%zu poses); phantom fraction %.4f (%zu of %zu cells)\n",
+      title.c_str(), r["ate_rmse_m"].get<double>(), r["ate_max_m"].get<double>(),
+      r["poses_matched"].get<std::size_t>(), r["phantom_fraction"].get<double>(),
+      r["phantom_cells"].get<std::size_t>(), r["occupied_cells"].get<std::size_t>());
   const auto& c = r["coverage"];
-  std::printf("  coverage: mirror %s, glass %s, behind_glass %s, walls %s\n", fraction(c["mirror"]).c_str(),
-              fraction(c["glass"]).c_str(), fraction(c["behind_glass"]).c_str(), fraction(c["walls"]).c_str());
+  std::printf("  coverage: mirror %s, glass %s, behind_glass %s, walls %s\n",
+              fraction(c["mirror"]).c_str(), fraction(c["glass"]).c_str(),
+              fraction(c["behind_glass"]).c_str(), fraction(c["walls"]).c_str());
   const auto& s = r["coverage_seen"];
   std::printf("  coverage of the seen parts: mirror %s, glass %s, behind_glass %s, walls %s\n",
-              fraction(s["mirror"]).c_str(), fraction(s["glass"]).c_str(), fraction(s["behind_glass"]).c_str(),
-              fraction(s["walls"]).c_str());
+              fraction(s["mirror"]).c_str(), fraction(s["glass"]).c_str(),
+              fraction(s["behind_glass"]).c_str(), fraction(s["walls"]).c_str());
   if (!r.contains("unmapped_seen")) return;
   for (const auto& p : r["unmapped_seen"]) {
     std::printf("  unmapped seen part: %s (%s) (%.3f, %.3f) - (%.3f, %.3f), %.3f m\n",
                 p["truth_id"].get<std::string>().c_str(), p["category"].get<std::string>().c_str(),
-                p["a"][0].get<double>(), p["a"][1].get<double>(), p["b"][0].get<double>(), p["b"][1].get<double>(),
-                p["length_m"].get<double>());
+                p["a"][0].get<double>(), p["a"][1].get<double>(), p["b"][0].get<double>(),
+                p["b"][1].get<double>(), p["length_m"].get<double>());
   }
 }
 
 void print_scores3d(const std::string& title, const nlohmann::json& r) {
-  std::printf("%s: %zu occupied voxels, phantom fraction %.4f; mirror coverage %.3f; behind glass kept %.3f (%zu "
-              "samples); %d false objects\n",
-              title.c_str(), r["occupied_voxels"].get<std::size_t>(), r["phantom_fraction"].get<double>(),
-              r["mirror_coverage"].get<double>(), r["behind_glass_kept"].get<double>(),
-              r["behind_glass_samples"].get<std::size_t>(), r["false_objects"].get<int>());
+  std::printf(
+      "%s: %zu occupied voxels, phantom fraction %.4f; mirror coverage %.3f; behind glass kept "
+      "%.3f (%zu "
+      "samples); %d false objects\n",
+      title.c_str(), r["occupied_voxels"].get<std::size_t>(), r["phantom_fraction"].get<double>(),
+      r["mirror_coverage"].get<double>(), r["behind_glass_kept"].get<double>(),
+      r["behind_glass_samples"].get<std::size_t>(), r["false_objects"].get<int>());
   for (const auto& o : r["objects"]) {
     if (o["found_index"].get<int>() < 0) {
-      std::printf("  %s (%s): not found\n", o["truth_id"].get<std::string>().c_str(), o["kind"].get<std::string>().c_str());
+      std::printf("  %s (%s): not found\n", o["truth_id"].get<std::string>().c_str(),
+                  o["kind"].get<std::string>().c_str());
       continue;
     }
     std::printf("  %s (%s): found %s, width error %+.3f m, height error %+.3f m\n",
@@ -183,12 +195,15 @@ void print_scores3d(const std::string& title, const nlohmann::json& r) {
 int run_truth(const std::vector<std::string>& args) {
   std::string truth_file, run_dir, baseline_dir;
   po::options_description opts("refmap-eval --truth TRUTH.json --run DIR [options]");
-  opts.add_options()("help,h", "this help")("truth", po::value(&truth_file)->required(),
-                                            "refmap-sim ground truth (--truth of refmap-sim; 2D or 3D)")(
-      "run", po::value(&run_dir)->required(), "refmapd output directory (3D: its map3d.bt and objects.json)")(
+  opts.add_options()("help,h", "this help")(
+      "truth", po::value(&truth_file)->required(),
+      "refmap-sim ground truth (--truth of refmap-sim; 2D or 3D)")(
+      "run", po::value(&run_dir)->required(),
+      "refmapd output directory (3D: its map3d.bt and objects.json)")(
       "baseline", po::value(&baseline_dir), "a second run (e.g. --filters off) to compare with")(
       "json", "print the result as one JSON object")(
-      "unmapped", "2D: also list the seen parts of the truth no occupied cell covers (unmapped_seen)");
+      "unmapped",
+      "2D: also list the seen parts of the truth no occupied cell covers (unmapped_seen)");
   po::variables_map vm;
   po::store(po::command_line_parser(args).options(opts).run(), vm);
   if (vm.count("help") != 0U) {
@@ -198,8 +213,8 @@ int run_truth(const std::vector<std::string>& args) {
   po::notify(vm);
   if (refmap::eval::is_truth3d_file(truth_file)) {  // the 3D mode (docs/eval.md, "3D")
     const refmap::sim3d::Scene3d scene = refmap::eval::read_truth3d(truth_file);
-    nlohmann::json result =
-        refmap::eval::evaluate_run3d(scene, run_dir, refmap::eval::scene_from_run_frame(truth_file, run_dir));
+    nlohmann::json result = refmap::eval::evaluate_run3d(
+        scene, run_dir, refmap::eval::scene_from_run_frame(truth_file, run_dir));
     if (!baseline_dir.empty()) {
       result["baseline"] = refmap::eval::evaluate_run3d(
           scene, baseline_dir, refmap::eval::scene_from_run_frame(truth_file, baseline_dir));
@@ -215,7 +230,8 @@ int run_truth(const std::vector<std::string>& args) {
   const refmap::eval::Truth truth = refmap::eval::read_truth(truth_file);
   const refmap::eval::RunEvalOptions options{vm.count("unmapped") != 0U};
   nlohmann::json result = refmap::eval::evaluate_run(truth, run_dir, options);
-  if (!baseline_dir.empty()) result["baseline"] = refmap::eval::evaluate_run(truth, baseline_dir, options);
+  if (!baseline_dir.empty())
+    result["baseline"] = refmap::eval::evaluate_run(truth, baseline_dir, options);
   if (vm.count("json") != 0U) {
     std::cout << result.dump(2) << '\n';
   } else {
