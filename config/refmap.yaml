@@ -131,6 +131,8 @@ postfilter:                    # thesis 6.1.3-6.1.5 (docs/postfilter.md)
   enabled: true                # keep the scan history, find and classify mirrors and glass
   loop_closure: true           # appendix A.4: a return within 0.5 m of a pose 500 poses older starts the filter chain
   map_update: true             # classified objects update the map (docs/map-update.md)
+  update_cells_per_scan: 20000 # live: cells of a map update written between two scans (0: no limit)
+  history_max_mb: 128          # the history's memory budget, oldest scans compacted first (0: unbounded)
 
 postfilter2d:                  # the 2D Post-Filter's filter chain (appendix A.5.3; docs/postfilter.md)
   keep_margin_m: 0.5           # valid points kept near (possible) objects, segment stretched by this

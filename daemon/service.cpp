@@ -26,6 +26,7 @@
 #include "drivers/motor/dynamixel_motor.hpp"
 #include "pipeline/observer_fanout.hpp"
 #include "daemon/track_log.hpp"
+#include "pipeline/postfilter/map_updater.hpp"
 #include "pipeline/postfilter/postfilter_stage.hpp"
 
 namespace refmap::daemon {
@@ -143,6 +144,37 @@ void prometheus_latency(std::ostringstream& out, const pipeline::PipelineStats& 
   }
 }
 
+// The live map updates (issue 15): what the SLAM stage applied of them and what the Post-Filter
+// recomputed (docs/map-update.md, "Live map updates").
+nlohmann::json live_updates_json(const pipeline::LiveUpdateStats& u, const pipeline::postfilter::MapUpdaterStats& m) {
+  return {{"submitted", m.submitted},
+          {"deltas", m.deltas},
+          {"recomputed", m.recomputed},
+          {"last_compute_ms", m.last_compute_ms},
+          {"map_copies", u.map_copies},
+          {"applied", u.updates_applied},
+          {"conflicted", u.updates_conflicted},
+          {"dropped", u.updates_dropped},
+          {"cells_applied", u.cells_applied},
+          {"cells_conflicted", u.cells_conflicted},
+          {"cells_pending", u.cells_pending},
+          {"slices", u.slices},
+          {"slice_latency", latency_to_json(u.slice_latency)}};
+}
+
+void prometheus_live_updates(std::ostringstream& out, const pipeline::LiveUpdateStats& u,
+                             const pipeline::postfilter::MapUpdaterStats& m) {
+  const auto d = [](auto v) { return static_cast<double>(v); };
+  prometheus(out, "refmap_postfilter_updates_submitted_total", "counter", "Object map updates handed to the SLAM stage.", d(m.submitted));
+  prometheus(out, "refmap_postfilter_updates_recomputed_total", "counter", "Object map updates recomputed (conflicted or dropped).", d(m.recomputed));
+  prometheus(out, "refmap_postfilter_updates_applied_total", "counter", "Live map updates (deltas) applied.", d(u.updates_applied));
+  prometheus(out, "refmap_postfilter_updates_conflicted_total", "counter", "Live map updates with a cell SLAM wrote since (recomputed).", d(u.updates_conflicted));
+  prometheus(out, "refmap_postfilter_updates_dropped_total", "counter", "Live map updates dropped: reset, relocalisation or lost track since.", d(u.updates_dropped));
+  prometheus(out, "refmap_postfilter_update_cells_applied_total", "counter", "Cells written by live map updates.", d(u.cells_applied));
+  prometheus(out, "refmap_postfilter_update_cells_conflicted_total", "counter", "Cells of live map updates left as SLAM wrote them since.", d(u.cells_conflicted));
+  prometheus(out, "refmap_postfilter_update_cells_pending", "gauge", "Cells of live map updates not yet applied.", d(u.cells_pending));
+}
+
 // What mode sim needs to know of a scene file: its `dimensions` (2 when absent: the 2D format has
 // no such key; 0 when the file cannot be read, which refmap-sim reports itself) and, in 3D, the
 // rate its rig turns at without a motor (docs/simulator-3d.md: rig.rpm 10, start_angle_deg 0).
@@ -198,100 +230,6 @@ std::string occupied_pcd(const std::vector<Eigen::Vector3f>& centres) {
 
 }  // namespace
 
-// The map update of each newly decided object (or one whose kind or ends changed), built on
-// the Post-Filter's thread from the history points behind it and submitted as a map edit.
-//
-// Order matters because a mirror's erase reaches into the shadow it casts from every pose in
-// front of it: glass goes first (the rooms behind it are real, and the mirror's far erase judges
-// a phantom by its image on the real map), then mirrors, and after any mirror every pane once
-// more, since a mirror's shadow may cover what lies behind a pane (drive-by: the backgrounds of
-// the glass samples lie in the shadows of the mirror samples further along the aisle).
-class MapUpdater {
- public:
-  MapUpdater(pipeline::Pipeline2d*& pipe, const slam::MapUpdateOptions& options)
-      : pipe_(pipe), options_(options) {}
-  void operator()(const pipeline::postfilter::ObjectsSnapshot& snap,
-                  const pipeline::postfilter::PostFilter2d& filter) {
-    namespace pf = pipeline::postfilter;
-    if (!pipe_) return;
-    std::vector<const pf::ReflectiveObject*> glass, mirrors;
-    for (const pf::ReflectiveObject& o : snap.objects) {
-      if (o.kind == pf::ObjectKind::kUnknown) continue;
-      (o.kind == pf::ObjectKind::kMirror ? mirrors : glass).push_back(&o);
-    }
-    bool mirror_applied = false;
-    for (const pf::ReflectiveObject* o : glass) {
-      if (changed(*o)) submit(*o, filter);
-    }
-    for (const pf::ReflectiveObject* o : mirrors) {
-      if (changed(*o)) mirror_applied |= submit(*o, filter);
-    }
-    if (mirror_applied) {
-      for (const pf::ReflectiveObject* o : glass) submit(*o, filter);
-    }
-  }
-  std::uint64_t submitted() const { return submitted_; }
-
- private:
-  bool changed(const pipeline::postfilter::ReflectiveObject& o) const {
-    const auto it = applied_.find(o.id);
-    return it == applied_.end() || it->second.kind != o.kind || it->second.a != o.a || it->second.b != o.b;
-  }
-  bool submit(const pipeline::postfilter::ReflectiveObject& o, const pipeline::postfilter::PostFilter2d& filter) {
-    namespace pf = pipeline::postfilter;
-    auto update = std::make_shared<pipeline::MapEdit::ObjectUpdate>();
-    update->object = {o.a, o.b, o.kind == pf::ObjectKind::kMirror ? slam::ObjectKind::kMirror : slam::ObjectKind::kGlass};
-    update->options = options_;
-    // One observation per scan that saw something behind the object, in its sensor frame.
-    std::map<std::uint64_t, std::size_t> by_scan;
-    for (const pf::BehindPoint& p : filter.behind_points(o.id)) {
-      auto [slot, fresh] = by_scan.try_emplace(p.sequence, update->observations.size());
-      if (fresh) {
-        update->observations.push_back({p.scan_pose, {}, kBeamIncrement});
-      }
-      update->observations[slot->second].behind.push_back(p.scan_pose.inverse() * p.world);
-    }
-    if (o.kind == pf::ObjectKind::kMirror) add_viewpoints(*update, o);
-    pipeline::MapEdit edit;
-    edit.kind = pipeline::MapEdit::Kind::ApplyObject;
-    edit.update = std::move(update);
-    if (!pipe_->submit_edit(edit)) return false;
-    applied_[o.id] = {o.kind, o.a, o.b};
-    ++submitted_;
-    return true;
-  }
-
-  // Every pose of the trajectory in front of the mirror bounds the region erased behind it,
-  // not only the scans the history kept in full: a scan from before the mirror was known may
-  // have mapped its reflection as a wall with no echo to flag it. One pose in every few.
-  void add_viewpoints(pipeline::MapEdit::ObjectUpdate& update, const pipeline::postfilter::ReflectiveObject& o) {
-    const pipeline::TrajectoryLog& log = pipe_->trajectory_log();
-    const std::size_t n = log.size();
-    float side = 0.0f;  // where the observing scans stood
-    for (const auto& obs : update.observations) {
-      side += o.line.signed_distance(Eigen::Vector2f(static_cast<float>(obs.world_from_sensor.x),
-                                                     static_cast<float>(obs.world_from_sensor.y)));
-    }
-    for (std::size_t i = 0; i < n; i += kViewpointStride) {
-      const slam::Pose2& pose = log.at(i).pose;
-      const float d = o.line.signed_distance(Eigen::Vector2f(static_cast<float>(pose.x), static_cast<float>(pose.y)));
-      if (d * side <= 0.0f || std::abs(d) > kViewpointRange) continue;
-      update.observations.push_back({pose, {}, kBeamIncrement});
-    }
-  }
-  static constexpr std::size_t kViewpointStride = 5;
-  static constexpr float kViewpointRange = 30.0f;  // m
-  static constexpr float kBeamIncrement = 0.00436332313f;  // UTM-30LX-EW: 360 / 1440 degrees
-  struct Applied {
-    pipeline::postfilter::ObjectKind kind;
-    Eigen::Vector2f a, b;
-  };
-  pipeline::Pipeline2d*& pipe_;
-  slam::MapUpdateOptions options_;
-  std::map<std::uint32_t, Applied> applied_;
-  std::uint64_t submitted_ = 0;
-};
-
 struct Service::Parts {
   LiveFeed feed{16};
   TrackLog track_log;  // a lost / recovered 2D track, once each
@@ -299,6 +237,7 @@ struct Service::Parts {
   pipeline::Pipeline2d* pipe_for_updates = nullptr;  // set once the pipeline exists
   bool defer_updates = false;  // replay: map updates at the end only (deterministic)
   std::unique_ptr<pipeline::postfilter::PostFilterStage> postfilter;
+  std::shared_ptr<pipeline::postfilter::MapUpdater> updater;  // with postfilter.map_update
   pipeline::ObserverFanout observers;
   std::unique_ptr<pipeline::Pipeline2d> pipe;
   // With state_dir. Published: SIGHUP may replace it while the server's thread holds the old one.
@@ -353,7 +292,8 @@ int Service::run(StopSignal& signals) {
     p.defer_updates = pf.lossless;
     pipeline::postfilter::PostFilterStage::OnRun on_run;
     if (config_.postfilter.map_update) {
-      auto updater = std::make_shared<MapUpdater>(p.pipe_for_updates, config_.postfilter.update);
+      auto updater = std::make_shared<pipeline::postfilter::MapUpdater>(p.pipe_for_updates, config_.postfilter.update);
+      p.updater = updater;
       on_run = [updater, &p](const auto& snap, const auto& filter) {
         // Replay: only the run at the end updates the map, so a replay gives the same map
         // however the threads are scheduled.
@@ -729,8 +669,13 @@ nlohmann::json Service::status() const {
     const auto snap = p.postfilter->objects();
     j["postfilter"] = {{"scans_stored", ps.scans_stored}, {"scans_dropped", ps.scans_dropped},
                        {"loop_closures", ps.loop_closures}, {"runs", ps.runs},
-                       {"last_run_ms", ps.last_run_ms}, {"history_bytes", snap->history_bytes},
+                       {"last_run_ms", ps.last_run_ms}, {"history_bytes", ps.history_bytes},
+                       {"history_budget_bytes", ps.history_budget_bytes},
+                       {"history_compactions", ps.history_compactions},
+                       {"history_decimated_scans", ps.history_decimated_scans},
+                       {"history_summarised_scans", ps.history_summarised_scans},
                        {"objects_version", snap->version}};
+    if (p.updater) j["postfilter"]["map_updates"] = live_updates_json(s.live_updates, p.updater->stats());
   }
   if (!p.scene.empty()) j["source"]["scene"] = p.scene;
   j["rig"] = {{"enabled", cfg->rig_enabled}};
@@ -882,6 +827,15 @@ std::string Service::metrics() const {
   prometheus(out, "refmap_relocalisations_total", "counter", "Scans whose pose the wide search found after a failed registration.", static_cast<double>(s.relocalisations));
   prometheus(out, "refmap_wide_searches_total", "counter", "Wide searches run (local registration failed or ambiguous).", static_cast<double>(s.wide_searches));
   prometheus(out, "refmap_track_lost", "gauge", "1 while the 2D SLAM has lost its track.", s.track_lost ? 1.0 : 0.0);
+  if (p.updater) prometheus_live_updates(out, s.live_updates, p.updater->stats());
+  if (p.postfilter) {
+    const auto ps = p.postfilter->stats();
+    prometheus(out, "refmap_postfilter_history_bytes", "gauge", "Memory of the 2D Post-Filter's scan history.", static_cast<double>(ps.history_bytes));
+    prometheus(out, "refmap_postfilter_history_budget_bytes", "gauge", "postfilter.history_max_mb in bytes (0: unbounded).", static_cast<double>(ps.history_budget_bytes));
+    prometheus(out, "refmap_postfilter_history_compactions_total", "counter", "Compaction passes of the history over its budget.", static_cast<double>(ps.history_compactions));
+    prometheus(out, "refmap_postfilter_history_decimated_scans_total", "counter", "Halvings of a history scan's points by the budget.", static_cast<double>(ps.history_decimated_scans));
+    prometheus(out, "refmap_postfilter_history_summarised_scans_total", "counter", "History scans reduced to their summary by the budget.", static_cast<double>(ps.history_summarised_scans));
+  }
   prometheus(out, "refmap_clock_offset_seconds", "gauge", "Host minus sensor clock.", c.clock_offset_ms * 1e-3);
   prometheus(out, "refmap_queue_depth", "gauge", "Scans waiting in front of the Pre-Filter.", static_cast<double>(s.prefilter.queue_depth), "{stage=\"prefilter\"}");
   if (const auto snap = p.pipe->snapshot()) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 
 #include "pipeline/stage_clock.hpp"
 #include "slam/reflection.hpp"
@@ -26,6 +27,7 @@ Pipeline2d::Pipeline2d(const Pipeline2dOptions& options, ScanObserver* observer,
       to_slam_(options.queue_capacity),
       edits_(64),
       commands_(8),
+      outcomes_(64),
       resume_(std::move(resume)) {
   points_.reserve(kMaxScanPoints);
   if (resume_) {
@@ -155,7 +157,11 @@ void Pipeline2d::run_slam() {
     record_map_size();
     if (result.wide_search) wide_searches_.fetch_add(1, std::memory_order_relaxed);
     if (result.relocalised && result.accepted) relocalisations_.fetch_add(1, std::memory_order_relaxed);
-    track_lost_.store(slam_->lost(), std::memory_order_relaxed);
+    const bool lost = slam_->lost();
+    track_lost_.store(lost, std::memory_order_relaxed);
+    // A jump of the track: an update computed before it no longer fits the map (MapCopy::epoch).
+    if ((lost && !was_lost_) || (result.relocalised && result.accepted)) ++epoch_;
+    was_lost_ = lost;
     trajectory_.append({scan->sequence, scan->host_time_ns, scan->sensor_time_ms, result.pose,
                         result.accepted});
     if (observer_) observer_->on_scan(*scan, result);
@@ -166,12 +172,41 @@ void Pipeline2d::run_slam() {
       publish_snapshot();
     }
     if (state_requested_.exchange(false, std::memory_order_acq_rel)) state_.store(make_state());
+    serve_map_copy();
   }
   apply_edits();
   if (slam_) publish_snapshot();
 }
 
-bool Pipeline2d::submit_edit(const MapEdit& edit) { return edits_.push(edit); }
+std::shared_ptr<const MapCopy> Pipeline2d::copy_map() {
+  const std::uint64_t served = copies_served_.load(std::memory_order_acquire);
+  if (finished()) return nullptr;
+  copy_requested_.store(true, std::memory_order_release);
+  copies_served_.wait(served, std::memory_order_acquire);  // finish() wakes it too
+  // Taken out of the slot, so that the grid is freed on this thread, not on the SLAM thread.
+  return map_copy_.exchange(nullptr);
+}
+
+void Pipeline2d::serve_map_copy() {
+  // Not while a delta is being applied or waits: a copy with half an update in it would see the
+  // rest of that update as SLAM's writes (conflicts).
+  if (!copy_requested_.load(std::memory_order_acquire) || delta_ || edits_.depth() > 0) return;
+  copy_requested_.store(false, std::memory_order_relaxed);
+  // One grid copy per update (not per scan): the price of never holding the map for the update.
+  map_copy_.store(std::make_shared<const MapCopy>(
+      MapCopy{resumed_scans_ + slammed_.load(std::memory_order_relaxed), epoch_, slam_->map()}));
+  map_copies_.fetch_add(1, std::memory_order_relaxed);
+  copies_served_.fetch_add(1, std::memory_order_release);
+  copies_served_.notify_all();
+}
+
+bool Pipeline2d::submit_edit(const MapEdit& edit) {
+  const std::size_t cells = edit.kind == MapEdit::Kind::ApplyDelta && edit.delta ? edit.delta->changes.size() : 0;
+  cells_queued_.fetch_add(cells, std::memory_order_relaxed);
+  if (edits_.push(edit)) return true;
+  cells_queued_.fetch_sub(cells, std::memory_order_relaxed);
+  return false;
+}
 bool Pipeline2d::submit_command(const MapEdit& edit) { return commands_.push(edit); }
 
 void Pipeline2d::remember_mirror(const slam::ReflectiveObject& mirror) {
@@ -197,8 +232,74 @@ std::size_t Pipeline2d::apply_pending_edits() {
 
 void Pipeline2d::apply_edits() {
   if (!slam_) return;  // no map yet: edits wait for the first scan
-  while (const auto edit = edits_.try_pop()) apply_edit(*edit);
+  // Live, a delta takes at most the per-scan budget of cells; the edits behind it wait, in order.
+  std::size_t budget = options_.update_cells_per_scan == 0 || finished()
+                           ? std::numeric_limits<std::size_t>::max()
+                           : options_.update_cells_per_scan;
+  for (;;) {
+    if (delta_) {
+      if (budget == 0) break;
+      budget -= continue_delta(budget);
+      continue;
+    }
+    const auto edit = edits_.try_pop();
+    if (!edit) break;
+    if (edit->kind == MapEdit::Kind::ApplyDelta) {
+      if (edit->delta) budget -= start_delta(edit->delta, budget);
+    } else {
+      apply_edit(*edit);
+    }
+  }
   while (const auto command = commands_.try_pop()) apply_edit(*command);
+}
+
+std::size_t Pipeline2d::start_delta(std::shared_ptr<const MapEdit::DeltaUpdate> delta, std::size_t budget) {
+  cells_queued_.fetch_sub(delta->changes.size(), std::memory_order_relaxed);
+  delta_ = std::move(delta);
+  delta_next_ = 0;
+  delta_outcome_ = UpdateOutcome{delta_->id, 0, 0, 0, false, 0};
+  if (delta_->epoch != epoch_) {
+    finish_delta(/*dropped=*/true);
+    return 0;
+  }
+  for (const slam::ReflectiveObject& mirror : delta_->mirrors) remember_mirror(mirror);
+  return continue_delta(budget);
+}
+
+std::size_t Pipeline2d::continue_delta(std::size_t budget) {
+  const auto start = std::chrono::steady_clock::now();
+  const slam::SliceResult r = slam::apply_slice(slam_->map(), delta_->changes, delta_next_, budget);
+  const std::size_t visited = r.next - delta_next_;
+  delta_next_ = r.next;
+  delta_outcome_.applied += r.applied;
+  delta_outcome_.conflicts += r.conflicts;
+  delta_outcome_.erase_conflicts += r.erase_conflicts;
+  cells_applied_.fetch_add(r.applied, std::memory_order_relaxed);
+  cells_conflicted_.fetch_add(r.conflicts, std::memory_order_relaxed);
+  slices_.fetch_add(1, std::memory_order_relaxed);
+  if (r.applied > 0) slam_->invalidate_model();
+  slice_latency_.record(elapsed_us(start));
+  cells_pending_.store(delta_->changes.size() - delta_next_, std::memory_order_relaxed);
+  if (delta_next_ >= delta_->changes.size()) finish_delta(/*dropped=*/false);
+  return visited;
+}
+
+void Pipeline2d::finish_delta(bool dropped) {
+  delta_outcome_.dropped = dropped;
+  delta_outcome_.scans_in_flight = resumed_scans_ + slammed_.load(std::memory_order_relaxed) - delta_->revision;
+  if (dropped) {
+    updates_dropped_.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    updates_applied_.fetch_add(1, std::memory_order_relaxed);
+    if (delta_outcome_.erase_conflicts > 0) updates_conflicted_.fetch_add(1, std::memory_order_relaxed);
+    object_updates_.fetch_add(delta_->objects, std::memory_order_relaxed);
+  }
+  outcomes_.push(delta_outcome_);  // full: the submitter stopped reading (counted as refused)
+  edits_applied_.fetch_add(1, std::memory_order_relaxed);
+  // The submitter holds the delta until it reads the outcome: it is not freed here.
+  delta_.reset();
+  cells_pending_.store(0, std::memory_order_relaxed);
+  record_map_size();
 }
 
 void Pipeline2d::apply_edit(const MapEdit& edit) {
@@ -208,6 +309,8 @@ void Pipeline2d::apply_edit(const MapEdit& edit) {
     slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
     have_previous_pose_ = false;
     resets_.fetch_add(1, std::memory_order_relaxed);
+    ++epoch_;
+    if (delta_) finish_delta(/*dropped=*/true);  // it belongs to the old map
   } else if (edit.kind == MapEdit::Kind::ApplyObject) {
     if (edit.update) {
       const MapEdit::ObjectUpdate& u = *edit.update;
@@ -215,6 +318,12 @@ void Pipeline2d::apply_edit(const MapEdit& edit) {
       if (u.object.kind == slam::ObjectKind::kMirror) remember_mirror(u.object);
       object_updates_.fetch_add(1, std::memory_order_relaxed);
     }
+  } else if (edit.kind == MapEdit::Kind::KnownMirror) {
+    remember_mirror({edit.a, edit.b, slam::ObjectKind::kMirror});
+    edits_applied_.fetch_add(1, std::memory_order_relaxed);
+    return;  // the map is unchanged
+  } else if (edit.kind == MapEdit::Kind::ApplyDelta) {
+    return;  // apply_edits() takes deltas
   } else if (edit.kind == MapEdit::Kind::ForceSurface) {
     slam::force_surface(slam_->map(), edit.a, edit.b, edit.side_normal);
   } else {
@@ -277,6 +386,10 @@ void Pipeline2d::finish() {
   to_prefilter_.close();
   if (prefilter_thread_.joinable()) prefilter_thread_.join();
   if (slam_thread_.joinable()) slam_thread_.join();
+  // A copy_map() waiting for a scan that will not come gets nullptr.
+  map_copy_.store(nullptr);
+  copies_served_.fetch_add(1, std::memory_order_release);
+  copies_served_.notify_all();
 }
 
 std::optional<slam::OccupancyGrid> Pipeline2d::occupancy() const {
@@ -305,6 +418,16 @@ PipelineStats Pipeline2d::stats() const {
   s.map_resets = resets_.load(std::memory_order_relaxed);
   s.object_updates = object_updates_.load(std::memory_order_relaxed);
   s.mirror_filtered_points = mirror_filtered_.load(std::memory_order_relaxed);
+  LiveUpdateStats& u = s.live_updates;
+  u.map_copies = map_copies_.load(std::memory_order_relaxed);
+  u.updates_applied = updates_applied_.load(std::memory_order_relaxed);
+  u.updates_conflicted = updates_conflicted_.load(std::memory_order_relaxed);
+  u.updates_dropped = updates_dropped_.load(std::memory_order_relaxed);
+  u.cells_applied = cells_applied_.load(std::memory_order_relaxed);
+  u.cells_conflicted = cells_conflicted_.load(std::memory_order_relaxed);
+  u.cells_pending = cells_pending_.load(std::memory_order_relaxed) + cells_queued_.load(std::memory_order_relaxed);
+  u.slices = slices_.load(std::memory_order_relaxed);
+  u.slice_latency = slice_latency_.summary();
   s.map.bytes = map_bytes_.load(std::memory_order_relaxed);
   s.map.peak_bytes = map_peak_bytes_.load(std::memory_order_relaxed);
   s.map.tiles = map_tiles_.load(std::memory_order_relaxed);

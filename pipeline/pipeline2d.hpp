@@ -29,6 +29,7 @@
 #include "pipeline/prefilter2d.hpp"
 #include "pipeline/scan_conversion.hpp"
 #include "pipeline/trajectory_log.hpp"
+#include "slam/map_delta.hpp"
 #include "slam/map_update.hpp"
 #include "slam/occupancy_export.hpp"
 #include "slam/tsd_slam2d.hpp"
@@ -45,14 +46,21 @@ struct Pipeline2dOptions {
   std::size_t queue_capacity = 8;  // scans per channel
   std::size_t live_backlog = 2;    // DropOldest: scans allowed to wait before dropping
   int snapshot_every_scans = 40;   // publish a map snapshot this often (0: at the end only)
+  // Live map updates (MapEdit::Kind::ApplyDelta): cells written between two scans at most
+  // (config postfilter.update_cells_per_scan; 0: no limit). See docs/map-update.md, "Live".
+  std::size_t update_cells_per_scan = 20000;
 };
 
 // A change to the map from outside the SLAM stage (the Post-Filter's map update, issue 6),
 // applied by the SLAM thread between two scans, in the order submitted. World frame, metres.
 struct MapEdit {
   // Reset: forget the map and start a new one at the current sensor position as origin.
-  // ApplyObject: the map update of a classified mirror or glass (slam/map_update.hpp).
-  enum class Kind : std::uint8_t { ForceSurface, ClearRegion, Reset, ApplyObject };
+  // ApplyObject: the map update of a classified mirror or glass (slam/map_update.hpp), applied
+  // whole (after finish(): no scan waits for it).
+  // ApplyDelta: a map update computed aside on a copy of the map (copy_map()), applied a slice
+  // of cells per scan, cells SLAM wrote since the copy left alone (counted).
+  // KnownMirror: stop mapping beams through the mirror a -> b (before its update is computed).
+  enum class Kind : std::uint8_t { ForceSurface, ClearRegion, Reset, ApplyObject, ApplyDelta, KnownMirror };
   static constexpr int kMaxPolygon = 8;
   Kind kind = Kind::ForceSurface;
   Eigen::Vector2f a{0, 0}, b{0, 0}, side_normal{0, 0};  // ForceSurface: segment a -> b
@@ -65,6 +73,46 @@ struct MapEdit {
     slam::MapUpdateOptions options;
   };
   std::shared_ptr<const ObjectUpdate> update;
+  // ApplyDelta: built by the Post-Filter's thread against the copy `revision` of `epoch`.
+  struct DeltaUpdate {
+    std::uint64_t id = 0;        // the submitter's, returned in its UpdateOutcome
+    std::uint64_t revision = 0;  // MapCopy::revision it was computed against
+    std::uint64_t epoch = 0;     // MapCopy::epoch
+    std::vector<slam::CellChange> changes;
+    std::vector<slam::ReflectiveObject> mirrors;  // remembered as known mirrors when it starts
+    std::size_t objects = 0;                      // object updates it holds
+  };
+  std::shared_ptr<const DeltaUpdate> delta;
+};
+
+// A copy of the SLAM map for computing an update aside (Post-Filter thread).
+struct MapCopy {
+  std::uint64_t revision = 0;  // scans processed when it was taken
+  // Changes when the map or the track made a jump (a reset, a relocalisation, a lost track):
+  // an update computed against an older epoch is dropped whole.
+  std::uint64_t epoch = 0;
+  slam::TsdGrid grid;
+};
+
+// What became of an ApplyDelta (SLAM thread -> the submitter).
+struct UpdateOutcome {
+  std::uint64_t id = 0;
+  std::size_t applied = 0, conflicts = 0;  // cells
+  std::size_t erase_conflicts = 0;         // of conflicts, cells it would have reset
+  bool dropped = false;                    // epoch changed: nothing applied
+  std::uint64_t scans_in_flight = 0;       // scans between the copy and the last slice
+};
+
+// The live map updates (ApplyDelta), for status and /metrics.
+struct LiveUpdateStats {
+  std::uint64_t map_copies = 0;       // copy_map() served
+  std::uint64_t updates_applied = 0;  // deltas finished
+  std::uint64_t updates_conflicted = 0;  // of those, with a conflict on a cell it resets (recomputed)
+  std::uint64_t updates_dropped = 0;  // epoch changed since the copy
+  std::uint64_t cells_applied = 0, cells_conflicted = 0;
+  std::size_t cells_pending = 0;  // of the delta in progress and those queued behind it
+  std::uint64_t slices = 0;       // scans that applied part of a delta
+  LatencySummary slice_latency;   // time per slice
 };
 
 // Immutable; published by the SLAM stage, swapped atomically, read by anyone.
@@ -125,6 +173,7 @@ struct PipelineStats {
   // Points of new scans dropped because their beam passed through a known mirror (what lies
   // there is a reflection, also when the mirror itself returned no echo).
   std::uint64_t mirror_filtered_points = 0;
+  LiveUpdateStats live_updates;
   MapSizeStats map;
   std::uint64_t dropped_total() const {
     return dropped_no_buffer + refused + prefilter.dropped + slam.dropped;
@@ -147,6 +196,12 @@ class Pipeline2d : public scip::ScanSink {
   // The Post-Filter's thread only (the single producer of its queue). False if the edit queue
   // is full (counted).
   bool submit_edit(const MapEdit& edit);
+  // The Post-Filter's thread: a copy of the map after the scan in progress (blocks until the
+  // SLAM thread has taken it, one grid copy there); nullptr once finished or before the first
+  // scan. Its UpdateOutcomes come back through take_outcome() (same thread).
+  std::shared_ptr<const MapCopy> copy_map();
+  std::optional<UpdateOutcome> take_outcome() { return outcomes_.try_pop(); }
+  bool finished() const { return finished_.load(std::memory_order_acquire); }
   // The command thread only (the HTTP server's POST /reset): a queue of its own, so that each
   // single-producer queue has exactly one producer. Applied after the map edits waiting.
   bool submit_command(const MapEdit& edit);
@@ -187,6 +242,12 @@ class Pipeline2d : public scip::ScanSink {
   void apply_edits();
   void record_map_size();  // SLAM thread: the map's size into the stats
   void apply_edit(const MapEdit& edit);
+  // SLAM thread: starts a delta, or continues the one in progress, within `budget` cells;
+  // returns the cells visited.
+  std::size_t start_delta(std::shared_ptr<const MapEdit::DeltaUpdate> delta, std::size_t budget);
+  std::size_t continue_delta(std::size_t budget);
+  void finish_delta(bool dropped);
+  void serve_map_copy();
   void remember_mirror(const slam::ReflectiveObject& mirror);
   template <typename T>
   std::optional<T*> take(Channel<T*>& channel, BufferPool<T>& pool);
@@ -202,6 +263,22 @@ class Pipeline2d : public scip::ScanSink {
   Channel<MaskedScan*> to_slam_;
   Channel<MapEdit> edits_;     // producer: the Post-Filter
   Channel<MapEdit> commands_;  // producer: the command (HTTP) thread
+  Channel<UpdateOutcome> outcomes_;  // producer: the SLAM thread; consumer: the Post-Filter's
+
+  // Live updates (SLAM thread): the delta in progress, and the epoch (see MapCopy).
+  std::shared_ptr<const MapEdit::DeltaUpdate> delta_;
+  std::size_t delta_next_ = 0;
+  UpdateOutcome delta_outcome_;
+  std::uint64_t epoch_ = 0;
+  bool was_lost_ = false;
+  std::atomic<bool> copy_requested_{false};
+  std::atomic<std::uint64_t> copies_served_{0};  // waited on by copy_map()
+  std::atomic<std::shared_ptr<const MapCopy>> map_copy_;
+  std::atomic<std::uint64_t> updates_applied_{0}, updates_conflicted_{0}, updates_dropped_{0},
+      cells_applied_{0}, cells_conflicted_{0}, slices_{0}, map_copies_{0};
+  std::atomic<std::size_t> cells_pending_{0};
+  std::atomic<std::size_t> cells_queued_{0};  // submitted, not started (Post-Filter adds, SLAM takes)
+  LatencyHistogram slice_latency_;
 
   // SLAM stage state (SLAM thread only until finish()).
   std::unique_ptr<slam::TsdSlam2d> slam_;

@@ -3,6 +3,7 @@
 add_library(refmap_slam STATIC
   tsd_grid.cpp
   tsd_edit.cpp
+  map_delta.cpp
   raycast.cpp
   model_index.cpp
   correlative_search.cpp

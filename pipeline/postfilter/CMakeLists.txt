@@ -10,7 +10,8 @@ add_library(refmap_postfilter STATIC
   votes.cpp
   reflection_extent.cpp
   postfilter2d.cpp
-  postfilter_stage.cpp)  # the pipeline stage (lead)
+  postfilter_stage.cpp  # the pipeline stage (lead)
+  map_updater.cpp)  # the map update it starts (issue 15: live, computed aside)
 target_include_directories(refmap_postfilter PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_postfilter PUBLIC refmap_pipeline)
 refmap_strict(refmap_postfilter)

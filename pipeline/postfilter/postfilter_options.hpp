@@ -24,6 +24,10 @@ struct PostFilterOptions {
   // Valid points of every scan also go into a world grid of this cell size (centroid per cell),
   // the target of the back-projection check; its memory grows with the area, not the time.
   float valid_cell_m = 0.05f;  // (0, 1]
+  // Memory budget of the history (MiB; config postfilter.history_max_mb, checked there: [0,
+  // 1e6]; 0: unbounded). Over it, the oldest full scans are decimated first, then turned into
+  // summaries (ScanHistory::compact(); docs/postfilter.md, "Memory budget").
+  double history_max_mb = 128.0;
 
   // --- Object fit over the history (Algorithm 11 line 3, findLine()) ---------------------------
   float ransac_threshold_m = 0.04f;  // perpendicular inlier distance [ransac_threshold]

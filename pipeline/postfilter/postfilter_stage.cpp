@@ -58,6 +58,11 @@ void PostFilterStage::run_thread() {
       continue;
     }
     if (filter_.add(frame->scan, frame->pose)) stored_.fetch_add(1, std::memory_order_relaxed);
+    const HistoryMemory memory = filter_.history().memory();
+    history_bytes_.store(memory.total_bytes(), std::memory_order_relaxed);
+    history_compactions_.store(memory.compactions, std::memory_order_relaxed);
+    history_decimated_.store(memory.decimated_scans, std::memory_order_relaxed);
+    history_summarised_.store(memory.summarised_scans, std::memory_order_relaxed);
     const slam::Pose2 pose = frame->pose;
     pool_.release(frame);
     if (options_.loop_closure_trigger && loop_.add(pose)) {
@@ -106,6 +111,12 @@ PostFilterStageStats PostFilterStage::stats() const {
   s.scans_dropped = dropped_.load(std::memory_order_relaxed);
   s.loop_closures = loops_.load(std::memory_order_relaxed);
   s.runs = runs_.load(std::memory_order_relaxed);
+  s.history_bytes = history_bytes_.load(std::memory_order_relaxed);
+  const double budget_mb = options_.filter.history_max_mb;
+  s.history_budget_bytes = budget_mb > 0.0 ? static_cast<std::uint64_t>(budget_mb * 1024.0 * 1024.0) : 0;
+  s.history_compactions = history_compactions_.load(std::memory_order_relaxed);
+  s.history_decimated_scans = history_decimated_.load(std::memory_order_relaxed);
+  s.history_summarised_scans = history_summarised_.load(std::memory_order_relaxed);
   s.last_run_ms = last_run_ms_.load(std::memory_order_relaxed);
   return s;
 }

@@ -48,6 +48,10 @@ struct PostFilterStageOptions {
 struct PostFilterStageStats {
   std::uint64_t scans_stored = 0, scans_dropped = 0, loop_closures = 0, runs = 0;
   double last_run_ms = 0.0;
+  // The history's memory now and its budget (postfilter.history_max_mb; 0: unbounded), and
+  // what the budget compacted (ScanHistory::compact()).
+  std::uint64_t history_bytes = 0, history_budget_bytes = 0;
+  std::uint64_t history_compactions = 0, history_decimated_scans = 0, history_summarised_scans = 0;
 };
 
 class PostFilterStage : public ScanObserver {
@@ -91,6 +95,8 @@ class PostFilterStage : public ScanObserver {
   std::atomic<std::shared_ptr<const ObjectsSnapshot>> snapshot_;
   std::atomic<std::uint64_t> stored_{0}, dropped_{0}, loops_{0}, runs_{0};
   std::atomic<double> last_run_ms_{0.0};
+  std::atomic<std::uint64_t> history_bytes_{0}, history_compactions_{0}, history_decimated_{0},
+      history_summarised_{0};
   std::uint64_t stored_at_last_run_ = 0;
   std::uint64_t version_ = 0;
   std::thread thread_;

@@ -122,7 +122,43 @@ bool ScanHistory::add(const MaskedScan& scan, const slam::Pose2& world_from_sens
       full_.begin(), full_.end(), scan.sequence,
       [](const FullScan& s, std::uint64_t sequence) { return s.sequence < sequence; });
   full_.insert(full_at, std::move(full));
+  compact();
   return true;
+}
+
+void ScanHistory::compact() {
+  if (!(options_.history_max_mb > 0.0)) return;
+  const auto budget = static_cast<std::size_t>(options_.history_max_mb * 1024.0 * 1024.0);
+  if (memory().total_bytes() <= budget) return;
+  const std::size_t target = budget / 10 * 9;
+  const auto over = [&] { return memory().total_bytes() > target; };
+  ++compactions_;
+  for (int level = 0; level < kMaxDecimation && over(); ++level) {
+    for (FullScan& f : full_) {  // sorted by sequence: oldest first
+      if (!over()) break;
+      if (f.decimation != level) continue;
+      std::size_t kept = 0;
+      for (std::size_t k = 0; k < f.points.size(); k += 2) f.points[kept++] = f.points[k];
+      point_count_ -= f.points.size() - kept;
+      f.points.resize(kept);
+      f.points.shrink_to_fit();
+      ++f.decimation;
+      ++decimated_;
+    }
+  }
+  std::size_t summarised = 0;
+  while (summarised < full_.size() && over()) {
+    const FullScan& f = full_[summarised];
+    point_count_ -= f.points.size();
+    const auto s = std::lower_bound(summaries_.begin(), summaries_.end(), f.sequence,
+                                    [](const ScanSummary& x, std::uint64_t q) { return x.sequence < q; });
+    if (s != summaries_.end() && s->sequence == f.sequence) s->full = false;
+    ++summarised;
+  }
+  if (summarised > 0) {
+    full_.erase(full_.begin(), full_.begin() + static_cast<std::ptrdiff_t>(summarised));
+    summarised_ += summarised;
+  }
 }
 
 std::vector<Eigen::Vector2f> ScanHistory::valid_centroids() const {
@@ -151,6 +187,10 @@ HistoryMemory ScanHistory::memory() const {
   m.full_bytes = full_.capacity() * sizeof(FullScan) + point_count_ * sizeof(HistoryPoint);
   // An unordered_map node holds key, value and a next pointer; plus one bucket pointer each.
   m.grid_bytes = cells_.size() * (sizeof(std::int64_t) + sizeof(Cell) + 2 * sizeof(void*));
+  m.budget_bytes = options_.history_max_mb > 0.0 ? static_cast<std::size_t>(options_.history_max_mb * 1024.0 * 1024.0) : 0;
+  m.compactions = compactions_;
+  m.decimated_scans = decimated_;
+  m.summarised_scans = summarised_;
   return m;
 }
 

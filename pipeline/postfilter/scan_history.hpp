@@ -49,11 +49,16 @@ struct FullScan {
   slam::Pose2 pose;                  // world <- sensor
   std::vector<HistoryPoint> points;  // beam order
   bool saw_reflection = false;       // had surface or affected points (else: a known object)
+  std::uint8_t decimation = 0;       // halvings of its points by the memory budget
 };
 
 struct HistoryMemory {
   std::size_t scans = 0, full_scans = 0, points = 0, valid_cells = 0;
   std::size_t summary_bytes = 0, full_bytes = 0, grid_bytes = 0;
+  std::size_t budget_bytes = 0;  // PostFilterOptions::history_max_mb (0: unbounded)
+  // The budget's compaction so far: passes, halvings of a full scan's points, full scans
+  // turned into summaries.
+  std::uint64_t compactions = 0, decimated_scans = 0, summarised_scans = 0;
   std::size_t total_bytes() const { return summary_bytes + full_bytes + grid_bytes; }
 };
 
@@ -77,6 +82,15 @@ class ScanHistory {
 
   HistoryMemory memory() const;
 
+  // Over the memory budget (PostFilterOptions::history_max_mb): brings the history down to 90 %
+  // of it (hysteresis: not one pass per scan). Oldest first: the full scans' points are halved
+  // (every other point in beam order) level by level, down to an eighth, then the oldest full
+  // scans keep only their summary. The summaries and the valid-point grid are never compacted
+  // (the grid grows with the area, a summary is a pose and three counts). add() calls it.
+  void compact();
+
+  static constexpr int kMaxDecimation = 3;  // an eighth of the points at most: ~1 degree apart
+
  private:
   struct Cell {
     std::int64_t sum_x_um = 0, sum_y_um = 0;  // integer sums: the same in any order
@@ -89,6 +103,7 @@ class ScanHistory {
   std::vector<FullScan> full_;          // sorted by sequence
   std::unordered_map<std::int64_t, Cell> cells_;
   std::size_t point_count_ = 0;
+  std::uint64_t compactions_ = 0, decimated_ = 0, summarised_ = 0;
 };
 
 }  // namespace refmap::pipeline::postfilter

@@ -8,60 +8,17 @@
 #include <fstream>
 #include <string>
 
-#include "drivers/scip/capture.hpp"
 #include "drivers/scip/replay_source.hpp"
-#include "drivers/scip/reply_encoder.hpp"
 #include "pipeline/pipeline2d.hpp"
-#include "tools/sim/raytracer.hpp"
-#include "tools/sim/scene.hpp"
-#include "tools/sim/scip_steps.hpp"
+#include "tools/bench/scene_capture.hpp"
 
 namespace {
 
 using namespace refmap;
 
-struct SceneCapture {
-  std::filesystem::path file;
-  double duration_s = 0;
-};
-
-// Renders every scan of the scene's trajectory into a capture, once per process.
-SceneCapture capture_of(const std::string& scene_name) {
-  const auto scene_file = std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes" / (scene_name + ".yaml");
-  const auto file = std::filesystem::temp_directory_path() / ("refmap-bench-" + scene_name + ".refcap");
-  sim::Simulator simulator(sim::load_scene(scene_file));
-  SceneCapture capture{file, simulator.trajectory_duration()};
-  if (std::filesystem::exists(file)) return capture;
-  scip::CaptureWriter writer(file);
-  const scip::MeasurementRequest request{};  // NE0000108001000
-  const std::string echo = scip::echo_text(request);
-  std::vector<scip::StepEchoes> steps(1081);
-  sim::RenderedScan rendered;
-  std::string bytes, scratch;
-  writer.write_record(scip::RecordType::SessionStart, 0, {});
-  for (std::uint32_t k = 0; k * 0.025 <= capture.duration_s; ++k) {
-    simulator.render_scan(k * 0.025, rendered);
-    sim::to_scip_steps(rendered, steps);
-    bytes.clear();
-    scip::append_scan_reply(bytes, echo, "99", k * 25, scip::traits(request.kind), steps, scratch);
-    writer.write_record(scip::RecordType::SensorBytes, static_cast<std::int64_t>(k) * 25'000'000, bytes);
-  }
-  writer.close();
-  return capture;
-}
-
-double resident_mib() {
-  std::ifstream status("/proc/self/status");
-  std::string key;
-  while (status >> key) {
-    if (key == "VmRSS:") {
-      double kib = 0;
-      status >> kib;
-      return kib / 1024.0;
-    }
-  }
-  return 0;
-}
+using bench::SceneCapture;
+using bench::capture_of;
+using bench::resident_mib;
 
 // The map grows with the area seen (issue 14): drive-by's 31.5 m pass no longer needs a larger
 // slam2d.size_exp.

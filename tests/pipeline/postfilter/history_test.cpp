@@ -125,6 +125,54 @@ TEST(ScanHistory, AScanLookingAtAKnownObjectIsKeptButMarked) {
   for (const HistoryPoint& p : history.full_scans()[0].points) EXPECT_EQ(p.known_only, 1);
 }
 
+// A scan that saw a reflection on every beam: all 41 points are kept.
+std::unique_ptr<MaskedScan> reflecting_scan(std::uint64_t sequence) {
+  auto points = wall_ahead();
+  for (ScanPoint& p : points) p.label = EchoLabel::kSurface;
+  return scan_with(sequence, points);
+}
+
+TEST(ScanHistory, OverItsBudgetTheOldestScansAreDecimatedFirstThenSummarised) {
+  PostFilterOptions options;
+  // Room for about 100 of the 400 scans in full, beside the summaries.
+  const std::size_t full_scan_bytes = 41 * sizeof(HistoryPoint) + sizeof(FullScan);
+  const std::size_t budget = 100 * full_scan_bytes + 512 * sizeof(ScanSummary);
+  options.history_max_mb = static_cast<double>(budget) / (1024.0 * 1024.0);
+  ScanHistory history(options);
+  ScanHistory unbounded([] {
+    PostFilterOptions o;
+    o.history_max_mb = 0.0;
+    return o;
+  }());
+  for (std::uint64_t k = 1; k <= 400; ++k) {
+    ASSERT_TRUE(history.add(*reflecting_scan(k), {0.1 * static_cast<double>(k), 0.0, 0.0}));
+    ASSERT_TRUE(unbounded.add(*reflecting_scan(k), {0.1 * static_cast<double>(k), 0.0, 0.0}));
+    ASSERT_LE(history.memory().total_bytes(), budget) << "after scan " << k;
+  }
+  const HistoryMemory m = history.memory();
+  EXPECT_EQ(m.budget_bytes, budget);
+  EXPECT_GT(m.compactions, 0u);
+  EXPECT_GT(m.decimated_scans, 0u);
+  EXPECT_EQ(history.size(), 400u);  // every summary stays
+  EXPECT_EQ(unbounded.memory().compactions, 0u);
+  EXPECT_EQ(unbounded.full_scans().size(), 400u);
+  EXPECT_GT(unbounded.memory().total_bytes(), 3 * budget);
+  // Oldest first: the full scans left are the newest, and nothing newer is thinner than older.
+  const auto full = history.full_scans();
+  ASSERT_FALSE(full.empty());
+  EXPECT_EQ(full.back().sequence, 400u);
+  EXPECT_EQ(full.front().sequence, 400u - full.size() + 1);
+  EXPECT_EQ(m.summarised_scans, 400u - full.size());
+  for (std::size_t i = 1; i < full.size(); ++i) {
+    EXPECT_GE(full[i - 1].decimation, full[i].decimation);
+    EXPECT_LE(full[i].decimation, ScanHistory::kMaxDecimation);
+    // Halving keeps every other point in beam order: 41 -> 21 -> 11 -> 6.
+    const std::size_t expected[] = {41, 21, 11, 6};
+    EXPECT_EQ(full[i].points.size(), expected[full[i].decimation]);
+  }
+  for (const ScanSummary& s : history.summaries()) EXPECT_EQ(s.full, s.sequence >= full.front().sequence);
+}
+
 TEST(PointIcp, RecoversAKnownRigidMotion) {
   std::vector<Eigen::Vector2f> target;
   for (int i = 0; i <= 100; ++i) {

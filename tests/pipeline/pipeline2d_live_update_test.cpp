@@ -1,0 +1,148 @@
+// Issue 15: a live map update is computed aside on a copy of the map (copy_map(), on the
+// Post-Filter's thread here played by a test thread) and written by the SLAM thread a budget of
+// cells per scan while scans flow; one computed against an earlier epoch (a reset since) is
+// dropped whole and reported back.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <future>
+#include <thread>
+
+#include "pipeline/pipeline2d.hpp"
+#include "slam/tsd_edit.hpp"
+#include "tests/support/scene_scans.hpp"
+
+namespace refmap::pipeline {
+namespace {
+
+using refmap::test_support::office_scans;
+
+class Feeder {
+ public:
+  Feeder(Pipeline2d& pipe, const std::vector<scip::Scan>& scans) : pipe_(pipe), scans_(scans) {}
+  void feed(std::size_t to) {
+    for (; next_ < to; ++next_) {
+      pipe_.on_scan(scip::TimedScan{scans_[next_], static_cast<std::int64_t>(next_) * 25'000'000,
+                                    static_cast<std::uint64_t>(next_) * 25, scans_[next_].timestamp_ms});
+    }
+  }
+  void wait_processed(std::uint64_t n) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (pipe_.stats().slam.processed < n && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+
+ private:
+  Pipeline2d& pipe_;
+  const std::vector<scip::Scan>& scans_;
+  std::size_t next_ = 0;
+};
+
+// The update: the room within 3 m of the start reset to unknown (what a mirror's erase does).
+std::shared_ptr<MapEdit::DeltaUpdate> erase_delta(const MapCopy& copy, std::uint64_t id) {
+  slam::TsdGrid edited = copy.grid;
+  const std::vector<Eigen::Vector2f> box = {{-3.0f, -3.0f}, {3.0f, -3.0f}, {3.0f, 3.0f}, {-3.0f, 3.0f}};
+  slam::clear_region(edited, box);
+  auto delta = std::make_shared<MapEdit::DeltaUpdate>();
+  delta->id = id;
+  delta->revision = copy.revision;
+  delta->epoch = copy.epoch;
+  delta->changes = slam::diff(copy.grid, edited);
+  delta->objects = 1;
+  return delta;
+}
+
+// The copy is taken after a scan the SLAM thread processes once it was asked for.
+std::shared_ptr<const MapCopy> copy_while_feeding(Pipeline2d& pipe, Feeder& feeder, std::size_t& fed) {
+  auto copy = std::async(std::launch::async, [&] { return pipe.copy_map(); });
+  while (copy.wait_for(std::chrono::milliseconds(2)) != std::future_status::ready) {
+    feeder.feed(++fed);
+    feeder.wait_processed(fed);
+  }
+  return copy.get();
+}
+
+TEST(Pipeline2dLiveUpdate, ADeltaIsWrittenABudgetOfCellsPerScanAndReportedBack) {
+  const auto scans = office_scans(240);
+  Pipeline2dOptions options;
+  options.overload = OverloadPolicy::Backpressure;
+  constexpr std::size_t kBudget = 500;
+  options.update_cells_per_scan = kBudget;
+  Pipeline2d pipe(options);
+  Feeder feeder(pipe, scans);
+  std::size_t fed = 40;
+  feeder.feed(fed);
+  feeder.wait_processed(fed);
+  const std::shared_ptr<const MapCopy> copy = copy_while_feeding(pipe, feeder, fed);
+  ASSERT_TRUE(copy);
+  EXPECT_GT(copy->revision, 40u);
+  EXPECT_LE(copy->revision, fed);
+  const auto delta = erase_delta(*copy, 7);
+  const std::size_t n = delta->changes.size();
+  const std::size_t slices = (n + kBudget - 1) / kBudget;
+  ASSERT_GT(n, 10 * kBudget);
+  ASSERT_LT(fed + slices + 10, scans.size());  // the delta is done while scans flow
+  MapEdit edit;
+  edit.kind = MapEdit::Kind::ApplyDelta;
+  edit.delta = delta;
+  ASSERT_TRUE(pipe.submit_edit(edit));
+  feeder.feed(scans.size());
+  feeder.wait_processed(scans.size());
+  const LiveUpdateStats u = pipe.stats().live_updates;
+  EXPECT_EQ(u.map_copies, 1u);
+  EXPECT_EQ(u.updates_applied, 1u);
+  EXPECT_EQ(u.updates_dropped, 0u);
+  EXPECT_EQ(u.slices, slices);  // never more than the budget in one scan
+  EXPECT_EQ(u.cells_applied + u.cells_conflicted, n);
+  EXPECT_EQ(u.cells_pending, 0u);
+  const auto outcome = pipe.take_outcome();
+  ASSERT_TRUE(outcome);
+  EXPECT_EQ(outcome->id, 7u);
+  EXPECT_FALSE(outcome->dropped);
+  EXPECT_EQ(outcome->applied, u.cells_applied);
+  EXPECT_EQ(outcome->conflicts, u.cells_conflicted);
+  EXPECT_GT(outcome->scans_in_flight, slices - 1);
+  EXPECT_FALSE(pipe.take_outcome());
+  pipe.finish();
+}
+
+TEST(Pipeline2dLiveUpdate, ADeltaComputedBeforeAResetIsDroppedWhole) {
+  const auto scans = office_scans(120);
+  Pipeline2dOptions options;
+  options.overload = OverloadPolicy::Backpressure;
+  Pipeline2d pipe(options);
+  Feeder feeder(pipe, scans);
+  std::size_t fed = 40;
+  feeder.feed(fed);
+  feeder.wait_processed(fed);
+  const std::shared_ptr<const MapCopy> copy = copy_while_feeding(pipe, feeder, fed);
+  ASSERT_TRUE(copy);
+  MapEdit reset;
+  reset.kind = MapEdit::Kind::Reset;
+  ASSERT_TRUE(pipe.submit_command(reset));
+  feeder.feed(++fed);
+  feeder.wait_processed(fed);
+  ASSERT_EQ(pipe.stats().map_resets, 1u);
+  MapEdit edit;
+  edit.kind = MapEdit::Kind::ApplyDelta;
+  edit.delta = erase_delta(*copy, 3);
+  ASSERT_TRUE(pipe.submit_edit(edit));
+  feeder.feed(scans.size());
+  feeder.wait_processed(scans.size());
+  const LiveUpdateStats u = pipe.stats().live_updates;
+  EXPECT_EQ(u.updates_dropped, 1u);
+  EXPECT_EQ(u.updates_applied, 0u);
+  EXPECT_EQ(u.cells_applied, 0u);
+  const auto outcome = pipe.take_outcome();
+  ASSERT_TRUE(outcome);
+  EXPECT_EQ(outcome->id, 3u);
+  EXPECT_TRUE(outcome->dropped);
+  pipe.finish();
+  // After finish nothing waits for a copy.
+  EXPECT_EQ(pipe.copy_map(), nullptr);
+}
+
+}  // namespace
+}  // namespace refmap::pipeline
