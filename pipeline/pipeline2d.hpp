@@ -198,7 +198,9 @@ class Pipeline2d : public scip::ScanSink {
   bool submit_edit(const MapEdit& edit);
   // The Post-Filter's thread: a copy of the map after the scan in progress (blocks until the
   // SLAM thread has taken it, one grid copy there); nullptr once finished or before the first
-  // scan. Its UpdateOutcomes come back through take_outcome() (same thread).
+  // scan. Its UpdateOutcomes come back through take_outcome() (same thread). Never from a
+  // thread the SLAM thread may wait for (a lossless Post-Filter stage's): refmapd defers the
+  // updates of a lossless run to its end.
   std::shared_ptr<const MapCopy> copy_map();
   std::optional<UpdateOutcome> take_outcome() { return outcomes_.try_pop(); }
   bool finished() const { return finished_.load(std::memory_order_acquire); }

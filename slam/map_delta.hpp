@@ -26,12 +26,12 @@ struct CellChange {
 std::vector<CellChange> diff(const TsdGrid& before, const TsdGrid& after);
 
 struct SliceResult {
-  std::size_t applied = 0;     // cells written
-  std::size_t conflicts = 0;   // cells SLAM changed since `before`: left alone
+  std::size_t applied = 0;    // cells written
+  std::size_t conflicts = 0;  // cells SLAM changed since `before`: left alone
   // Of those, cells the update would have reset (a phantom SLAM may have mapped again since):
   // the update should be recomputed. Elsewhere SLAM's newer measurement stands.
   std::size_t erase_conflicts = 0;
-  std::size_t next = 0;        // index of the first change not yet visited
+  std::size_t next = 0;  // index of the first change not yet visited
 };
 
 // Visits changes[first, first + budget) (clamped): writes `after` where the grid still holds

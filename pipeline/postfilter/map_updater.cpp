@@ -14,7 +14,8 @@ constexpr float kBeamIncrement = 0.00436332313f;  // UTM-30LX-EW: 360 / 1440 deg
 // Every pose of the trajectory in front of the mirror bounds the region erased behind it, not
 // only the scans the history kept in full: a scan from before the mirror was known may have
 // mapped its reflection as a wall with no echo to flag it. One pose in every few.
-void add_viewpoints(MapEdit::ObjectUpdate& update, const ReflectiveObject& o, const TrajectoryLog& log) {
+void add_viewpoints(MapEdit::ObjectUpdate& update, const ReflectiveObject& o,
+                    const TrajectoryLog& log) {
   const std::size_t n = log.size();
   float side = 0.0f;  // where the observing scans stood
   for (const auto& obs : update.observations) {
@@ -23,7 +24,8 @@ void add_viewpoints(MapEdit::ObjectUpdate& update, const ReflectiveObject& o, co
   }
   for (std::size_t i = 0; i < n; i += kViewpointStride) {
     const slam::Pose2& pose = log.at(i).pose;
-    const float d = o.line.signed_distance(Eigen::Vector2f(static_cast<float>(pose.x), static_cast<float>(pose.y)));
+    const float d = o.line.signed_distance(
+        Eigen::Vector2f(static_cast<float>(pose.x), static_cast<float>(pose.y)));
     if (d * side <= 0.0f || std::abs(d) > kViewpointRange) continue;
     update.observations.push_back({pose, {}, kBeamIncrement});
   }
@@ -31,11 +33,14 @@ void add_viewpoints(MapEdit::ObjectUpdate& update, const ReflectiveObject& o, co
 
 }  // namespace
 
-std::shared_ptr<MapEdit::ObjectUpdate> object_update(const ReflectiveObject& o, const PostFilter2d& filter,
+std::shared_ptr<MapEdit::ObjectUpdate> object_update(const ReflectiveObject& o,
+                                                     const PostFilter2d& filter,
                                                      const TrajectoryLog& trajectory,
                                                      const slam::MapUpdateOptions& options) {
   auto update = std::make_shared<MapEdit::ObjectUpdate>();
-  update->object = {o.a, o.b, o.kind == ObjectKind::kMirror ? slam::ObjectKind::kMirror : slam::ObjectKind::kGlass};
+  update->object = {
+      o.a, o.b,
+      o.kind == ObjectKind::kMirror ? slam::ObjectKind::kMirror : slam::ObjectKind::kGlass};
   update->options = options;
   // One observation per scan that saw something behind the object, in its sensor frame.
   std::map<std::uint64_t, std::size_t> by_scan;
@@ -57,7 +62,10 @@ void MapUpdater::operator()(const ObjectsSnapshot& snap, const PostFilter2d& fil
     (o.kind == ObjectKind::kMirror ? mirrors : glass).push_back(&o);
   }
   std::vector<Pending> pending;
-  const auto add = [&](const ReflectiveObject& o) { pending.push_back({o.id, {o.kind, o.a, o.b}, object_update(o, filter, pipe_->trajectory_log(), options_)}); };
+  const auto add = [&](const ReflectiveObject& o) {
+    pending.push_back(
+        {o.id, {o.kind, o.a, o.b}, object_update(o, filter, pipe_->trajectory_log(), options_)});
+  };
   for (const ReflectiveObject* o : glass) {
     if (changed(*o)) add(*o);
   }
@@ -83,9 +91,9 @@ void MapUpdater::take_outcomes() {
   while (const auto outcome = pipe_->take_outcome()) {
     const auto it = in_flight_.find(outcome->id);
     if (it == in_flight_.end()) continue;
+    // Computed against a map SLAM has moved past: a jump (the epoch), or a cell it resets that
+    // SLAM wrote since (a phantom may stand there again): recomputed now, on a fresh copy.
     if (outcome->dropped || outcome->erase_conflicts > 0) {
-      // Computed against a map SLAM has moved past (a jump, or a phantom it may have mapped
-      // again where the update resets): recomputed now, on a fresh copy.
       for (const std::uint32_t id : it->second.objects) {
         if (applied_.erase(id) > 0) recomputed_.fetch_add(1, std::memory_order_relaxed);
       }
@@ -96,7 +104,8 @@ void MapUpdater::take_outcomes() {
 
 bool MapUpdater::changed(const ReflectiveObject& o) const {
   const auto it = applied_.find(o.id);
-  return it == applied_.end() || it->second.kind != o.kind || it->second.a != o.a || it->second.b != o.b;
+  return it == applied_.end() || it->second.kind != o.kind || it->second.a != o.a ||
+         it->second.b != o.b;
 }
 
 void MapUpdater::submit_whole(const std::vector<Pending>& pending) {
@@ -134,13 +143,15 @@ void MapUpdater::submit_live(const std::vector<Pending>& pending) {
   InFlight flight;
   for (const Pending& p : pending) {
     slam::apply_object_update(edited, p.update->object, p.update->observations, p.update->options);
-    if (p.update->object.kind == slam::ObjectKind::kMirror) delta->mirrors.push_back(p.update->object);
+    if (p.update->object.kind == slam::ObjectKind::kMirror)
+      delta->mirrors.push_back(p.update->object);
     flight.objects.push_back(p.id);
   }
   delta->objects = pending.size();
   delta->changes = slam::diff(copy->grid, edited);
-  last_compute_ms_.store(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(),
-                         std::memory_order_relaxed);
+  last_compute_ms_.store(
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(),
+      std::memory_order_relaxed);
   MapEdit edit;
   edit.kind = MapEdit::Kind::ApplyDelta;
   edit.delta = delta;
@@ -154,7 +165,8 @@ void MapUpdater::submit_live(const std::vector<Pending>& pending) {
 
 MapUpdaterStats MapUpdater::stats() const {
   return {submitted_.load(std::memory_order_relaxed), recomputed_.load(std::memory_order_relaxed),
-          deltas_.load(std::memory_order_relaxed), last_compute_ms_.load(std::memory_order_relaxed)};
+          deltas_.load(std::memory_order_relaxed),
+          last_compute_ms_.load(std::memory_order_relaxed)};
 }
 
 }  // namespace refmap::pipeline::postfilter

@@ -5,9 +5,10 @@
 // copy of the SLAM map (Pipeline2d::copy_map()), diffed against it and submitted as one
 // ApplyDelta, which the SLAM thread writes a slice of cells per scan; it never holds the SLAM
 // thread for the update's computation. Before that, each mirror is submitted as a KnownMirror,
-// so SLAM stops mapping its reflections while the update is computed. A delta whose cells SLAM
-// wrote since the copy (conflicts), or whose epoch ended (a reset, a relocalisation, a lost
-// track), comes back in an UpdateOutcome: its objects are recomputed at the next run.
+// so SLAM stops mapping its reflections while the update is computed. The cells SLAM wrote
+// since the copy (conflicts) keep SLAM's value (counted); a delta with such a cell among those
+// it resets, or whose epoch ended (a reset, a relocalisation, a lost track; dropped whole),
+// comes back in an UpdateOutcome: its objects are recomputed at the next run.
 // After the pipeline finished (a replay's run at the end): whole ApplyObject edits, applied by
 // Pipeline2d::apply_pending_edits() on the calling thread, as before.
 //
@@ -32,7 +33,8 @@ namespace refmap::pipeline::postfilter {
 
 // The map update of one decided object: one observation per scan that saw something behind it
 // (sensor frame), and for a mirror every few poses of `trajectory` in front of it.
-std::shared_ptr<MapEdit::ObjectUpdate> object_update(const ReflectiveObject& o, const PostFilter2d& filter,
+std::shared_ptr<MapEdit::ObjectUpdate> object_update(const ReflectiveObject& o,
+                                                     const PostFilter2d& filter,
                                                      const TrajectoryLog& trajectory,
                                                      const slam::MapUpdateOptions& options);
 
@@ -46,7 +48,8 @@ struct MapUpdaterStats {
 class MapUpdater {
  public:
   // `pipe` may still be null when the first run comes (the Post-Filter exists first).
-  MapUpdater(Pipeline2d*& pipe, const slam::MapUpdateOptions& options) : pipe_(pipe), options_(options) {}
+  MapUpdater(Pipeline2d*& pipe, const slam::MapUpdateOptions& options)
+      : pipe_(pipe), options_(options) {}
 
   // The Post-Filter's thread, after each run.
   void operator()(const ObjectsSnapshot& snap, const PostFilter2d& filter);

@@ -24,7 +24,8 @@ class Feeder {
   void feed(std::size_t to) {
     for (; next_ < to; ++next_) {
       pipe_.on_scan(scip::TimedScan{scans_[next_], static_cast<std::int64_t>(next_) * 25'000'000,
-                                    static_cast<std::uint64_t>(next_) * 25, scans_[next_].timestamp_ms});
+                                    static_cast<std::uint64_t>(next_) * 25,
+                                    scans_[next_].timestamp_ms});
     }
   }
   void wait_processed(std::uint64_t n) {
@@ -43,7 +44,8 @@ class Feeder {
 // The update: the room within 3 m of the start reset to unknown (what a mirror's erase does).
 std::shared_ptr<MapEdit::DeltaUpdate> erase_delta(const MapCopy& copy, std::uint64_t id) {
   slam::TsdGrid edited = copy.grid;
-  const std::vector<Eigen::Vector2f> box = {{-3.0f, -3.0f}, {3.0f, -3.0f}, {3.0f, 3.0f}, {-3.0f, 3.0f}};
+  const std::vector<Eigen::Vector2f> box = {
+      {-3.0f, -3.0f}, {3.0f, -3.0f}, {3.0f, 3.0f}, {-3.0f, 3.0f}};
   slam::clear_region(edited, box);
   auto delta = std::make_shared<MapEdit::DeltaUpdate>();
   delta->id = id;
@@ -55,7 +57,8 @@ std::shared_ptr<MapEdit::DeltaUpdate> erase_delta(const MapCopy& copy, std::uint
 }
 
 // The copy is taken after a scan the SLAM thread processes once it was asked for.
-std::shared_ptr<const MapCopy> copy_while_feeding(Pipeline2d& pipe, Feeder& feeder, std::size_t& fed) {
+std::shared_ptr<const MapCopy> copy_while_feeding(Pipeline2d& pipe, Feeder& feeder,
+                                                  std::size_t& fed) {
   auto copy = std::async(std::launch::async, [&] { return pipe.copy_map(); });
   while (copy.wait_for(std::chrono::milliseconds(2)) != std::future_status::ready) {
     feeder.feed(++fed);
@@ -77,7 +80,7 @@ TEST(Pipeline2dLiveUpdate, ADeltaIsWrittenABudgetOfCellsPerScanAndReportedBack) 
   feeder.wait_processed(fed);
   const std::shared_ptr<const MapCopy> copy = copy_while_feeding(pipe, feeder, fed);
   ASSERT_TRUE(copy);
-  EXPECT_GT(copy->revision, 40u);
+  EXPECT_GE(copy->revision, 40u);  // the map after scan 40 or a later one
   EXPECT_LE(copy->revision, fed);
   const auto delta = erase_delta(*copy, 7);
   const std::size_t n = delta->changes.size();
@@ -103,7 +106,7 @@ TEST(Pipeline2dLiveUpdate, ADeltaIsWrittenABudgetOfCellsPerScanAndReportedBack) 
   EXPECT_FALSE(outcome->dropped);
   EXPECT_EQ(outcome->applied, u.cells_applied);
   EXPECT_EQ(outcome->conflicts, u.cells_conflicted);
-  EXPECT_GT(outcome->scans_in_flight, slices - 1);
+  EXPECT_GE(outcome->scans_in_flight, slices - 1);  // one slice per scan
   EXPECT_FALSE(pipe.take_outcome());
   pipe.finish();
 }

@@ -33,11 +33,13 @@ namespace pf = pipeline::postfilter;
 
 // The updates in the order the daemon applies them: glass, mirrors, glass again.
 std::vector<std::shared_ptr<const pipeline::MapEdit::ObjectUpdate>> ordered_updates(
-    const pf::ObjectsSnapshot& snap, const pf::PostFilter2d& filter, const pipeline::TrajectoryLog& log) {
+    const pf::ObjectsSnapshot& snap, const pf::PostFilter2d& filter,
+    const pipeline::TrajectoryLog& log) {
   std::vector<std::shared_ptr<const pipeline::MapEdit::ObjectUpdate>> glass, mirrors, all;
   for (const pf::ReflectiveObject& o : snap.objects) {
     if (o.kind == pf::ObjectKind::kUnknown) continue;
-    (o.kind == pf::ObjectKind::kMirror ? mirrors : glass).push_back(pf::object_update(o, filter, log, {}));
+    (o.kind == pf::ObjectKind::kMirror ? mirrors : glass)
+        .push_back(pf::object_update(o, filter, log, {}));
   }
   all = glass;
   all.insert(all.end(), mirrors.begin(), mirrors.end());
@@ -64,9 +66,11 @@ const SceneUpdate& scene_update(const std::string& scene) {
   pfo.lossless = true;
   pfo.loop_closure_trigger = false;
   SceneUpdate* out = slot.get();
-  pf::PostFilterStage stage(pfo, [&](const pf::ObjectsSnapshot& snap, const pf::PostFilter2d& filter) {
-    if (snap.trigger == "end") out->updates = ordered_updates(snap, filter, pipe_ptr->trajectory_log());
-  });
+  pf::PostFilterStage stage(
+      pfo, [&](const pf::ObjectsSnapshot& snap, const pf::PostFilter2d& filter) {
+        if (snap.trigger == "end")
+          out->updates = ordered_updates(snap, filter, pipe_ptr->trajectory_log());
+      });
   pipeline::Pipeline2d pipe(options, &stage);
   pipe_ptr = &pipe;
   scip::ReplaySource source(capture.file, scip::ReplayOptions{}, pipe);
@@ -75,7 +79,8 @@ const SceneUpdate& scene_update(const std::string& scene) {
   stage.finish(true);
   out->map = pipe.final_state()->grid;
   slam::TsdGrid edited = out->map;
-  for (const auto& u : out->updates) slam::apply_object_update(edited, u->object, u->observations, u->options);
+  for (const auto& u : out->updates)
+    slam::apply_object_update(edited, u->object, u->observations, u->options);
   out->changes = slam::diff(out->map, edited);
   return *out;
 }
@@ -86,7 +91,8 @@ void BM_WholeUpdate(benchmark::State& state, const std::string& scene) {
     state.PauseTiming();
     slam::TsdGrid grid = s.map;
     state.ResumeTiming();
-    for (const auto& u : s.updates) slam::apply_object_update(grid, u->object, u->observations, u->options);
+    for (const auto& u : s.updates)
+      slam::apply_object_update(grid, u->object, u->observations, u->options);
     benchmark::DoNotOptimize(grid);
   }
   state.counters["objects"] = static_cast<double>(s.updates.size());
@@ -106,7 +112,8 @@ void BM_MapCopy(benchmark::State& state, const std::string& scene) {
 void BM_Diff(benchmark::State& state, const std::string& scene) {
   const SceneUpdate& s = scene_update(scene);
   slam::TsdGrid edited = s.map;
-  for (const auto& u : s.updates) slam::apply_object_update(edited, u->object, u->observations, u->options);
+  for (const auto& u : s.updates)
+    slam::apply_object_update(edited, u->object, u->observations, u->options);
   for (auto _ : state) benchmark::DoNotOptimize(slam::diff(s.map, edited));
   state.counters["cells_changed"] = static_cast<double>(s.changes.size());
 }
@@ -179,29 +186,39 @@ void BM_SlamStage(benchmark::State& state, const std::string& scene, bool sliced
     pf::MapUpdater live(pipe_ptr, {});
     WholeUpdater whole(pipe_ptr);
     pf::PostFilterStageOptions pfo;
-    pfo.lossless = true;
+    // Live, as refmapd runs it: the SLAM thread never waits for the Post-Filter (which waits for
+    // the SLAM thread in copy_map()).
+    pfo.lossless = false;
     pfo.loop_closure_trigger = false;
-    pf::PostFilterStage stage(pfo, [&](const pf::ObjectsSnapshot& snap, const pf::PostFilter2d& filter) {
-      if (snap.trigger == "end") return;  // the live updates only
-      if (sliced) {
-        live(snap, filter);
-      } else {
-        whole(snap, filter);
-      }
-    });
-    PeriodicRun periodic(stage, 400);  // 10 s of scans at 40 Hz
+    pf::PostFilterStage stage(pfo,
+                              [&](const pf::ObjectsSnapshot& snap, const pf::PostFilter2d& filter) {
+                                if (snap.trigger == "end") return;  // the live updates only
+                                if (sliced) {
+                                  live(snap, filter);
+                                } else {
+                                  whole(snap, filter);
+                                }
+                              });
+    PeriodicRun periodic(stage, 400);  // every 10 s of scans (40 Hz)
     pipeline::Pipeline2d pipe(options, &periodic);
     pipe_ptr = &pipe;
-    scip::ReplaySource source(capture.file, scip::ReplayOptions{}, pipe);
+    // Paced at 4x (160 scans per second): the Post-Filter keeps up, the SLAM stage's time per
+    // scan is its own work plus the updates.
+    scip::ReplayOptions replay;
+    replay.paced = true;
+    replay.speed = 4.0;
+    scip::ReplaySource source(capture.file, replay, pipe);
     const auto start = std::chrono::steady_clock::now();
     source.run();
     pipe.finish();
-    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    state.SetIterationTime(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     stage.finish(false);
     stats = pipe.stats();
     updater_stats = live.stats();
   }
   state.counters["scans"] = static_cast<double>(stats.slam.processed);
+  state.counters["dropped"] = static_cast<double>(stats.dropped_total());
   state.counters["slam_p50_us"] = stats.slam.latency.median_us;
   state.counters["slam_p99_us"] = stats.slam.latency.p99_us;
   state.counters["slam_max_us"] = stats.slam.latency.max_us;
@@ -214,15 +231,19 @@ void BM_SlamStage(benchmark::State& state, const std::string& scene, bool sliced
   state.counters["compute_ms"] = updater_stats.last_compute_ms;
 }
 
-#define SCENE_BENCHES(tag, name)                                                                  \
-  BENCHMARK_CAPTURE(BM_WholeUpdate, tag, std::string(name))->Unit(benchmark::kMillisecond);        \
-  BENCHMARK_CAPTURE(BM_MapCopy, tag, std::string(name))->Unit(benchmark::kMicrosecond);            \
-  BENCHMARK_CAPTURE(BM_Diff, tag, std::string(name))->Unit(benchmark::kMicrosecond);               \
-  BENCHMARK_CAPTURE(BM_Slice, tag, std::string(name))->Unit(benchmark::kMicrosecond);              \
-  BENCHMARK_CAPTURE(BM_SlamStage, tag##_whole, std::string(name), false)                          \
-      ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);                             \
-  BENCHMARK_CAPTURE(BM_SlamStage, tag##_sliced, std::string(name), true)                          \
-      ->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+#define SCENE_BENCHES(tag, name)                                                            \
+  BENCHMARK_CAPTURE(BM_WholeUpdate, tag, std::string(name))->Unit(benchmark::kMillisecond); \
+  BENCHMARK_CAPTURE(BM_MapCopy, tag, std::string(name))->Unit(benchmark::kMicrosecond);     \
+  BENCHMARK_CAPTURE(BM_Diff, tag, std::string(name))->Unit(benchmark::kMicrosecond);        \
+  BENCHMARK_CAPTURE(BM_Slice, tag, std::string(name))->Unit(benchmark::kMicrosecond);       \
+  BENCHMARK_CAPTURE(BM_SlamStage, tag##_whole, std::string(name), false)                    \
+      ->UseManualTime()                                                                     \
+      ->Iterations(1)                                                                       \
+      ->Unit(benchmark::kMillisecond);                                                      \
+  BENCHMARK_CAPTURE(BM_SlamStage, tag##_sliced, std::string(name), true)                    \
+      ->UseManualTime()                                                                     \
+      ->Iterations(1)                                                                       \
+      ->Unit(benchmark::kMillisecond);
 
 SCENE_BENCHES(corridor_glass, "corridor-glass")
 SCENE_BENCHES(office_mirror, "office-mirror")

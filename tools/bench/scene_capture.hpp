@@ -23,8 +23,10 @@ struct SceneCapture {
 
 // Renders every scan of the scene's trajectory into a capture, once per process.
 inline SceneCapture capture_of(const std::string& scene_name) {
-  const auto scene_file = std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes" / (scene_name + ".yaml");
-  const auto file = std::filesystem::temp_directory_path() / ("refmap-bench-" + scene_name + ".refcap");
+  const auto scene_file =
+      std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes" / (scene_name + ".yaml");
+  const auto file =
+      std::filesystem::temp_directory_path() / ("refmap-bench-" + scene_name + ".refcap");
   sim::Simulator simulator(sim::load_scene(scene_file));
   SceneCapture capture{file, simulator.trajectory_duration()};
   if (std::filesystem::exists(file)) return capture;
@@ -40,7 +42,8 @@ inline SceneCapture capture_of(const std::string& scene_name) {
     sim::to_scip_steps(rendered, steps);
     bytes.clear();
     scip::append_scan_reply(bytes, echo, "99", k * 25, scip::traits(request.kind), steps, scratch);
-    writer.write_record(scip::RecordType::SensorBytes, static_cast<std::int64_t>(k) * 25'000'000, bytes);
+    writer.write_record(scip::RecordType::SensorBytes, static_cast<std::int64_t>(k) * 25'000'000,
+                        bytes);
   }
   writer.close();
   return capture;
