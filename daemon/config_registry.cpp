@@ -610,9 +610,9 @@ std::vector<ConfigKey> make_registry() {
       boolean("postfilter.loop_closure", REFMAP_FIELD(postfilter.loop_closure)),
       boolean("postfilter.map_update", REFMAP_FIELD(postfilter.map_update)),
       // Cells of a live map update written between two scans (0: no limit; docs/map-update.md).
+      integer("postfilter.update_cells_per_scan", REFMAP_FIELD(pipeline.update_cells_per_scan), Bounds{0, 1e9}),
       // The 2D Post-Filter history's memory budget (MiB; 0: unbounded; docs/postfilter.md).
       real("postfilter.history_max_mb", REFMAP_FIELD(postfilter.filter.history_max_mb), Bounds{0, 1e6}),
-      integer("postfilter.update_cells_per_scan", REFMAP_FIELD(pipeline.update_cells_per_scan), Bounds{0, 1e9}),
 
       // Ranges: PostFilterOptions::validate() and LoopClosureOptions::validate().
       real("postfilter2d.keep_margin_m", REFMAP_FIELD(postfilter.filter.keep_margin_m)),
