@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 
 #include "pipeline/stage_clock.hpp"
 #include "slam/reflection.hpp"
@@ -26,6 +27,7 @@ Pipeline2d::Pipeline2d(const Pipeline2dOptions& options, ScanObserver* observer,
       to_slam_(options.queue_capacity),
       edits_(64),
       commands_(8),
+      outcomes_(64),
       resume_(std::move(resume)) {
   points_.reserve(kMaxScanPoints);
   if (resume_) {
@@ -155,7 +157,11 @@ void Pipeline2d::run_slam() {
     record_map_size();
     if (result.wide_search) wide_searches_.fetch_add(1, std::memory_order_relaxed);
     if (result.relocalised && result.accepted) relocalisations_.fetch_add(1, std::memory_order_relaxed);
-    track_lost_.store(slam_->lost(), std::memory_order_relaxed);
+    const bool lost = slam_->lost();
+    track_lost_.store(lost, std::memory_order_relaxed);
+    // A jump of the track: an update computed before it no longer fits the map (MapCopy::epoch).
+    if ((lost && !was_lost_) || (result.relocalised && result.accepted)) ++epoch_;
+    was_lost_ = lost;
     trajectory_.append({scan->sequence, scan->host_time_ns, scan->sensor_time_ms, result.pose,
                         result.accepted});
     if (observer_) observer_->on_scan(*scan, result);
@@ -166,24 +172,10 @@ void Pipeline2d::run_slam() {
       publish_snapshot();
     }
     if (state_requested_.exchange(false, std::memory_order_acq_rel)) state_.store(make_state());
+    serve_map_copy();
   }
   apply_edits();
   if (slam_) publish_snapshot();
-}
-
-bool Pipeline2d::submit_edit(const MapEdit& edit) { return edits_.push(edit); }
-bool Pipeline2d::submit_command(const MapEdit& edit) { return commands_.push(edit); }
-
-void Pipeline2d::remember_mirror(const slam::ReflectiveObject& mirror) {
-  // The same mirror refitted replaces its earlier self (ends within 30 cm).
-  for (int m = 0; m < known_mirror_count_; ++m) {
-    auto& known = known_mirrors_[static_cast<std::size_t>(m)];
-    if ((known.a - mirror.a).norm() < 0.3f && (known.b - mirror.b).norm() < 0.3f) {
-      known = mirror;
-      return;
-    }
-  }
-  if (known_mirror_count_ < kMaxKnownMirrors) known_mirrors_[static_cast<std::size_t>(known_mirror_count_++)] = mirror;
 }
 
 std::size_t Pipeline2d::apply_pending_edits() {
@@ -193,37 +185,6 @@ std::size_t Pipeline2d::apply_pending_edits() {
   const auto applied = edits_applied_.load(std::memory_order_relaxed) - before;
   if (applied > 0) publish_snapshot();
   return applied;
-}
-
-void Pipeline2d::apply_edits() {
-  if (!slam_) return;  // no map yet: edits wait for the first scan
-  while (const auto edit = edits_.try_pop()) apply_edit(*edit);
-  while (const auto command = commands_.try_pop()) apply_edit(*command);
-}
-
-void Pipeline2d::apply_edit(const MapEdit& edit) {
-  if (edit.kind == MapEdit::Kind::Reset) {
-    // A command, not the per-scan path: a fresh map is allocated here.
-    refused_before_reset_ += slam_->map().refused_cells();
-    slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
-    have_previous_pose_ = false;
-    resets_.fetch_add(1, std::memory_order_relaxed);
-  } else if (edit.kind == MapEdit::Kind::ApplyObject) {
-    if (edit.update) {
-      const MapEdit::ObjectUpdate& u = *edit.update;
-      slam::apply_object_update(slam_->map(), u.object, u.observations, u.options);
-      if (u.object.kind == slam::ObjectKind::kMirror) remember_mirror(u.object);
-      object_updates_.fetch_add(1, std::memory_order_relaxed);
-    }
-  } else if (edit.kind == MapEdit::Kind::ForceSurface) {
-    slam::force_surface(slam_->map(), edit.a, edit.b, edit.side_normal);
-  } else {
-    const int n = std::clamp(edit.polygon_size, 0, MapEdit::kMaxPolygon);
-    slam::clear_region(slam_->map(), std::span<const Eigen::Vector2f>(edit.polygon.data(), static_cast<std::size_t>(n)));
-  }
-  slam_->invalidate_model();
-  edits_applied_.fetch_add(1, std::memory_order_relaxed);
-  record_map_size();
 }
 
 void Pipeline2d::record_map_size() {
@@ -277,6 +238,10 @@ void Pipeline2d::finish() {
   to_prefilter_.close();
   if (prefilter_thread_.joinable()) prefilter_thread_.join();
   if (slam_thread_.joinable()) slam_thread_.join();
+  // A copy_map() waiting for a scan that will not come gets nullptr.
+  map_copy_.store(nullptr);
+  copies_served_.fetch_add(1, std::memory_order_release);
+  copies_served_.notify_all();
 }
 
 std::optional<slam::OccupancyGrid> Pipeline2d::occupancy() const {
@@ -305,6 +270,16 @@ PipelineStats Pipeline2d::stats() const {
   s.map_resets = resets_.load(std::memory_order_relaxed);
   s.object_updates = object_updates_.load(std::memory_order_relaxed);
   s.mirror_filtered_points = mirror_filtered_.load(std::memory_order_relaxed);
+  LiveUpdateStats& u = s.live_updates;
+  u.map_copies = map_copies_.load(std::memory_order_relaxed);
+  u.updates_applied = updates_applied_.load(std::memory_order_relaxed);
+  u.updates_conflicted = updates_conflicted_.load(std::memory_order_relaxed);
+  u.updates_dropped = updates_dropped_.load(std::memory_order_relaxed);
+  u.cells_applied = cells_applied_.load(std::memory_order_relaxed);
+  u.cells_conflicted = cells_conflicted_.load(std::memory_order_relaxed);
+  u.cells_pending = cells_pending_.load(std::memory_order_relaxed) + cells_queued_.load(std::memory_order_relaxed);
+  u.slices = slices_.load(std::memory_order_relaxed);
+  u.slice_latency = slice_latency_.summary();
   s.map.bytes = map_bytes_.load(std::memory_order_relaxed);
   s.map.peak_bytes = map_peak_bytes_.load(std::memory_order_relaxed);
   s.map.tiles = map_tiles_.load(std::memory_order_relaxed);
