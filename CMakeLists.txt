@@ -20,6 +20,7 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 
 include(cmake/RefmapTargets.cmake)
 include(GNUInstallDirs)
+include(cmake/RefmapVersion.cmake)
 
 find_package(Threads REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
@@ -33,6 +34,7 @@ if(REFMAP_BUILD_TESTS)
   enable_testing()  # before the folders: tools/fuzz adds its bounded fuzz run as a test
 endif()
 
+add_subdirectory(version)   # --version, status and /metrics build info: refmap_version
 add_subdirectory(drivers)
 add_subdirectory(slam)      # maps and registration; knows nothing of drivers or pipeline
 add_subdirectory(pipeline)  # stages, filters, rings; uses drivers' scan types and slam
@@ -46,4 +48,6 @@ endif()
 # Unit, configuration and scenes for `cmake --install` (docs/service.md).
 if(EXISTS ${PROJECT_SOURCE_DIR}/cmake/RefmapInstall.cmake)
   include(cmake/RefmapInstall.cmake)
+  # The same files as a Debian package: cmake --build build --target package (docs/packaging.md).
+  include(cmake/RefmapPackage.cmake)
 endif()

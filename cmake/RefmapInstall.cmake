@@ -16,8 +16,24 @@ endfunction()
 # The unit: <prefix>/lib/systemd/system (systemd reads /usr/lib/systemd/system and
 # /usr/local/lib/systemd/system). Distribution packaging sets this to the directory
 # `pkg-config --variable=systemdsystemunitdir systemd` names.
-set(REFMAP_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
-    "Where the systemd unit goes: relative to the install prefix, or absolute")
+# Empty (the default): systemd's own unit directory (`pkg-config --variable=systemdsystemunitdir
+# systemd`, /lib/systemd/system on Debian 12) with prefix /usr, as the Debian package wants;
+# lib/systemd/system under any other prefix.
+set(REFMAP_SYSTEMD_UNIT_DIR "" CACHE STRING
+    "Where the systemd unit goes: relative to the install prefix, or absolute (empty: automatic)")
+set(REFMAP_UNIT_DESTINATION "${REFMAP_SYSTEMD_UNIT_DIR}")
+if(REFMAP_UNIT_DESTINATION STREQUAL "")
+  set(REFMAP_UNIT_DESTINATION "lib/systemd/system")
+  if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+    find_package(PkgConfig QUIET)
+    if(PKG_CONFIG_FOUND)
+      pkg_get_variable(_refmap_systemd_unit_dir systemd systemdsystemunitdir)
+      if(_refmap_systemd_unit_dir)
+        set(REFMAP_UNIT_DESTINATION "${_refmap_systemd_unit_dir}")
+      endif()
+    endif()
+  endif()
+endif()
 set(REFMAP_KILL_PROGRAM "/bin/kill" CACHE FILEPATH "kill(1) for the unit's ExecReload= (absolute)")
 # Unit, configuration, scenes and docs form one install component, so they can be installed
 # (or tested) without the binaries: cmake --install build --component refmap-service.
@@ -58,10 +74,10 @@ foreach(var BINDIR DOCDIR)
     set(_refmap_${var} "\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_${var}}")
   endif()
 endforeach()
-if(IS_ABSOLUTE "${REFMAP_SYSTEMD_UNIT_DIR}")
-  set(_refmap_unit_dir "${REFMAP_SYSTEMD_UNIT_DIR}")
+if(IS_ABSOLUTE "${REFMAP_UNIT_DESTINATION}")
+  set(_refmap_unit_dir "${REFMAP_UNIT_DESTINATION}")
 else()
-  set(_refmap_unit_dir "\${CMAKE_INSTALL_PREFIX}/${REFMAP_SYSTEMD_UNIT_DIR}")
+  set(_refmap_unit_dir "\${CMAKE_INSTALL_PREFIX}/${REFMAP_UNIT_DESTINATION}")
 endif()
 install(CODE "
   set(REFMAP_UNIT_BINDIR \"${_refmap_BINDIR}\")
@@ -92,7 +108,7 @@ if(TARGET refmap_systemd_tests)
     REFMAP_INSTALL_RULES=1
     REFMAP_BUILD_TREE_UNIT="${REFMAP_BUILD_TREE_UNIT}"
     REFMAP_SERVICE_COMPONENT="${REFMAP_SERVICE_COMPONENT}"
-    REFMAP_UNIT_DESTINATION="${REFMAP_SYSTEMD_UNIT_DIR}"
+    REFMAP_UNIT_DESTINATION="${REFMAP_UNIT_DESTINATION}"
     REFMAP_CONFIG_DESTINATION="${REFMAP_CONFIG_INSTALL_DESTINATION}"
     REFMAP_SCENES_DESTINATION="${REFMAP_SCENES_INSTALL_DESTINATION}"
     REFMAP_BINDIR_DESTINATION="${CMAKE_INSTALL_BINDIR}"

@@ -1,13 +1,13 @@
 // refmapd: the mapping daemon. Parses the command line into a Config (file, --set, then the
 // dedicated flags), configures logging and runs the Service. See docs/refmapd.md.
+#include <spdlog/spdlog.h>
+
+#include <boost/program_options.hpp>
 #include <iostream>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <boost/program_options.hpp>
-#include <spdlog/spdlog.h>
 
 #include "daemon/config.hpp"
 #include "daemon/output_files.hpp"
@@ -16,6 +16,7 @@
 #include "daemon/service.hpp"
 #include "daemon/stop_signal.hpp"
 #include "daemon/systemd/logging.hpp"
+#include "version/build_info.hpp"
 
 namespace po = boost::program_options;
 using namespace refmap;
@@ -131,14 +132,14 @@ int main(int argc, char** argv) {
       "  refmapd --mode sim                      map refmap-sim's corridor-glass scene\n"
       "  refmapd --config FILE                   as configured (the systemd unit)\n"
       "  refmapd --replay CAPTURE --output-dir D a batch run over a capture\n\nOptions");
-  desc.add_options()("help,h", "this help")(
+  desc.add_options()("help,h", "this help")("version", "print the version and build, then exit")(
       "config", po::value<std::string>(),
       "configuration file (default: /etc/refmap/refmap.yaml if it exists, else built-in "
       "defaults; docs/configuration.md)")(
       "set", po::value<std::vector<std::string>>()->composing(),
       "KEY=VALUE: override one configuration key, e.g. prefilter2d.ransac_threshold_m=0.05 "
-      "(repeatable)")(
-      "print-config", po::bool_switch(&print_config), "print the effective configuration and exit")(
+      "(repeatable)")("print-config", po::bool_switch(&print_config),
+                      "print the effective configuration and exit")(
       "mode", po::value(&flags.mode), "scanner | replay | sim (key mode)")(
       "http", po::value(&flags.http),
       "ADDR:PORT of the live map server (port 0: any), or off (keys http.*)")(
@@ -150,7 +151,8 @@ int main(int argc, char** argv) {
       "scene", po::value(&flags.scene), "mode sim: a bundled scene name or a scene file")(
       "output-dir", po::value(&output_dir),
       "at the end, write map.pgm, map.yaml, trajectory.json, run.json here")(
-      "duration", po::value(&run.duration_s), "stop after this many seconds (0: until the source ends)")(
+      "duration", po::value(&run.duration_s),
+      "stop after this many seconds (0: until the source ends)")(
       "record-mcap", po::value(&record_mcap),
       "record the Foxglove channels (map, scans, poses, objects, 3D) into this MCAP file")(
       "keep-serving", po::bool_switch(&run.keep_serving),
@@ -162,7 +164,8 @@ int main(int argc, char** argv) {
       "overload", po::value(&flags.overload),
       "drop: a stage that falls behind drops the oldest scans (live default); wait: "
       "backpressure, lossless (replay default)")(
-      "paced", po::bool_switch(&flags.paced), "replay at the recorded times (default: as fast as possible)")(
+      "paced", po::bool_switch(&flags.paced),
+      "replay at the recorded times (default: as fast as possible)")(
       "loop", po::bool_switch(&flags.loop), "replay / sim: start again at the end")(
       "speed", po::value(&speed), "paced replay / sim speed factor");
   po::variables_map vm;
@@ -174,6 +177,10 @@ int main(int argc, char** argv) {
   }
   if (vm.count("help")) {
     std::cout << desc << "\n";
+    return 0;
+  }
+  if (vm.count("version")) {
+    std::cout << refmap::build::version_line("refmapd") << '\n';
     return 0;
   }
   if (vm.count("speed")) flags.speed = speed;

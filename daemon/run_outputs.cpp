@@ -1,6 +1,6 @@
 #include "daemon/run_outputs.hpp"
 
-
+#include "pipeline/trajectory_tum.hpp"
 #include "slam/occupancy_export.hpp"
 
 namespace refmap::daemon {
@@ -63,7 +63,10 @@ bool add_run_outputs(OutputSet& out, const pipeline::Pipeline2d& pipeline, const
       return false;
     }
   }
-  if (!out.add("trajectory.json", trajectory_to_json(pipeline.trajectory()).dump(1) + "\n")) return false;
+  const auto trajectory = pipeline.trajectory();
+  if (!out.add("trajectory.json", trajectory_to_json(trajectory).dump(1) + "\n")) return false;
+  // The same poses for evo and the TUM tools (docs/refmapd.md, "Outputs").
+  if (!out.add("trajectory.tum", pipeline::to_tum(trajectory))) return false;
   nlohmann::json run = run_info;
   run["stats"] = stats_to_json(pipeline.stats());
   return out.add("run.json", run.dump(1) + "\n");
@@ -76,9 +79,12 @@ std::uint64_t output_bytes_bound(const slam::TsdGridOptions& grid, bool three_d)
   // The JSON files: trajectory.json takes about 150 bytes a pose, 16 MiB hold ~100,000 poses
   // (40 minutes at 40 scans/s); objects.json at most 20,000 back-projected points.
   constexpr std::uint64_t kJson = 16ull << 20;
+  // trajectory.tum: at most ~75 bytes a pose (a 20-digit time, two coordinates, two quaternion
+  // components), 8 MiB for the same ~100,000 poses.
+  constexpr std::uint64_t kTum = 8ull << 20;
   // 3D: map3d.bt and cloud.pcd of a building-sized OctoMap.
   constexpr std::uint64_t k3d = 64ull << 20;
-  return map + kJson + (three_d ? k3d : 0);
+  return map + kJson + kTum + (three_d ? k3d : 0);
 }
 
 }  // namespace refmap::daemon

@@ -7,7 +7,8 @@ add_library(refmap_pipeline STATIC
   prefilter2d_options.cpp
   prefilter2d.cpp
   scan_conversion.cpp
-  pipeline2d.cpp)
+  pipeline2d.cpp
+  trajectory_tum.cpp)
 target_include_directories(refmap_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_pipeline PUBLIC refmap_slam refmap_scip_codec Eigen3::Eigen Boost::headers Threads::Threads)
 refmap_strict(refmap_pipeline)

@@ -13,6 +13,8 @@ packages=(
   liboctomap-dev libpcl-dev           # the 3D path (issue 7): OctoMap map, PCL filters
   jq                                  # scripts/evaluate-carmen.sh: the table from refmap-eval --json
   chromium                            # the live page's test in a real browser (docs/page.md)
+  dpkg-dev file                       # CPack's Debian package: dpkg-shlibdeps, file (docs/packaging.md)
+  systemd                             # systemd-analyze verify of the unit (scripts/test-package.sh)
 )
 
 missing=()

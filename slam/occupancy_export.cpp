@@ -17,6 +17,16 @@ std::string number(double v) {
   return ec == std::errc() ? std::string(buf.data(), end) : std::string("0");
 }
 
+// A float of the map (resolution, origin) as the shortest plain decimal that reads back as the
+// same float: 0.025f is "0.025", not the double 0.02500000037252903 nor 2.5e-02 (map_server and
+// people read it).
+std::string plain_decimal(float v) {
+  std::array<char, 64> buf{};
+  const auto [end, ec] =
+      std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed);
+  return ec == std::errc() ? std::string(buf.data(), end) : std::string("0");
+}
+
 }  // namespace
 
 OccupancyGrid to_occupancy(const TsdGrid& grid) {
@@ -78,9 +88,11 @@ std::string to_pgm(const OccupancyGrid& map) {
 std::string to_map_yaml(const OccupancyGrid& map, std::string_view image_file) {
   std::string y;
   y += "image: " + std::string(image_file) + "\n";
-  y += "resolution: " + number(map.resolution) + "\n";
-  y += "origin: [" + number(map.origin.x()) + ", " + number(map.origin.y()) + ", 0.0]\n";
-  y += "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  y += "resolution: " + plain_decimal(map.resolution) + "\n";
+  y += "origin: [" + plain_decimal(map.origin.x()) + ", " + plain_decimal(map.origin.y()) +
+       ", 0.0]\n";
+  // trinary: each pixel is occupied (0), free (254) or unknown (205), by the thresholds below.
+  y += "mode: trinary\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
   return y;
 }
 

@@ -33,7 +33,8 @@ OccupancyGrid to_occupancy(const TsdGrid& grid);
 
 // PGM P5, 8 bit, first row = highest y: 254 free, 0 occupied, 205 unknown.
 std::string to_pgm(const OccupancyGrid& map);
-// map_server YAML: image, resolution, origin [x, y, yaw], negate 0, thresholds 0.65 / 0.196.
+// map_server YAML: image, resolution, origin [x, y, yaw] (plain decimals, shortest that read back
+// as the grid's floats), mode trinary, negate 0, thresholds 0.65 / 0.196.
 std::string to_map_yaml(const OccupancyGrid& map, std::string_view image_file);
 
 struct StampedPose {

@@ -30,7 +30,7 @@ refmap_test_suite(refmap_sweep_tests DIR pipeline/sweep LIBS refmap_sweep refmap
 refmap_test_suite(refmap_prefilter3d_tests DIR pipeline/prefilter3d LIBS refmap_prefilter3d)
 refmap_test_suite(refmap_pipeline3d_tests DIR pipeline/pipeline3d LIBS refmap_pipeline3d refmap_sim3d refmap_motor refmap_motor_emulator)
 refmap_test_suite(refmap_postfilter3d_tests DIR pipeline/postfilter3d LIBS refmap_postfilter3d refmap_sim3d refmap_eval3d_lib refmap_map3d)
-refmap_test_suite(refmap_slam_tests DIR slam LIBS refmap_slam)
+refmap_test_suite(refmap_slam_tests DIR slam LIBS refmap_slam yaml-cpp)
 refmap_test_suite(refmap_map3d_tests DIR slam/map3d LIBS refmap_map3d ${OCTOMAP_LIBRARIES})
 target_include_directories(refmap_map3d_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 refmap_test_suite(refmap_eval_tests DIR tools/eval LIBS refmap_eval_lib)
@@ -39,6 +39,7 @@ refmap_test_suite(refmap_daemon_tests DIR daemon LIBS refmap_daemon yaml-cpp)
 add_dependencies(refmap_daemon_tests refmapd refmap-sim refmap-eval refmap-capture)  # tests exec them
 add_subdirectory(tools/sim)
 add_subdirectory(node)  # issue 17: against the npm reference clients
+add_subdirectory(version)  # issue 17: --version of every binary
 # Issue 5's libraries each bring their own suite (their CMakeLists.txt call refmap_test_suite).
 # No existence check: a suite whose folder went missing is a configuration error, not a suite
 # silently dropped from the run.

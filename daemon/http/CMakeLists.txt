@@ -16,6 +16,7 @@ add_library(refmap_http STATIC
   http_options.cpp
   http_counters.cpp
   map_encoding.cpp
+  map_overlay.cpp
   api_json.cpp
   rate_limiter.cpp
   live_queue.cpp
@@ -32,5 +33,5 @@ add_library(refmap_http STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/foxglove_schema_texts.cpp)
 target_include_directories(refmap_http PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_http PUBLIC refmap_pipeline Boost::headers nlohmann_json::nlohmann_json
-                      PNG::PNG Threads::Threads refmap_mcap PRIVATE refmap_pcd spdlog::spdlog)
+                      PNG::PNG Threads::Threads refmap_mcap PRIVATE refmap_pcd refmap_version spdlog::spdlog)
 refmap_strict(refmap_http)

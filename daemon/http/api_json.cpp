@@ -2,7 +2,16 @@
 
 #include <cmath>
 
+#include "version/build_info.hpp"
+
 namespace refmap::daemon::http {
+
+nlohmann::json build_json() {
+  const build::BuildInfo& b = build::info();
+  return {{"commit", b.commit}, {"build_type", b.build_type}, {"compiler", b.compiler}};
+}
+
+std::string build_version() { return std::string(build::info().version); }
 
 namespace {
 

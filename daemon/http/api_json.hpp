@@ -16,6 +16,11 @@ namespace refmap::daemon::http {
 // {"error": code, "reason": reason}
 std::string error_body(std::string_view code, std::string_view reason);
 
+// GET /api/v1/status's "build": {"commit", "build_type", "compiler"} of this binary (its
+// "version" is build_version()).
+nlohmann::json build_json();
+std::string build_version();
+
 // Serialised without throwing on invalid UTF-8 (replaced by U+FFFD).
 std::string dump(const nlohmann::json& j);
 

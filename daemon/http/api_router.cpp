@@ -10,6 +10,9 @@
 #include "daemon/http/api_json.hpp"
 #include "daemon/http/cross_origin.hpp"
 #include "daemon/http/live_page.hpp"
+#include "daemon/http/map_overlay.hpp"
+#include "pipeline/trajectory_tum.hpp"
+#include "version/build_info.hpp"
 
 namespace refmap::daemon::http {
 
@@ -223,8 +226,20 @@ Response ApiRouter::dispatch(const Request& request, std::string_view path,
     return res;
   }
   const std::string_view name = path.starts_with(kApiPrefix) ? path.substr(kApiPrefix.size()) : path;
-  if (name == "status") return json_response(backend_.status(), v);
+  if (name == "status") {
+    nlohmann::json status = backend_.status();
+    status["version"] = build_version();
+    status["build"] = build_json();
+    return json_response(status, v);
+  }
   if (name == "objects") return json_response(backend_.objects(), v);
+  if (name == "map.png") {
+    if (const auto overlays = query_value(query, "overlay")) {
+      MapEncodings* m = map();
+      if (m == nullptr || m->empty()) return error_response(503, "no_map", "no map yet", v);
+      return serve_map_overlay(request, *m, *overlays);
+    }
+  }
   if (name == "map.pgm" || name == "map.yaml" || name == "map.png") return serve_map(request, name);
   if (name == "trajectory") return serve_trajectory(request, query);
   if (name == "map3d.bt") return serve_map3d(request);
@@ -243,6 +258,7 @@ Response ApiRouter::dispatch(const Request& request, std::string_view path,
     std::string text = backend_.metrics();
     if (!text.empty() && text.back() != '\n') text += '\n';
     text += to_prometheus(counters_);
+    text += build::prometheus_build_info();
     return make_response(bhttp::status::ok, "text/plain; version=0.0.4; charset=utf-8",
                          std::move(text), v);
   }
@@ -267,6 +283,31 @@ Response ApiRouter::serve_map(const Request& request, std::string_view format) {
   return res;
 }
 
+// Drawn per request (the path and objects change between map snapshots), so no ETag.
+Response ApiRouter::serve_map_overlay(const Request& request, MapEncodings& map,
+                                      std::string_view overlays) {
+  const unsigned v = request.version();
+  std::string problem;
+  const auto layers = parse_overlays(overlays, problem);
+  if (!layers) {
+    counters_.count(Rejection::kBadRequest);
+    return error_response(400, "bad_query", problem, v);
+  }
+  std::vector<slam::Pose2> path;
+  if (trajectory_ != nullptr && (layers->trajectory || layers->robot)) {
+    const std::size_t n = trajectory_->size();
+    path.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) path.push_back(trajectory_->at(i).pose);
+  }
+  std::vector<OverlayObject> objects;
+  if (layers->objects) objects = overlay_objects(backend_.objects());
+  Response res = make_response(bhttp::status::ok, "image/png",
+                               overlay_png(map.snapshot().grid, *layers, path, objects), v);
+  res.set(bhttp::field::cache_control, "no-cache");
+  res.set("X-Map-Version", std::to_string(map.snapshot().version));
+  return res;
+}
+
 Response ApiRouter::serve_trajectory(const Request& request, std::string_view query) {
   const unsigned v = request.version();
   if (trajectory_ == nullptr) {
@@ -279,6 +320,19 @@ Response ApiRouter::serve_trajectory(const Request& request, std::string_view qu
       counters_.count(Rejection::kBadRequest);
       return error_response(400, "bad_query", "since must be a non-negative integer", v);
     }
+  }
+  const std::string_view format = query_value(query, "format").value_or("json");
+  if (format == "tum") {
+    std::vector<pipeline::TrajectoryEntry> entries;
+    trajectory_->copy_to(entries, since);
+    return make_response(bhttp::status::ok, "text/plain; charset=utf-8", pipeline::to_tum(entries),
+                         v);
+  }
+  if (format != "json") {
+    counters_.count(Rejection::kBadRequest);
+    return error_response(
+        400, "bad_query",
+        "format must be json (the default) or tum (TUM: timestamp tx ty tz qx qy qz qw)", v);
   }
   return json_response(trajectory_json(*trajectory_, since), v);
 }

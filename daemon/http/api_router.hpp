@@ -86,6 +86,8 @@ class ApiRouter {
  private:
   Response dispatch(const Request& request, std::string_view path, std::string_view query);
   Response serve_map(const Request& request, std::string_view format);
+  // map.png?overlay=...: the map with the path, objects and robot drawn (map_overlay.hpp).
+  Response serve_map_overlay(const Request& request, MapEncodings& map, std::string_view overlays);
   Response serve_trajectory(const Request& request, std::string_view query);
   // Issue 7: the 3D map's OctoMap binary and point clouds.
   Response serve_map3d(const Request& request);

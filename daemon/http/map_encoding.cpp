@@ -16,7 +16,8 @@ void append_to_string(png_structp png, png_bytep data, png_size_t length) {
 }
 
 // libpng reports errors by longjmp: nothing with a destructor lives in this frame.
-bool write_png(std::string* out, int width, int height, const std::uint8_t* pixels) {
+bool write_png(std::string* out, int width, int height, const std::uint8_t* pixels, int colour_type,
+               std::size_t channels) {
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   if (png == nullptr) return false;
   png_infop info = png_create_info_struct(png);
@@ -26,11 +27,12 @@ bool write_png(std::string* out, int width, int height, const std::uint8_t* pixe
   }
   png_set_write_fn(png, out, append_to_string, nullptr);
   png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
-               PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               colour_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
   for (int y = 0; y < height; ++y) {
-    png_write_row(png, pixels + static_cast<std::size_t>(y) * static_cast<std::size_t>(width));
+    png_write_row(
+        png, pixels + static_cast<std::size_t>(y) * static_cast<std::size_t>(width) * channels);
   }
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
@@ -45,7 +47,17 @@ std::string encode_gray_png(int width, int height, std::span<const std::uint8_t>
     return {};
   }
   std::string out;
-  if (!write_png(&out, width, height, pixels.data())) return {};
+  if (!write_png(&out, width, height, pixels.data(), PNG_COLOR_TYPE_GRAY, 1)) return {};
+  return out;
+}
+
+std::string encode_rgb_png(int width, int height, std::span<const std::uint8_t> rgb) {
+  if (width <= 0 || height <= 0 ||
+      rgb.size() < static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3) {
+    return {};
+  }
+  std::string out;
+  if (!write_png(&out, width, height, rgb.data(), PNG_COLOR_TYPE_RGB, 3)) return {};
   return out;
 }
 

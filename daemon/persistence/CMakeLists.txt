@@ -7,7 +7,6 @@ add_library(refmap_persistence STATIC
   session_recorder.cpp)
 target_include_directories(refmap_persistence PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_persistence PUBLIC refmap_pipeline refmap_drivers
-                      nlohmann_json::nlohmann_json Boost::headers spdlog::spdlog)
-# Written into every checkpoint's metadata.
-target_compile_definitions(refmap_persistence PRIVATE REFMAP_VERSION="${PROJECT_VERSION}")
+                      nlohmann_json::nlohmann_json Boost::headers spdlog::spdlog
+                      PRIVATE refmap_version)  # the version written into every checkpoint's metadata
 refmap_strict(refmap_persistence)

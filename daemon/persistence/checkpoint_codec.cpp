@@ -12,6 +12,8 @@
 #include <ctime>
 #include <span>
 
+#include "version/build_info.hpp"
+
 namespace refmap::persistence {
 namespace {
 
@@ -550,7 +552,7 @@ nlohmann::json checkpoint_metadata(const pipeline::SlamState& state, std::int64_
                                    const nlohmann::json& extra) {
   nlohmann::json m = extra.is_object() ? extra : nlohmann::json::object();
   const GridGeometry g = GridGeometry::of(state.grid);
-  m["refmap_version"] = REFMAP_VERSION;
+  m["refmap_version"] = std::string(build::info().version);
   m["written_at"] = utc_iso8601(written_unix_ns);
   m["written_at_unix_ns"] = written_unix_ns;
   m["scans"] = state.scans;

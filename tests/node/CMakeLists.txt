@@ -16,4 +16,6 @@ endfunction()
 
 refmap_node_test(foxglove_client foxglove_client_test.js)
 refmap_node_test(mcap_reader mcap_reader_test.js)
+# refmap-capture --to-mcap of the shared .ubh recording (skips without ../shared).
+refmap_node_test(capture_mcap capture_mcap_test.js ${REFMAP_SHARED_DIR})
 refmap_node_test(live_page page_test.js)  # headless Chromium (docs/page.md)

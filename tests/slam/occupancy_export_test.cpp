@@ -1,6 +1,7 @@
 #include "slam/occupancy_export.hpp"
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <string>
 #include <vector>
@@ -48,8 +49,27 @@ TEST(OccupancyExport, PgmHeaderAndRowsTopDown) {
 
 TEST(OccupancyExport, MapServerYaml) {
   EXPECT_EQ(to_map_yaml(to_occupancy(tiny_grid()), "map.pgm"),
-            "image: map.pgm\nresolution: 0.5\norigin: [0.5, 0.5, 0.0]\nnegate: 0\n"
+            "image: map.pgm\nresolution: 0.5\norigin: [0.5, 0.5, 0.0]\nmode: trinary\nnegate: 0\n"
             "occupied_thresh: 0.65\nfree_thresh: 0.196\n");
+}
+
+// refmap's cell size 0.025 m is no float: its double is 0.02500000037252903. map.yaml says
+// 0.025, and an origin of many cells far from zero likewise reads back as the same float.
+TEST(OccupancyExport, MapYamlHasPlainDecimalsAndTrinaryMode) {
+  OccupancyGrid m;
+  m.resolution = 0.025f;
+  m.origin = {-12.3f * 0.025f * 40.0f, 0.0001f};  // -12.3 m, and a value %g would print as 1e-04
+  const YAML::Node y = YAML::Load(to_map_yaml(m, "map.pgm"));
+  EXPECT_EQ(y["resolution"].Scalar(), "0.025");
+  EXPECT_EQ(y["mode"].Scalar(), "trinary");
+  ASSERT_EQ(y["origin"].size(), 3u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const std::string text = y["origin"][i].Scalar();
+    EXPECT_EQ(text.find_first_of("eE"), std::string::npos) << text;
+    EXPECT_EQ(y["origin"][i].as<float>(), m.origin[static_cast<Eigen::Index>(i)]) << text;
+  }
+  EXPECT_EQ(y["origin"][1].Scalar(), "0.0001");
+  EXPECT_EQ(y["resolution"].as<float>(), 0.025f);
 }
 
 TEST(OccupancyExport, EmptyGrid) {

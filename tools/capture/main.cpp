@@ -1,11 +1,13 @@
 // refmap-capture: records a scanner's wire traffic (handshake and scans) to a capture file
 // (drivers/scip/capture.hpp) until SIGINT/SIGTERM or for --duration seconds; with
-// --from-ubh FILE.ubh OUT.refcap, converts a UrgBenri recording to a capture instead.
+// --from-ubh FILE.ubh OUT.refcap, converts a UrgBenri recording to a capture instead; with
+// --to-mcap OUT.mcap FILE.refcap, converts a capture to an MCAP file with refmapd's Foxglove
+// scan channels (tools/capture/refcap_to_mcap.hpp).
 
-#include <boost/program_options.hpp>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <boost/program_options.hpp>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -18,6 +20,8 @@
 #include "drivers/scip/client.hpp"
 #include "drivers/ubh/ubh_file.hpp"
 #include "drivers/ubh/ubh_to_scip.hpp"
+#include "tools/capture/refcap_to_mcap.hpp"
+#include "version/build_info.hpp"
 
 namespace {
 
@@ -83,15 +87,28 @@ int convert_ubh(const std::string& input, const std::string& output) {
   return 0;
 }
 
+// --to-mcap: the capture's scans as Foxglove's LaserScan messages in an MCAP file.
+int convert_to_mcap(const std::string& capture, const std::string& mcap) {
+  const refmap::capture::McapConversion c = refmap::capture::refcap_to_mcap(capture, mcap);
+  if (!c.damage.empty()) spdlog::warn("{}: {}", capture, c.damage);
+  if (!c.error.empty()) {
+    std::cerr << "refmap-capture: " << c.error << "\n";
+    return 1;
+  }
+  spdlog::info("{}: {} scans ({} parse errors) -> {} ({} messages)", capture, c.scans,
+               c.parse_errors, mcap, c.messages);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   ClientOptions options;
-  std::string scanner, command = "NE0000108001000", output, from_ubh;
+  std::string scanner, command = "NE0000108001000", output, from_ubh, to_mcap;
   double duration_s = 0;
   unsigned port = options.port;
   po::options_description desc("refmap-capture: record a UTM-30LX-EW session to a capture file");
-  desc.add_options()("help,h", "this help")(
+  desc.add_options()("help,h", "this help")("version", "print the version and build, then exit")(
       "host", po::value(&options.host)->default_value(options.host), "scanner address")(
       "port", po::value(&port)->default_value(port), "scanner TCP port")(
       "scanner", po::value(&scanner), "HOST:PORT (instead of --host/--port)")(
@@ -100,7 +117,9 @@ int main(int argc, char** argv) {
       "output,o", po::value(&output), "capture file to write (also the last positional argument)")(
       "from-ubh", po::value(&from_ubh),
       "convert this UrgBenri .ubh recording to the capture file instead of recording")(
-      "no-time-sync", "skip TM0/TM1/TM2 clock synchronisation")(
+      "to-mcap", po::value(&to_mcap),
+      "convert the capture file (a .refcap) to this MCAP file (Foxglove's scan channels) instead "
+      "of recording")("no-time-sync", "skip TM0/TM1/TM2 clock synchronisation")(
       "stop-on-disconnect", "end the recording when the scanner closes the connection");
   po::variables_map vm;
   try {
@@ -113,17 +132,30 @@ int main(int argc, char** argv) {
       std::cout << desc << "\n";
       return 0;
     }
+    if (vm.count("version")) {
+      std::cout << refmap::build::version_line("refmap-capture") << '\n';
+      return 0;
+    }
     po::notify(vm);
     if (vm.count("output-file")) {
       if (!output.empty()) throw po::error("the output is given twice (-o and positional)");
       output = vm["output-file"].as<std::string>();
     }
-    if (output.empty()) throw po::error("no capture file to write (-o FILE or OUT)");
+    if (output.empty()) {
+      throw po::error(to_mcap.empty()
+                          ? "no capture file to write (-o FILE or OUT)"
+                          : "no capture file to convert (--to-mcap OUT.mcap FILE.refcap)");
+    }
   } catch (const std::exception& e) {
     std::cerr << "refmap-capture: " << e.what() << "\n" << desc << "\n";
     return 2;
   }
+  if (!from_ubh.empty() && !to_mcap.empty()) {
+    std::cerr << "refmap-capture: --from-ubh and --to-mcap exclude each other\n";
+    return 2;
+  }
   if (!from_ubh.empty()) return convert_ubh(from_ubh, output);
+  if (!to_mcap.empty()) return convert_to_mcap(output, to_mcap);
   if (port == 0 || port > 65535) {
     std::cerr << "refmap-capture: --port out of range\n";
     return 2;

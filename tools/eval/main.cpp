@@ -10,8 +10,8 @@
 #include <functional>
 #include <iostream>
 #include <map>
-#include <stdexcept>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -20,6 +20,7 @@
 #include "tools/eval/scene3d_eval.hpp"
 #include "tools/eval/scene_eval.hpp"
 #include "tools/eval/truth_reader.hpp"
+#include "version/build_info.hpp"
 
 namespace po = boost::program_options;
 
@@ -234,6 +235,7 @@ const std::map<std::string, std::function<int(const std::vector<std::string>&)>>
 int usage(std::ostream& out) {
   out << "usage: refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json] [--unmapped]\n"
          "       refmap-eval carmen FILE [options]\n"
+         "       refmap-eval --version\n"
          "  --truth/--run         a refmapd run against refmap-sim's ground truth (2D or 3D)\n"
          "  carmen FILE           2D TSD-SLAM over a CARMEN log against its reference poses\n\n";
   CarmenArgs a;
@@ -248,6 +250,10 @@ int main(int argc, char** argv) {
   const std::string name = argv[1];
   if (name == "-h" || name == "--help") {
     usage(std::cout);
+    return 0;
+  }
+  if (name == "--version") {
+    std::cout << refmap::build::version_line("refmap-eval") << '\n';
     return 0;
   }
   if (name.starts_with("--")) {  // the default mode: a run against ground truth

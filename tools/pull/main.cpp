@@ -30,6 +30,8 @@
 #include <string>
 #include <thread>
 
+#include "version/build_info.hpp"
+
 namespace po = boost::program_options;
 namespace net = boost::asio;
 namespace beast = boost::beast;
@@ -275,6 +277,7 @@ int main(int argc, char** argv) {
   po::options_description options("refmap-pull [options] map.pgm|map.yaml|map.png|objects|status|trajectory|scan|map3d.bt|cloud.pcd|live");
   options.add_options()
       ("help,h", "this help")
+      ("version", "print the version and build, then exit")
       ("url", po::value(&url)->default_value(url), "the server (http://HOST:PORT)")
       ("token", po::value(&token), "bearer token, if the server wants one")
       ("output,o", po::value(&out), "write to FILE (atomically) instead of stdout")
@@ -291,6 +294,10 @@ int main(int argc, char** argv) {
     po::notify(vm);
     if (vm.count("help")) {
       std::cout << options << "\n";
+      return 0;
+    }
+    if (vm.count("version")) {
+      std::cout << refmap::build::version_line("refmap-pull") << '\n';
       return 0;
     }
   } catch (const po::error& e) {

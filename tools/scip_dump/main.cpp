@@ -19,6 +19,7 @@
 #include "drivers/scip/status.hpp"
 #include "drivers/ubh/ubh_file.hpp"
 #include "drivers/ubh/ubh_to_scip.hpp"
+#include "version/build_info.hpp"
 
 namespace po = boost::program_options;
 using json = nlohmann::ordered_json;  // keys in the order written: command first
@@ -232,7 +233,8 @@ int main(int argc, char** argv) {
       "refmap-scip-dump FILE [--json]\n"
       "Decodes a refmap capture, a plain byte file of SCIP sensor "
       "output or a UrgBenri .ubh recording; one line per reply.\nOptions");
-  visible.add_options()("help,h", "show this help")(
+  visible.add_options()("help,h", "show this help")("version",
+                                                    "print the version and build, then exit")(
       "json", po::bool_switch(&as_json), "one JSON object per reply (default: a short line)");
   po::options_description all;
   all.add(visible).add_options()("file", po::value(&path), "input file");
@@ -243,6 +245,10 @@ int main(int argc, char** argv) {
     po::store(po::command_line_parser(argc, argv).options(all).positional(positional).run(), vm);
     if (vm.count("help")) {
       std::cout << visible << '\n';
+      return 0;
+    }
+    if (vm.count("version")) {
+      std::cout << refmap::build::version_line("refmap-scip-dump") << '\n';
       return 0;
     }
     po::notify(vm);

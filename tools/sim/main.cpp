@@ -21,6 +21,7 @@
 #include "tools/sim/world3d/renderer3d.hpp"
 #include "tools/sim/world3d/scene3d.hpp"
 #include "tools/sim/world3d/truth3d.hpp"
+#include "version/build_info.hpp"
 
 namespace {
 
@@ -163,8 +164,9 @@ int main(int argc, char** argv) {
   refmap::sim::motor::PtyMotorServerOptions motor;
   unsigned motor_id = 1, motor_temperature = 35;
   po::options_description options("refmap-sim: a simulated Hokuyo UTM-30LX-EW (SCIP 2.0 over TCP)");
-  options.add_options()("help,h", "show this help")("scene", po::value(&scene_file)->required(),
-                                                    "scene file (YAML, docs/scene-format.md)")(
+  options.add_options()("help,h", "show this help")("version",
+                                                    "print the version and build, then exit")(
+      "scene", po::value(&scene_file)->required(), "scene file (YAML, docs/scene-format.md)")(
       "listen", po::value(&listen)->default_value(listen), "address:port to serve (port 0: any)")(
       "speed", po::value(&config.speed)->default_value(1.0),
       "scene seconds per host second; 0 = as fast as the client reads")(
@@ -194,26 +196,29 @@ int main(int argc, char** argv) {
       "motor-temperature", po::value(&motor_temperature)->default_value(motor_temperature),
       "the emulated servo's temperature (degC)")(
       "motor-drop-every", po::value(&motor.faults.drop_every)->default_value(0),
-      "drop every N-th motor reply")(
-      "motor-bad-crc-every", po::value(&motor.faults.bad_crc_every)->default_value(0),
-      "corrupt the CRC of every N-th motor reply")(
+      "drop every N-th motor reply")("motor-bad-crc-every",
+                                     po::value(&motor.faults.bad_crc_every)->default_value(0),
+                                     "corrupt the CRC of every N-th motor reply")(
       "motor-stall-after", po::value(&motor.faults.stall_after_s)->default_value(0.0),
       "block the motor's shaft S seconds after start ...")(
       "motor-stall-seconds", po::value(&motor.faults.stall_seconds)->default_value(0.0),
-      "... for S seconds")(
-      "motor-unplug-after", po::value(&motor.faults.unplug_after_s)->default_value(0.0),
-      "unplug the motor's pty S seconds after start ...")(
+      "... for S seconds")("motor-unplug-after",
+                           po::value(&motor.faults.unplug_after_s)->default_value(0.0),
+                           "unplug the motor's pty S seconds after start ...")(
       "motor-replug-seconds", po::value(&motor.faults.replug_seconds)->default_value(1.0),
       "... and re-plug it (same symlink) S seconds later")(
       "intensity-scale", po::value(&intensity_scale)->default_value(1.0),
       "multiply every reported intensity by F (units only; docs/simulator.md)")(
-      "quiet,q", po::bool_switch(&quiet),
-                                                                "no event log on stderr");
+      "quiet,q", po::bool_switch(&quiet), "no event log on stderr");
   try {
     po::variables_map vm;
     po::store(po::parse_command_line(argc, argv, options), vm);
     if (vm.count("help")) {
       std::cout << options << '\n';
+      return 0;
+    }
+    if (vm.count("version")) {
+      std::cout << refmap::build::version_line("refmap-sim") << '\n';
       return 0;
     }
     po::notify(vm);

@@ -1,2 +1,6 @@
 find_package(PNG REQUIRED)
 refmap_test_suite(refmap_http_tests DIR . LIBS refmap_http refmap_pipeline refmap_sim PNG::PNG yaml-cpp)
+# The build the status and /metrics report, as CMake knows it (cmake/RefmapVersion.cmake).
+target_compile_definitions(refmap_http_tests PRIVATE REFMAP_PROJECT_VERSION="${PROJECT_VERSION}"
+                           REFMAP_GIT_COMMIT="${REFMAP_GIT_COMMIT}" REFMAP_BUILD_TYPE="${REFMAP_BUILD_TYPE}"
+                           REFMAP_COMPILER="${REFMAP_COMPILER}")

@@ -1,8 +1,10 @@
 #include "daemon/http/api_server.hpp"
 
 #include <gtest/gtest.h>
-
 #include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <sstream>
 
 #include "http_test_support.hpp"
 
@@ -49,7 +51,14 @@ TEST_F(ApiServerTest, StatusObjectsAndMetricsAreServed) {
   const Response status = get("/api/v1/status");
   ASSERT_EQ(status.result_int(), 200);
   EXPECT_EQ(status[bhttp::field::content_type], "application/json");
-  EXPECT_EQ(json(status), (nlohmann::json{{"mode", "test"}, {"scans", 42}}));
+  // The backend's document, plus the version and build of this binary as CMake configured it.
+  EXPECT_EQ(json(status), (nlohmann::json{{"mode", "test"},
+                                          {"scans", 42},
+                                          {"version", REFMAP_PROJECT_VERSION},
+                                          {"build",
+                                           {{"commit", REFMAP_GIT_COMMIT},
+                                            {"build_type", REFMAP_BUILD_TYPE},
+                                            {"compiler", REFMAP_COMPILER}}}}));
 
   backend_.bump_objects();
   const auto objects = json(get("/api/v1/objects"));
@@ -64,6 +73,13 @@ TEST_F(ApiServerTest, StatusObjectsAndMetricsAreServed) {
   EXPECT_NE(metrics.body().find("refmap_http_requests_total{code=\"2xx\"} 2\n"), std::string::npos)
       << metrics.body();
   EXPECT_NE(metrics.body().find("# TYPE refmap_http_requests_total counter"), std::string::npos);
+  EXPECT_NE(metrics.body().find("# TYPE refmap_build_info gauge\n"), std::string::npos);
+  EXPECT_NE(
+      metrics.body().find("\nrefmap_build_info{version=\"" REFMAP_PROJECT_VERSION
+                          "\",commit=\"" REFMAP_GIT_COMMIT "\",build_type=\"" REFMAP_BUILD_TYPE
+                          "\",compiler=\"" REFMAP_COMPILER "\"} 1\n"),
+      std::string::npos)
+      << metrics.body();
 }
 
 TEST_F(ApiServerTest, MapIsUnavailableBeforeTheFirstSnapshot) {
@@ -153,6 +169,29 @@ TEST_F(ApiServerTest, TrajectoryCanBePolledIncrementally) {
   EXPECT_EQ(json(get("/api/v1/trajectory?since=99"))["poses"].size(), 0u);
   expect_error(get("/api/v1/trajectory?since=-1"), 400, "bad_query");
   expect_error(get("/api/v1/trajectory?since=abc"), 400, "bad_query");
+
+  // TUM: "t tx ty tz qx qy qz qw" a line; the quaternion of a rotation by yaw about z.
+  const Response tum = get("/api/v1/trajectory?format=tum&since=3");
+  ASSERT_EQ(tum.result_int(), 200);
+  EXPECT_EQ(tum[bhttp::field::content_type], "text/plain; charset=utf-8");
+  std::istringstream lines(tum.body());
+  for (std::uint64_t i = 3; i < 5; ++i) {
+    double t = 0, tx = 0, ty = 0, tz = 1, qx = 1, qy = 1, qz = 0, qw = 0;
+    ASSERT_TRUE(lines >> t >> tx >> ty >> tz >> qx >> qy >> qz >> qw) << tum.body();
+    EXPECT_DOUBLE_EQ(t, 0.5 * static_cast<double>(i));
+    EXPECT_NEAR(tx, 0.1 * static_cast<double>(i), 1e-6);
+    EXPECT_NEAR(ty, -0.2, 1e-6);
+    EXPECT_EQ(tz, 0.0);
+    EXPECT_EQ(qx, 0.0);
+    EXPECT_EQ(qy, 0.0);
+    EXPECT_NEAR(qz, std::sin(0.125), 1e-9);
+    EXPECT_NEAR(qw, std::cos(0.125), 1e-9);
+  }
+  std::string rest;
+  EXPECT_FALSE(lines >> rest) << "two poses since index 3, then nothing: " << rest;
+  EXPECT_EQ(get("/api/v1/trajectory?format=tum&since=99").body(), "");
+  expect_error(get("/api/v1/trajectory?format=csv"), 400, "bad_query");
+  expect_error(get("/api/v1/trajectory?format="), 400, "bad_query");
 }
 
 TEST_F(ApiServerTest, ScanIsTheLatestMaskedScanWithLabels) {
