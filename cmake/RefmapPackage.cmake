@@ -12,11 +12,11 @@ set(CPACK_PACKAGE_VERSION "${PROJECT_VERSION}")
 set(CPACK_PACKAGE_CONTACT "refmap team <team@refmap.invalid>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
     "mirror- and glass-aware laser mapping daemon for the Hokuyo UTM-30LX-EW")
-set(CPACK_PACKAGE_DESCRIPTION
-    "refmapd maps with a multi-echo Hokuyo UTM-30LX-EW (SCIP 2.0): it finds mirrors and glass,\n"
-    "erases mirror phantoms and keeps what lies behind glass (TSD-SLAM, Pre- and Post-Filter),\n"
-    "and serves the maps over HTTP and WebSocket (Foxglove). With refmap-sim, refmap-eval,\n"
-    "refmap-capture, refmap-scip-dump and refmap-pull.")
+string(CONCAT CPACK_PACKAGE_DESCRIPTION
+       "refmapd maps with a multi-echo Hokuyo UTM-30LX-EW (SCIP 2.0): it finds mirrors and glass,\n"
+       "erases mirror phantoms and keeps what lies behind glass (TSD-SLAM, Pre- and Post-Filter),\n"
+       "and serves the maps over HTTP and WebSocket (Foxglove). With refmap-sim, refmap-eval,\n"
+       "refmap-capture, refmap-scip-dump and refmap-pull.")
 set(CPACK_DEBIAN_PACKAGE_SECTION "science")
 set(CPACK_DEBIAN_FILE_NAME "DEB-DEFAULT")  # refmap_<version>_<arch>.deb
 # Library dependencies from the binaries themselves (dpkg-shlibdeps); ExecReload's kill(1) is
