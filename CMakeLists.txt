@@ -12,6 +12,9 @@ endif()
 option(REFMAP_WERROR "Treat warnings as errors (on in CI builds)" OFF)
 option(REFMAP_BUILD_TESTS "Build the test suite" ON)
 option(REFMAP_BUILD_BENCH "Build the benchmarks in tools/bench" ON)
+option(REFMAP_BUILD_FUZZ "Build the libFuzzer targets in tools/fuzz (needs clang)" ON)
+# Sanitizer builds run every test several times slower (scripts/sanitize.sh sets 5).
+set(REFMAP_TEST_TIMEOUT_SCALE 1 CACHE STRING "Factor on every test's timeout")
 
 # Every executable lands in build/bin so scripts and tests find them in one place.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

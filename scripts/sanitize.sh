@@ -1,15 +1,18 @@
 #!/usr/bin/env bash
-# Sanitizer runs (issue 16): the test suite built and run under ThreadSanitizer, and under
-# AddressSanitizer + UndefinedBehaviorSanitizer, each in a build folder of its own
-# (build-tsan, build-asan), then every fuzz target in tools/fuzz for a bounded time. Any
-# sanitizer report fails the run (halt_on_error, -fno-sanitize-recover), as does any failing
-# test. Usage: scripts/sanitize.sh [tsan|asan|fuzz]... (default: all three, in that order).
-# REFMAP_JOBS (default 2) sets the build and test parallelism; REFMAP_FUZZ_SECONDS (default 60)
-# each fuzz target's time.
+# Sanitizer runs (issue 16, docs/testing.md): the test suite built and run under
+# ThreadSanitizer, and under AddressSanitizer + UndefinedBehaviorSanitizer, each in a build
+# folder of its own (build-tsan, build-asan), then every fuzz target in tools/fuzz for a bounded
+# time. Any sanitizer report fails the run, from a test binary or from any process a test
+# starts (refmapd, refmap-sim, ...): halt_on_error, -fno-sanitize-recover, and every report is
+# also written under DIR/sanitizer-reports, which must stay empty. Any failing test fails it.
+# Usage: scripts/sanitize.sh [tsan|asan|fuzz]... (default: all three, in that order).
+# REFMAP_JOBS (default 2) sets the build and test parallelism; REFMAP_FUZZ_SECONDS (default 45)
+# each fuzz target's time; REFMAP_BUILD_DIR (default build) the normal build the fuzz targets
+# come from (./test.sh builds them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=${REFMAP_JOBS:-2}
-fuzz_seconds=${REFMAP_FUZZ_SECONDS:-60}
+fuzz_seconds=${REFMAP_FUZZ_SECONDS:-45}
 steps=("$@")
 [ ${#steps[@]} -eq 0 ] && steps=(tsan asan fuzz)
 
@@ -19,43 +22,70 @@ if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 fi
 
-# build_and_test DIR FLAGS: configure, build the suite, run ctest (the fuzz test excluded: it
-# is built with its own sanitizers and run below).
+# build_and_test DIR FLAGS: configure, build the suite, run ctest. What the suite does not run
+# is left out (benchmarks; the fuzz targets, which carry their own sanitizers and are run below
+# from the normal build). -O1 instead of RelWithDebInfo's -O2: the builds dominate the cost and
+# -O1 keeps the sanitizers' stacks exact. Warnings are the normal build's job (-Werror there):
+# GCC 12 at -O1 with instrumentation warns falsely inside Boost.Asio's headers
+# (-Wmismatched-new-delete on its coroutine frames), so these trees do not add -Werror.
+# Timeouts are five times the normal ones (REFMAP_TEST_TIMEOUT_SCALE): nothing is excluded.
 build_and_test() {
   local dir=$1 flags=$2
-  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREFMAP_WERROR=ON -DREFMAP_BUILD_BENCH=OFF \
-    "${launcher[@]}" -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
+  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREFMAP_WERROR=OFF \
+    -DREFMAP_BUILD_BENCH=OFF -DREFMAP_BUILD_FUZZ=OFF -DREFMAP_TEST_TIMEOUT_SCALE=5 "${launcher[@]}" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g -DNDEBUG" \
+    -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
     -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags"
+  local t0 t1 status=0
+  t0=$(date +%s)
   cmake --build "$dir" -j"$jobs"
-  (cd "$dir" && ctest --output-on-failure -j"$jobs" --timeout 1800 -E '^fuzz\.')
+  t1=$(date +%s)
+  echo "sanitize.sh: $dir built in $((t1 - t0)) s"
+  (cd "$dir" && ctest --output-on-failure -j"$jobs") || status=$?
+  echo "sanitize.sh: $dir suite ran in $(($(date +%s) - t1)) s (ctest status $status)"
+  if compgen -G "$reports/*" >/dev/null; then
+    echo "sanitize.sh: sanitizer reports in $reports:" >&2
+    cat "$reports"/* >&2
+    status=1
+  fi
+  return "$status"
+}
+
+# reports_dir DIR: an empty folder for the sanitizers' log_path.
+reports_dir() {
+  reports=$PWD/$1/sanitizer-reports
+  rm -rf "$reports"
+  mkdir -p "$reports"
 }
 
 for step in "${steps[@]}"; do
   start=$(date +%s)
   case $step in
     tsan)
-      export TSAN_OPTIONS="halt_on_error=1 abort_on_error=1 second_deadlock_stack=1 history_size=4"
-      build_and_test build-tsan "-fsanitize=thread -g -O1"
+      reports_dir build-tsan
+      export TSAN_OPTIONS="halt_on_error=1 abort_on_error=1 second_deadlock_stack=1 log_path=$reports/tsan"
+      # -Wno-tsan: GCC warns on every use of Boost.Asio's std_fenced_block that TSan does not
+      # model std::atomic_thread_fence; refmap's own code uses no fence.
+      build_and_test build-tsan "-fsanitize=thread -Wno-tsan"
       ;;
     asan)
-      export ASAN_OPTIONS="halt_on_error=1 abort_on_error=1 detect_leaks=1 strict_string_checks=1"
-      export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1"
-      build_and_test build-asan "-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1"
+      reports_dir build-asan
+      export ASAN_OPTIONS="halt_on_error=1 abort_on_error=1 detect_leaks=1 strict_string_checks=1 log_path=$reports/asan"
+      export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 log_path=$reports/ubsan"
+      build_and_test build-asan "-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
       ;;
     fuzz)
-      # The fuzz targets carry libFuzzer + ASan + UBSan themselves (tools/fuzz/CMakeLists.txt).
-      cmake --build "${REFMAP_BUILD_DIR:-build}" -j"$jobs" --target scip_parser_fuzz
-      for target in "${REFMAP_BUILD_DIR:-build}"/bin/*_fuzz; do
-        corpus=$(mktemp -d)
-        cp tools/fuzz/seeds/* "$corpus"/ 2>/dev/null || true
-        "$target" -seed=1 -max_total_time="$fuzz_seconds" -max_len=16384 -print_final_stats=1 "$corpus"
-        rm -rf "$corpus"
-      done
+      # The fuzz targets carry libFuzzer + ASan + UBSan themselves (tools/fuzz/CMakeLists.txt);
+      # each runs for fuzz_seconds from its seeds and the real captures.
+      build=${REFMAP_BUILD_DIR:-build}
+      cmake --build "$build" -j"$jobs" --target scip_parser_fuzz ubh_parser_fuzz
+      tools/fuzz/run_fuzz.sh "$build/bin/scip_parser_fuzz" ../shared tools/fuzz/seeds -1 '*.raw' "$fuzz_seconds"
+      tools/fuzz/run_fuzz.sh "$build/bin/ubh_parser_fuzz" ../shared tools/fuzz/seeds_ubh -1 '*.ubh' "$fuzz_seconds"
       ;;
     *)
       echo "sanitize.sh: unknown step '$step' (tsan, asan, fuzz)" >&2
       exit 2
       ;;
   esac
-  echo "sanitize.sh: $step passed in $(( $(date +%s) - start )) s"
+  echo "sanitize.sh: $step passed in $(($(date +%s) - start)) s"
 done

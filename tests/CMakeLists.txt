@@ -5,6 +5,11 @@ include(GoogleTest)
 # when it is not; they find bundled files through the source tree.
 get_filename_component(REFMAP_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
 
+# Per-test timeouts (s), scaled for sanitizer builds; the subfolders' suites use them too.
+math(EXPR REFMAP_TEST_TIMEOUT "120 * ${REFMAP_TEST_TIMEOUT_SCALE}")
+math(EXPR REFMAP_DISCOVERY_TIMEOUT "60 * ${REFMAP_TEST_TIMEOUT_SCALE}")
+math(EXPR REFMAP_SCRIPT_TEST_TIMEOUT "300 * ${REFMAP_TEST_TIMEOUT_SCALE}")
+
 # refmap_test_suite(name DIR LIBS ...): one executable per tested folder, from its *_test.cpp.
 function(refmap_test_suite name)
   cmake_parse_arguments(ARG "" "DIR" "LIBS" ${ARGN})
@@ -16,7 +21,8 @@ function(refmap_test_suite name)
                              REFMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              REFMAP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   refmap_strict(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${REFMAP_DISCOVERY_TIMEOUT}
+                       PROPERTIES TIMEOUT ${REFMAP_TEST_TIMEOUT})
 endfunction()
 
 refmap_test_suite(refmap_scip_tests DIR drivers/scip LIBS refmap_drivers nlohmann_json::nlohmann_json)

@@ -5,7 +5,9 @@ refmap_executable(refmap-scip-dump SOURCES scip_dump/main.cpp
 refmap_executable(refmap-capture SOURCES capture/main.cpp
                   LIBS refmap_drivers refmap_ubh refmap_daemon Boost::program_options)
 add_subdirectory(pull)
-add_subdirectory(fuzz)
+if(REFMAP_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 if(REFMAP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -10,4 +10,5 @@ target_compile_definitions(refmap_sim_tests PRIVATE REFMAP_SOURCE_DIR="${PROJECT
                            REFMAP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(refmap_sim_tests refmap-sim)
 refmap_strict(refmap_sim_tests)
-gtest_discover_tests(refmap_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+gtest_discover_tests(refmap_sim_tests DISCOVERY_TIMEOUT ${REFMAP_DISCOVERY_TIMEOUT}
+                     PROPERTIES TIMEOUT ${REFMAP_TEST_TIMEOUT})
