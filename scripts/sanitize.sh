@@ -63,7 +63,8 @@ for step in "${steps[@]}"; do
   case $step in
     tsan)
       reports_dir build-tsan
-      export TSAN_OPTIONS="halt_on_error=1 abort_on_error=1 second_deadlock_stack=1 log_path=$reports/tsan"
+      # scripts/tsan.supp: documented false positives in libstdc++ only (each with its reason).
+      export TSAN_OPTIONS="halt_on_error=1 abort_on_error=1 second_deadlock_stack=1 log_path=$reports/tsan suppressions=$PWD/scripts/tsan.supp"
       # -Wno-tsan: GCC warns on every use of Boost.Asio's std_fenced_block that TSan does not
       # model std::atomic_thread_fence; refmap's own code uses no fence.
       build_and_test build-tsan "-fsanitize=thread -Wno-tsan"
