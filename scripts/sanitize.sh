@@ -51,7 +51,8 @@ build_and_test() {
   return "$status"
 }
 
-# reports_dir DIR: an empty folder for the sanitizers' log_path.
+# reports_dir DIR: an empty folder for the sanitizers' log_path. The options are exported before
+# the build: gtest_discover_tests runs every test binary at build time.
 reports_dir() {
   reports=$PWD/$1/sanitizer-reports
   rm -rf "$reports"
