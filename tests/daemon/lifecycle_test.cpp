@@ -95,12 +95,15 @@ TEST(Lifecycle, ResetsDuringPostFilterUpdatesAndReloadsDuringRequests) {
   EXPECT_EQ(bad_answers.load(), 0) << refmapd.log();
   EXPECT_GT(requests.load(), 50);
   EXPECT_GT(resets_accepted.load(), 0);
-  // Every accepted reset is applied once (with the next scan); the reloads were each applied.
+  // Every accepted reset is applied once (with the next scan); the reloads were each applied;
+  // the last checkpointer a reload installed writes (a slow build, e.g. under ThreadSanitizer,
+  // may need several of its intervals for the SLAM stage's state: waited for, bounded).
   nlohmann::json last;
-  for (int i = 0; i < 100; ++i) {
+  for (int i = 0; i < 600; ++i) {
     last = status_of(port);
     if (last.is_object() && last["counters"]["map_resets"] == resets_accepted.load() &&
-        last["counters"]["reloads"].get<int>() >= 1) {
+        last["counters"]["reloads"].get<int>() >= 1 &&
+        last["checkpoint"]["written"].get<int>() > 0) {
       break;
     }
     std::this_thread::sleep_for(100ms);
