@@ -7,7 +7,9 @@ refmap_executable(refmap-capture SOURCES capture/main.cpp capture/refcap_to_mcap
                   LIBS refmap_drivers refmap_ubh refmap_daemon refmap_http refmap_pipeline
                        Boost::program_options)
 add_subdirectory(pull)
-add_subdirectory(fuzz)
+if(REFMAP_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 if(REFMAP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
