@@ -1,5 +1,6 @@
 # The server, the service-manager glue and persistence are libraries of their own, below the
 # daemon library that wires them.
+add_subdirectory(image)        # PNG encoding and an RGB canvas: refmap_image
 add_subdirectory(mcap)         # MCAP writer (issue 17): refmap_mcap
 add_subdirectory(http)         # live map server (Boost.Beast): refmap_http
 add_subdirectory(systemd)      # sd_notify, watchdog, journal logging: refmap_systemd

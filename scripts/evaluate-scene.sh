@@ -21,7 +21,7 @@
 #   --out DIR          output directory (default build/run/SCENE-live-SPEEDx-on, ...)
 #   --no-build         use the binaries in build/bin as they are
 #
-# The scores go to DIR/eval.json (refmap-eval --json) and to stdout.
+# The scores go to DIR/eval.json (refmap-eval --json) and to stdout, the picture to DIR/plot.png.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -123,7 +123,7 @@ wait "$sim" 2>/dev/null || true
 echo
 echo "evaluate-scene: the map against the ground truth:"
 "$bin/refmap-eval" --truth "$out/truth.json" --run "$out" --json >"$out/eval.json"
-"$bin/refmap-eval" --truth "$out/truth.json" --run "$out"
+"$bin/refmap-eval" --truth "$out/truth.json" --run "$out" --plot "$out/plot.png"
 for t in $snapshots; do
   [[ -d $out/snap-$t ]] || continue
   cp "$out/trajectory.json" "$out/snap-$t/"  # places the map frame (its first poses)
@@ -132,4 +132,4 @@ for t in $snapshots; do
   "$bin/refmap-eval" --truth "$out/truth.json" --run "$out/snap-$t" || true
 done
 echo
-echo "evaluate-scene: outputs in $out: map.pgm + map.yaml (ROS map_server), trajectory.json, run.json, eval.json"
+echo "evaluate-scene: outputs in $out: map.pgm + map.yaml (ROS map_server), trajectory.json, run.json, eval.json, plot.png (refmap-eval --plot)"

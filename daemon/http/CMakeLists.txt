@@ -1,5 +1,4 @@
 # refmap_http: the live map server (Boost.Beast HTTP/1.1 + WebSocket), docs/api.md (issue 5).
-find_package(PNG REQUIRED)
 include(${PROJECT_SOURCE_DIR}/cmake/EmbedText.cmake)
 
 # Foxglove's JSON Schemas (generated from @foxglove/schemas by scripts/generate-foxglove-schemas.sh)
@@ -33,5 +32,5 @@ add_library(refmap_http STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/foxglove_schema_texts.cpp)
 target_include_directories(refmap_http PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_http PUBLIC refmap_pipeline Boost::headers nlohmann_json::nlohmann_json
-                      PNG::PNG Threads::Threads refmap_mcap PRIVATE refmap_pcd refmap_version spdlog::spdlog)
+                      refmap_image Threads::Threads refmap_mcap PRIVATE refmap_pcd refmap_version spdlog::spdlog)
 refmap_strict(refmap_http)

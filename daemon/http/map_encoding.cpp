@@ -1,65 +1,10 @@
 #include "daemon/http/map_encoding.hpp"
 
-#include <png.h>
-
 #include <boost/beast/core/detail/base64.hpp>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
 namespace refmap::daemon::http {
-
-namespace {
-
-void append_to_string(png_structp png, png_bytep data, png_size_t length) {
-  auto* out = static_cast<std::string*>(png_get_io_ptr(png));
-  out->append(reinterpret_cast<const char*>(data), length);
-}
-
-// libpng reports errors by longjmp: nothing with a destructor lives in this frame.
-bool write_png(std::string* out, int width, int height, const std::uint8_t* pixels, int colour_type,
-               std::size_t channels) {
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  if (png == nullptr) return false;
-  png_infop info = png_create_info_struct(png);
-  if (info == nullptr || setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    return false;
-  }
-  png_set_write_fn(png, out, append_to_string, nullptr);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
-               colour_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  for (int y = 0; y < height; ++y) {
-    png_write_row(
-        png, pixels + static_cast<std::size_t>(y) * static_cast<std::size_t>(width) * channels);
-  }
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
-  return true;
-}
-
-}  // namespace
-
-std::string encode_gray_png(int width, int height, std::span<const std::uint8_t> pixels) {
-  if (width <= 0 || height <= 0 ||
-      pixels.size() < static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
-    return {};
-  }
-  std::string out;
-  if (!write_png(&out, width, height, pixels.data(), PNG_COLOR_TYPE_GRAY, 1)) return {};
-  return out;
-}
-
-std::string encode_rgb_png(int width, int height, std::span<const std::uint8_t> rgb) {
-  if (width <= 0 || height <= 0 ||
-      rgb.size() < static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3) {
-    return {};
-  }
-  std::string out;
-  if (!write_png(&out, width, height, rgb.data(), PNG_COLOR_TYPE_RGB, 3)) return {};
-  return out;
-}
 
 std::string to_png(const slam::OccupancyGrid& grid) {
   // The PGM's pixels, so both images agree by construction.

@@ -9,16 +9,14 @@
 #include <string>
 #include <string_view>
 
+#include "daemon/image/png.hpp"
 #include "pipeline/pipeline2d.hpp"
 #include "slam/occupancy_export.hpp"
 
 namespace refmap::daemon::http {
 
-// 8-bit grayscale PNG (libpng) of `pixels`, row-major, first row at the top. Empty on failure
-// (also for width or height 0, which PNG cannot express).
-std::string encode_gray_png(int width, int height, std::span<const std::uint8_t> pixels);
-// 8-bit RGB PNG of `rgb` (3 bytes a pixel, row-major, first row at the top); empty on failure.
-std::string encode_rgb_png(int width, int height, std::span<const std::uint8_t> rgb);
+using image::encode_gray_png;  // daemon/image/png.hpp
+using image::encode_rgb_png;
 // The same gray values as slam::to_pgm: 254 free, 0 occupied, 205 unknown, first row = highest y.
 std::string to_png(const slam::OccupancyGrid& grid);
 std::string base64(std::string_view bytes);

@@ -20,48 +20,6 @@ struct PixelFrame {
   }
 };
 
-class Canvas {
- public:
-  Canvas(const slam::OccupancyGrid& grid, std::vector<std::uint8_t>& rgb)
-      : grid_(grid), rgb_(rgb) {}
-
-  void dot(long col, long row, Rgb c) {
-    if (col < 0 || row < 0 || col >= grid_.width || row >= grid_.height) return;
-    const std::size_t i = (static_cast<std::size_t>(row) * static_cast<std::size_t>(grid_.width) +
-                           static_cast<std::size_t>(col)) *
-                          3;
-    rgb_[i] = c.r;
-    rgb_[i + 1] = c.g;
-    rgb_[i + 2] = c.b;
-  }
-  // A line between pixel positions, `width` pixels wide (1 or 2), by DDA: one step per pixel of
-  // the longer axis.
-  void line(const Eigen::Vector2d& from, const Eigen::Vector2d& to, Rgb c, int width) {
-    const Eigen::Vector2d d = to - from;
-    const double steps = std::ceil(std::max(std::abs(d.x()), std::abs(d.y())));
-    const bool steep = std::abs(d.y()) > std::abs(d.x());
-    for (double s = 0; s <= steps; ++s) {
-      const Eigen::Vector2d p = steps > 0 ? from + d * (s / steps) : from;
-      const long col = std::lround(std::floor(p.x())), row = std::lround(std::floor(p.y()));
-      dot(col, row, c);
-      if (width > 1) steep ? dot(col + 1, row, c) : dot(col, row + 1, c);
-    }
-  }
-  void disc(const Eigen::Vector2d& centre, double radius, Rgb c) {
-    const long r = std::lround(std::ceil(radius));
-    for (long dy = -r; dy <= r; ++dy) {
-      for (long dx = -r; dx <= r; ++dx) {
-        if (static_cast<double>(dx * dx + dy * dy) > radius * radius) continue;
-        dot(std::lround(std::floor(centre.x())) + dx, std::lround(std::floor(centre.y())) + dy, c);
-      }
-    }
-  }
-
- private:
-  const slam::OccupancyGrid& grid_;
-  std::vector<std::uint8_t>& rgb_;
-};
-
 Rgb colour_of(const std::string& kind) {
   if (kind == "mirror") return kMirrorColour;
   if (kind == "glass") return kGlassColour;
@@ -126,7 +84,7 @@ std::vector<std::uint8_t> overlay_pixels(const slam::OccupancyGrid& grid,
   for (std::size_t i = 0; i < n; ++i) rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = gray[i];
 
   const PixelFrame frame{grid};
-  Canvas canvas(grid, rgb);
+  image::RgbCanvas canvas(grid.width, grid.height, rgb);
   if (layers.trajectory) {
     for (std::size_t i = 1; i < path.size(); ++i) {
       canvas.line(frame.pixel(path[i - 1].translation()), frame.pixel(path[i].translation()),

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "daemon/image/rgb_canvas.hpp"
 #include "slam/occupancy_export.hpp"
 #include "slam/pose2.hpp"
 
@@ -35,10 +36,7 @@ struct OverlayObject {
 std::vector<OverlayObject> overlay_objects(const nlohmann::json& objects_document);
 
 // Colours (RGB): the path blue, mirrors red, glass cyan, other objects orange, the robot green.
-struct Rgb {
-  std::uint8_t r, g, b;
-  bool operator==(const Rgb&) const = default;
-};
+using image::Rgb;  // daemon/image/rgb_canvas.hpp
 inline constexpr Rgb kPathColour{0, 90, 255};
 inline constexpr Rgb kMirrorColour{230, 0, 0};
 inline constexpr Rgb kGlassColour{0, 200, 230};

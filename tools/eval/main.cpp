@@ -7,6 +7,7 @@
 #include <boost/program_options.hpp>
 #include <cstdio>
 #include <exception>
+#include <fstream>
 #include <functional>
 #include <iostream>
 #include <map>
@@ -15,9 +16,11 @@
 #include <string>
 #include <vector>
 
+#include "daemon/image/png.hpp"
 #include "tools/eval/carmen.hpp"
 #include "tools/eval/carmen_eval.hpp"
 #include "tools/eval/scene3d_eval.hpp"
+#include "tools/eval/plot.hpp"
 #include "tools/eval/scene_eval.hpp"
 #include "tools/eval/truth_reader.hpp"
 #include "version/build_info.hpp"
@@ -193,8 +196,24 @@ void print_scores3d(const std::string& title, const nlohmann::json& r) {
   }
 }
 
+// The picture of refmap-eval --plot, written whole or not at all.
+bool write_plot(const std::string& file, const refmap::eval::RunArtifacts& run) {
+  const refmap::eval::Plot plot = refmap::eval::plot_run(run);
+  const std::string png = refmap::daemon::image::encode_rgb_png(plot.width, plot.height, plot.rgb);
+  const std::string temporary = file + ".tmp";
+  std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+  out.write(png.data(), static_cast<std::streamsize>(png.size()));
+  out.close();
+  if (png.empty() || !out || std::rename(temporary.c_str(), file.c_str()) != 0) {
+    std::remove(temporary.c_str());
+    std::cerr << "refmap-eval: cannot write the plot " << file << '\n';
+    return false;
+  }
+  return true;
+}
+
 int run_truth(const std::vector<std::string>& args) {
-  std::string truth_file, run_dir, baseline_dir;
+  std::string truth_file, run_dir, baseline_dir, plot_file;
   po::options_description opts("refmap-eval --truth TRUTH.json --run DIR [options]");
   opts.add_options()("help,h", "this help")(
       "truth", po::value(&truth_file)->required(),
@@ -204,7 +223,9 @@ int run_truth(const std::vector<std::string>& args) {
       "baseline", po::value(&baseline_dir), "a second run (e.g. --filters off) to compare with")(
       "json", "print the result as one JSON object")(
       "unmapped",
-      "2D: also list the seen parts of the truth no occupied cell covers (unmapped_seen)");
+      "2D: also list the seen parts of the truth no occupied cell covers (unmapped_seen)")(
+      "plot", po::value(&plot_file),
+      "2D: also draw the run against the truth into this PNG (docs/eval.md, \"Pictures\")");
   po::variables_map vm;
   po::store(po::command_line_parser(args).options(opts).run(), vm);
   if (vm.count("help") != 0U) {
@@ -213,6 +234,10 @@ int run_truth(const std::vector<std::string>& args) {
   }
   po::notify(vm);
   if (refmap::eval::is_truth3d_file(truth_file)) {  // the 3D mode (docs/eval.md, "3D")
+    if (!plot_file.empty()) {
+      std::cerr << "refmap-eval: --plot draws 2D runs only (" << truth_file << " is a 3D truth)\n";
+      return 2;
+    }
     const refmap::sim3d::Scene3d scene = refmap::eval::read_truth3d(truth_file);
     nlohmann::json result = refmap::eval::evaluate_run3d(
         scene, run_dir, refmap::eval::scene_from_run_frame(truth_file, run_dir));
@@ -230,7 +255,10 @@ int run_truth(const std::vector<std::string>& args) {
   }
   const refmap::eval::Truth truth = refmap::eval::read_truth(truth_file);
   const refmap::eval::RunEvalOptions options{vm.count("unmapped") != 0U};
-  nlohmann::json result = refmap::eval::evaluate_run(truth, run_dir, options);
+  refmap::eval::RunArtifacts artifacts;
+  nlohmann::json result = refmap::eval::evaluate_run(truth, run_dir, options,
+                                                     plot_file.empty() ? nullptr : &artifacts);
+  if (!plot_file.empty() && !write_plot(plot_file, artifacts)) return 1;
   if (!baseline_dir.empty())
     result["baseline"] = refmap::eval::evaluate_run(truth, baseline_dir, options);
   if (vm.count("json") != 0U) {
@@ -250,6 +278,7 @@ const std::map<std::string, std::function<int(const std::vector<std::string>&)>>
 
 int usage(std::ostream& out) {
   out << "usage: refmap-eval --truth TRUTH.json --run DIR [--baseline DIR] [--json] [--unmapped]\n"
+         "                   [--plot FILE.png]\n"
          "       refmap-eval carmen FILE [options]\n"
          "       refmap-eval --version\n"
          "  --truth/--run         a refmapd run against refmap-sim's ground truth (2D or 3D)\n"

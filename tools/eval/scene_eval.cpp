@@ -20,7 +20,8 @@ nlohmann::json optional_json(const std::optional<double>& v) {
 
 }  // namespace
 
-nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir, const RunEvalOptions& options) {
+nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir,
+                            const RunEvalOptions& options, RunArtifacts* artifacts) {
   const std::filesystem::path dir(run_dir);
   std::ifstream in(dir / "trajectory.json");
   if (!in) throw std::runtime_error((dir / "trajectory.json").string() + ": cannot open");
@@ -118,6 +119,16 @@ nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir, cons
                              {"glass", optional_json(coverage.seen.glass)},
                              {"behind_glass", optional_json(coverage.seen.behind_glass)},
                              {"walls", optional_json(coverage.seen.walls)}};
+  if (artifacts != nullptr) {
+    artifacts->scene_from_map = scene_from_map;
+    artifacts->surfaces = all;
+    artifacts->unmapped = coverage.unmapped_seen;
+    artifacts->found = found;
+    artifacts->estimated.clear();
+    for (const Eigen::Vector2d& p : estimated) artifacts->estimated.push_back(scene_from_map.apply(p));
+    artifacts->reference = reference;
+    artifacts->map = map;
+  }
   if (options.list_unmapped_seen) {
     // Longest first: where a map loses most of what the scanner saw.
     std::vector<UnmappedPart> parts = coverage.unmapped_seen;

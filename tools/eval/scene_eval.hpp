@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tools/eval/plot.hpp"
 #include "tools/eval/truth_reader.hpp"
 
 namespace refmap::eval {
@@ -17,6 +18,8 @@ namespace refmap::eval {
 struct RunEvalOptions {
   bool list_unmapped_seen = false;  // add `unmapped_seen`: the seen parts no cell covers (debug)
 };
-nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir, const RunEvalOptions& options = {});
+// `artifacts`, when given, receives what the scores were computed from (refmap-eval --plot).
+nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir,
+                            const RunEvalOptions& options = {}, RunArtifacts* artifacts = nullptr);
 
 }  // namespace refmap::eval
