@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -263,9 +264,12 @@ TEST_F(ReplaySourceTest, StopInterruptsAPacedWait) {
   options.paced = true;
   ReplaySource replay(p, options, sink);
   ReplayReport report;
+  // The sink is the replay thread's until join(): this thread only watches an atomic.
+  std::atomic<int> delivered{0};
+  sink.on_each = [&] { delivered.fetch_add(1); };
   const auto start = Clock::now();
   std::thread runner([&] { report = replay.run(); });
-  while (sink.scans.empty() && Clock::now() - start < std::chrono::seconds(10))
+  while (delivered.load() == 0 && Clock::now() - start < std::chrono::seconds(10))
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   replay.stop();
   runner.join();
