@@ -7,13 +7,13 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
 #include "tests/support/child_process.hpp"
 #include "tests/support/http_get.hpp"
+#include "tests/support/shared_data.hpp"
 
 namespace {
 
@@ -23,13 +23,7 @@ using refmap::testing::ChildProcess;
 using refmap::testing::free_tcp_port;
 using refmap::testing::http_get;
 using refmap::testing::HttpReply;
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using refmap::testing::read_file;
 
 struct TumPose {
   double t, tx, ty, tz, qx, qy, qz, qw;
