@@ -22,6 +22,9 @@ add_library(refmap_http STATIC
   api_router.cpp
   cross_origin.cpp
   api_server.cpp
+  http_session.cpp
+  live_session.cpp
+  map_tiles.cpp
   foxglove_channels.cpp
   foxglove_messages.cpp
   foxglove_hub.cpp

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -20,6 +21,9 @@ std::string error_body(std::string_view code, std::string_view reason);
 // "version" is build_version()).
 nlohmann::json build_json();
 std::string build_version();
+
+// The value of `key` in a query string "a=1&b=2"; nullopt when absent.
+std::optional<std::string_view> query_value(std::string_view query, std::string_view key);
 
 // Serialised without throwing on invalid UTF-8 (replaced by U+FFFD).
 std::string dump(const nlohmann::json& j);

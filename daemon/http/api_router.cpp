@@ -98,21 +98,6 @@ bool same_secret(std::string_view a, std::string_view b) {
   return diff == 0;
 }
 
-// The value of `key` in a query string "a=1&b=2"; nullopt when absent.
-std::optional<std::string_view> query_value(std::string_view query, std::string_view key) {
-  while (!query.empty()) {
-    const std::size_t amp = query.find('&');
-    const std::string_view pair = query.substr(0, amp);
-    const std::size_t eq = pair.find('=');
-    if (pair.substr(0, eq) == key) {
-      return eq == std::string_view::npos ? std::string_view{} : pair.substr(eq + 1);
-    }
-    if (amp == std::string_view::npos) break;
-    query.remove_prefix(amp + 1);
-  }
-  return std::nullopt;
-}
-
 }  // namespace
 
 Response error_response(unsigned status, std::string_view code, std::string_view reason,
@@ -227,10 +212,7 @@ Response ApiRouter::dispatch(const Request& request, std::string_view path,
   }
   const std::string_view name = path.starts_with(kApiPrefix) ? path.substr(kApiPrefix.size()) : path;
   if (name == "status") {
-    nlohmann::json status = backend_.status();
-    status["version"] = build_version();
-    status["build"] = build_json();
-    return json_response(status, v);
+    return json_response(status_json(), v);
   }
   if (name == "objects") return json_response(backend_.objects(), v);
   if (name == "map.png") {
@@ -306,6 +288,13 @@ Response ApiRouter::serve_map_overlay(const Request& request, MapEncodings& map,
   res.set(bhttp::field::cache_control, "no-cache");
   res.set("X-Map-Version", std::to_string(map.snapshot().version));
   return res;
+}
+
+nlohmann::json ApiRouter::status_json() const {
+  nlohmann::json status = backend_.status();
+  status["version"] = build_version();
+  status["build"] = build_json();
+  return status;
 }
 
 Response ApiRouter::serve_trajectory(const Request& request, std::string_view query) {

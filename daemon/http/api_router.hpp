@@ -71,6 +71,8 @@ class ApiRouter {
             const pipeline::TrajectoryLog* trajectory, HttpCounters& counters);
 
   Response handle(const Request& request);
+  // GET /api/v1/status's document: the backend's status with "version" and "build".
+  nlohmann::json status_json() const;
 
   // GET map3d.bt and cloud.pcd?source=map serve an encoding of the whole map that the 3D stage
   // makes only on request. For those this asks for it for the next publication (a client that

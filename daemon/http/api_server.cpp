@@ -1,159 +1,21 @@
 #include "daemon/http/api_server.hpp"
 
-#include <atomic>
-#include <boost/asio/ip/tcp.hpp>
+#include <spdlog/spdlog.h>
+
 #include <boost/asio/post.hpp>
-#include <boost/asio/steady_timer.hpp>
-#include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
-#include <boost/beast/websocket.hpp>
-#include <chrono>
-#include <future>
-#include <map>
-#include <optional>
-#include <thread>
-#include <unordered_map>
-#include <vector>
 
 #include "daemon/http/api_json.hpp"
-#include "daemon/http/api_router.hpp"
-#include "daemon/http/foxglove_hub.hpp"
-#include "daemon/http/foxglove_publisher.hpp"
-#include "daemon/http/live_queue.hpp"
-#include "daemon/http/rate_limiter.hpp"
-
-#include <spdlog/spdlog.h>
+#include "daemon/http/live_session.hpp"
+#include "daemon/http/server_core.hpp"
 
 namespace refmap::daemon::http {
 
-namespace net = boost::asio;
-namespace beast = boost::beast;
-namespace bhttp = boost::beast::http;
-namespace websocket = boost::beast::websocket;
-using tcp = net::ip::tcp;
-using Clock = std::chrono::steady_clock;
-
 namespace {
 
-// How long a closing connection may take to let the peer read our last bytes (the error
-// response before a close, the WebSocket close frame) before the socket is cut.
-constexpr auto kCloseGrace = std::chrono::seconds(10);
-constexpr auto kLingerTime = std::chrono::seconds(2);
-constexpr std::size_t kLingerBytes = 1 << 20;
 constexpr int kMaxRejecting = 64;  // connections being turned away with 503 at once
-// A GET waiting for the 3D stage's next encoding of the map looks again this often.
-constexpr auto kMap3dPoll = std::chrono::milliseconds(20);
-
-std::chrono::nanoseconds period(double hz) {
-  return std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / hz));
-}
-
-std::chrono::milliseconds millis(double seconds) {
-  return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000.0));
-}
 
 }  // namespace
-
-// A connection the server can close at stop().
-class Connection : public std::enable_shared_from_this<Connection> {
- public:
-  explicit Connection(ApiServer::Impl& server);
-  virtual ~Connection();
-  Connection(const Connection&) = delete;
-  Connection& operator=(const Connection&) = delete;
-  virtual void shutdown() = 0;
-
- protected:
-  void enlist();  // after construction, when shared_from_this() works
-  template <typename T>
-  std::shared_ptr<T> self() {
-    return std::static_pointer_cast<T>(shared_from_this());
-  }
-  ApiServer::Impl& server_;
-};
-
-class LiveSession;
-
-// One connection's share of its client address (HTTP or WebSocket; moved on upgrade): the
-// per-address count grows while it lives.
-class AddressSlot {
- public:
-  AddressSlot() = default;
-  AddressSlot(std::map<net::ip::address, int>& table, const net::ip::address& address)
-      : table_(&table), address_(address) {
-    ++(*table_)[address_];
-  }
-  AddressSlot(AddressSlot&& other) noexcept : table_(other.table_), address_(other.address_) {
-    other.table_ = nullptr;
-  }
-  AddressSlot& operator=(AddressSlot&&) = delete;
-  AddressSlot(const AddressSlot&) = delete;
-  ~AddressSlot() {
-    if (table_ == nullptr) return;
-    const auto it = table_->find(address_);
-    if (--it->second == 0) table_->erase(it);
-  }
-
- private:
-  std::map<net::ip::address, int>* table_ = nullptr;
-  net::ip::address address_;
-};
-
-struct ApiServer::Impl {
-  Impl(HttpOptions o, ApiBackend& b, LiveFeed* f, const pipeline::TrajectoryLog* t)
-      : options(std::move(o)),
-        backend(b),
-        feed(f),
-        trajectory(t),
-        router(options, backend, trajectory, counters),
-        limiter(options.rate_limit_per_s, options.rate_limit_burst),
-        foxglove_hub(options, counters, backend.map3d_enabled()),
-        foxglove(options, router, trajectory, foxglove_hub) {}
-
-  std::string start();
-  void stop();
-  void accept();
-  void on_accept(beast::error_code ec, tcp::socket socket);
-  void refuse_at_once(tcp::socket& socket);
-  void schedule_tick();
-  void tick();
-  void shutdown_all();
-  void greet(LiveSession& client);  // hello, current map and objects
-  LiveQueue::Frame objects_frame();
-  LiveQueue::Frame map3d_frame();  // the latest 3D snapshot's "map3d" frame, or nullptr
-
-  HttpOptions options;
-  ApiBackend& backend;
-  LiveFeed* feed;
-  const pipeline::TrajectoryLog* trajectory;
-  HttpCounters counters;
-  ApiRouter router;
-  RateLimiter limiter;
-  foxglove::FoxgloveHub foxglove_hub;  // the Foxglove WebSocket protocol (docs/foxglove.md)
-  foxglove::FoxglovePublisher foxglove;
-
-  // Server thread state.
-  std::unordered_map<Connection*, std::weak_ptr<Connection>> connections;
-  std::vector<LiveSession*> live_clients;
-  std::map<net::ip::address, int> per_address;  // open connections by client address
-  int rejecting = 0;
-  bool stopping = false;
-  std::size_t poses_sent = 0;  // trajectory entries already pushed as "poses"
-  std::uint64_t objects_frame_version = 0;
-  LiveQueue::Frame objects_frame_cache;
-  std::shared_ptr<const pipeline::Map3dSnapshot> map3d_snapshot;  // of map3d_frame_cache
-  LiveQueue::Frame map3d_frame_cache;
-
-  std::atomic<std::uint16_t> bound_port{0};
-  std::promise<void> finished;
-  // Destroyed first (declared last): pending handlers, and the sessions they keep alive, go
-  // while everything above still exists.
-  net::io_context ioc{1};
-  tcp::acceptor acceptor{ioc};
-  net::steady_timer ticker{ioc};
-  net::steady_timer accept_pause{ioc};
-  std::thread thread;
-};
 
 Connection::Connection(ApiServer::Impl& server) : server_(server) {
   server_.counters.connections_open.fetch_add(1, std::memory_order_relaxed);
@@ -165,373 +27,6 @@ Connection::~Connection() {
 }
 
 void Connection::enlist() { server_.connections.emplace(this, weak_from_this()); }
-
-// ---------------------------------------------------------------------------------------------
-// WebSocket /api/v1/live
-
-class LiveSession final : public Connection {
- public:
-  LiveSession(ApiServer::Impl& server, beast::tcp_stream&& stream, AddressSlot&& slot)
-      : Connection(server),
-        slot_(std::move(slot)),
-        ws_(std::move(stream)),
-        queue_(static_cast<std::size_t>(server.options.live_queue_frames),
-               static_cast<std::uint64_t>(server.options.live_drop_limit)),
-        deadline_(ws_.get_executor()) {}
-
-  ~LiveSession() override {
-    if (!accepted_) return;
-    std::erase(server_.live_clients, this);
-    server_.counters.ws_clients.fetch_sub(1, std::memory_order_relaxed);
-  }
-
-  void start(Request request) {
-    enlist();
-    request_ = std::move(request);
-    beast::get_lowest_layer(ws_).expires_never();  // the websocket keeps its own timeouts
-    websocket::stream_base::timeout timeouts =
-        websocket::stream_base::timeout::suggested(beast::role_type::server);
-    timeouts.idle_timeout = millis(server_.options.idle_timeout_s);
-    timeouts.keep_alive_pings = true;
-    ws_.set_option(timeouts);
-    ws_.set_option(websocket::stream_base::decorator(
-        [](websocket::response_type& res) { res.set(bhttp::field::server, "refmapd"); }));
-    ws_.read_message_max(4096);  // clients have nothing to say
-    ws_.async_accept(request_, [self = self<LiveSession>()](beast::error_code ec) {
-      self->on_accept(ec);
-    });
-  }
-
-  void push(FrameKind kind, const LiveQueue::Frame& frame) {
-    if (closing_ || !frame) return;
-    switch (queue_.push(kind, frame)) {
-      case LiveQueue::Push::kQueued:
-        break;
-      case LiveQueue::Push::kDropped:
-        server_.counters.ws_frames_dropped.fetch_add(1, std::memory_order_relaxed);
-        break;
-      case LiveQueue::Push::kTooSlow:
-        server_.counters.ws_frames_dropped.fetch_add(1, std::memory_order_relaxed);
-        close_slow();
-        break;
-    }
-    send_next();
-  }
-
-  // Per-client pacing of map and scan frames.
-  const pipeline::MapSnapshot* map_sent = nullptr;
-  std::uint64_t map_version_sent = 0;
-  Clock::time_point map_time{};
-  std::uint64_t scan_generation_sent = 0;
-  Clock::time_point scan_time{};
-  std::uint64_t objects_version_sent = 0;
-  std::uint64_t map3d_version_sent = 0;
-  std::size_t poses_from = 0;  // trajectory index this client's poses start at
-
-  void shutdown() override {
-    if (!accepted_ || close_started_) return cut();
-    // What waits is dropped; the frame in flight finishes, then the close goes out.
-    closing_ = true;
-    queue_.clear_waiting();
-    close_reason_ = websocket::close_reason(websocket::close_code::going_away, "server stopping");
-    close_grace_ = std::chrono::seconds(1);
-    arm_deadline(close_grace_);
-    send_next();
-  }
-
- private:
-  void on_accept(beast::error_code ec) {
-    if (ec || server_.stopping) return;
-    accepted_ = true;
-    server_.counters.ws_clients.fetch_add(1, std::memory_order_relaxed);
-    server_.counters.ws_connects.fetch_add(1, std::memory_order_relaxed);
-    server_.live_clients.push_back(this);
-    ws_.text(true);
-    server_.greet(*this);
-    read();
-  }
-
-  void read() {
-    ws_.async_read(inbox_, [self = self<LiveSession>()](beast::error_code ec, std::size_t) {
-      if (ec) return self->cut();  // closed by the peer, timed out or cut
-      self->inbox_.clear();
-      self->read();
-    });
-  }
-
-  void send_next() {
-    if (const LiveQueue::Frame* frame = queue_.next()) {
-      ws_.async_write(net::buffer(**frame),
-                      [self = self<LiveSession>(), keep = *frame](beast::error_code ec, std::size_t) {
-                        self->on_write(ec);
-                      });
-      return;
-    }
-    if (closing_ && !queue_.in_flight() && !close_started_) {
-      begin_close(close_reason_, close_grace_);
-    }
-  }
-
-  void on_write(beast::error_code ec) {
-    if (ec) return cut();
-    server_.counters.ws_frames_sent.fetch_add(1, std::memory_order_relaxed);
-    if (const std::uint64_t missed = queue_.written(); missed > 0 && !closing_) {
-      queue_.push(FrameKind::kControl, dropped_frame(missed));
-    }
-    send_next();
-  }
-
-  static LiveQueue::Frame dropped_frame(std::uint64_t n) {
-    return std::make_shared<const std::string>(dump({{"type", "dropped"}, {"frames", n}}));
-  }
-
-  // Too slow: forget what waits, say how much was lost, then close with 1008.
-  void close_slow() {
-    const std::uint64_t n = queue_.drops_unreported();
-    server_.counters.ws_slow_disconnects.fetch_add(1, std::memory_order_relaxed);
-    queue_.clear_waiting();
-    queue_.push(FrameKind::kControl, dropped_frame(n));
-    closing_ = true;
-    close_reason_ = websocket::close_reason(websocket::close_code::policy_error,
-                                            "too slow: " + std::to_string(n) + " frames dropped");
-    // A client that never reads never lets the last frames out: cut it after the grace time.
-    arm_deadline(kCloseGrace);
-  }
-
-  void begin_close(const websocket::close_reason& reason, std::chrono::nanoseconds grace) {
-    close_started_ = true;
-    arm_deadline(grace);
-    ws_.async_close(reason, [self = self<LiveSession>()](beast::error_code) { self->cut(); });
-  }
-
-  void arm_deadline(std::chrono::nanoseconds grace) {
-    deadline_.expires_after(grace);
-    deadline_.async_wait([self = self<LiveSession>()](beast::error_code ec) {
-      if (!ec) self->cut();
-    });
-  }
-
-  // Hard close: every pending operation completes with an error and the session goes.
-  void cut() {
-    beast::error_code ignored;
-    beast::get_lowest_layer(ws_).socket().close(ignored);
-    deadline_.cancel();
-  }
-
-  AddressSlot slot_;
-  websocket::stream<beast::tcp_stream> ws_;
-  Request request_;
-  LiveQueue queue_;
-  beast::flat_buffer inbox_;
-  net::steady_timer deadline_;
-  websocket::close_reason close_reason_;
-  std::chrono::nanoseconds close_grace_ = kCloseGrace;
-  bool accepted_ = false, closing_ = false, close_started_ = false;
-};
-
-// ---------------------------------------------------------------------------------------------
-// HTTP/1.1
-
-class HttpSession final : public Connection {
- public:
-  HttpSession(ApiServer::Impl& server, tcp::socket&& socket, const net::ip::address& remote, bool reject)
-      : Connection(server),
-        slot_(server.per_address, remote),
-        stream_(std::move(socket)),
-        wait_timer_(stream_.get_executor()),
-        remote_(remote),
-        reject_(reject) {
-    if (reject_) ++server_.rejecting;
-  }
-  ~HttpSession() override {
-    if (reject_) --server_.rejecting;
-  }
-
-  void start() {
-    enlist();
-    if (reject_) {
-      // Said before the request is read: nothing the client sends changes the answer.
-      server_.counters.count(Rejection::kTooManyConnections);
-      Response res = error_response(503, "too_many_connections",
-                                    "the server has " +
-                                        std::to_string(server_.options.max_connections) +
-                                        " connections open; try again later");
-      res.set(bhttp::field::retry_after, "1");
-      return respond(std::move(res), true);
-    }
-    read();
-  }
-
-  void shutdown() override { cut(); }
-
- private:
-  // The first request's head must arrive within request_head_timeout_s of the connection's
-  // start; a kept-alive connection may idle for idle_timeout_s, then its next head gets as long.
-  void read() {
-    parser_.emplace();
-    parser_->header_limit(server_.options.max_header_bytes);
-    parser_->body_limit(server_.options.max_body_bytes);
-    if (!served_any_ || buffer_.size() > 0) return read_head();
-    stream_.expires_after(millis(server_.options.idle_timeout_s));
-    stream_.async_read_some(buffer_.prepare(kFirstRead),
-                            [self = self<HttpSession>()](beast::error_code ec, std::size_t n) {
-                              self->buffer_.commit(n);
-                              if (ec == net::error::eof) return self->linger();  // the client is done
-                              if (ec) return self->cut();
-                              self->read_head();
-                            });
-  }
-
-  void read_head() {
-    stream_.expires_after(millis(server_.options.request_head_timeout_s));
-    bhttp::async_read_header(stream_, buffer_, *parser_,
-                             [self = self<HttpSession>()](beast::error_code ec, std::size_t) {
-                               if (ec || self->parser_->is_done()) return self->on_read(ec);
-                               self->stream_.expires_after(millis(self->server_.options.idle_timeout_s));
-                               bhttp::async_read(self->stream_, self->buffer_, *self->parser_,
-                                                 [self](beast::error_code body_ec, std::size_t) {
-                                                   self->on_read(body_ec);
-                                                 });
-                             });
-  }
-
-  void on_read(beast::error_code ec) {
-    if (ec == bhttp::error::end_of_stream) return linger();  // the client is done
-    if (ec) {
-      if (ec == beast::error::timeout && !parser_->is_header_done()) {
-        server_.counters.count(Rejection::kHeadTimeout);
-        return cut();  // said nothing, or too slowly: no time for manners
-      }
-      if (ec.category() != bhttp::make_error_code(bhttp::error::end_of_stream).category() &&
-          ec != bhttp::error::partial_message) {
-        return cut();  // reset, timeout, cut at stop
-      }
-      server_.counters.requests.fetch_add(1, std::memory_order_relaxed);
-      if (ec == bhttp::error::header_limit) {
-        server_.counters.count(Rejection::kHeaderTooLarge);
-        return respond(error_response(431, "header_too_large",
-                                      "the request header exceeds " +
-                                          std::to_string(server_.options.max_header_bytes) +
-                                          " bytes"),
-                       true);
-      }
-      if (ec == bhttp::error::body_limit) {
-        server_.counters.count(Rejection::kPayloadTooLarge);
-        return respond(error_response(413, "payload_too_large",
-                                      "the request body exceeds " +
-                                          std::to_string(server_.options.max_body_bytes) +
-                                          " bytes"),
-                       true);
-      }
-      server_.counters.count(Rejection::kBadRequest);
-      return respond(error_response(400, "bad_request", "malformed HTTP: " + ec.message()), true);
-    }
-    server_.counters.requests.fetch_add(1, std::memory_order_relaxed);
-    Request request = parser_->release();
-    const unsigned v = request.version();
-    if (const auto d = server_.limiter.take(remote_); !d.allowed) {
-      server_.counters.count(Rejection::kRateLimited);
-      Response res = error_response(
-          429, "rate_limited",
-          "more than " + std::to_string(server_.options.rate_limit_per_s) +
-              " requests per second from this address",
-          v);
-      res.set(bhttp::field::retry_after, std::to_string(d.retry_after_s));
-      return respond(std::move(res), !request.keep_alive());
-    }
-    const std::string_view target = sv(request.target());
-    if (websocket::is_upgrade(request) && foxglove::wants_foxglove(request)) {
-      server_.counters.count_response(101);
-      server_.foxglove_hub.accept(std::move(stream_), std::move(request));
-      return;  // the stream is the Foxglove session's now
-    }
-    if (websocket::is_upgrade(request) && target.substr(0, target.find('?')) == kLivePath) {
-      server_.counters.count_response(101);
-      auto live = std::make_shared<LiveSession>(server_, std::move(stream_), std::move(slot_));
-      live->start(std::move(request));
-      return;  // the stream is the live session's now
-    }
-    // The map's 3D encodings are made on request, for the 3D stage's next publication.
-    if (server_.router.map3d_pending(request) && server_.options.map3d_wait_s > 0.0) {
-      waiting_ = std::move(request);
-      wait_deadline_ = Clock::now() + millis(server_.options.map3d_wait_s);
-      return wait_for_map3d();
-    }
-    Response res = server_.router.handle(request);
-    const bool close = !request.keep_alive();
-    respond(std::move(res), close);
-  }
-
-  // Until the newest 3D snapshot carries a fresh encoding, or the wait runs out: then the newest
-  // encoding there is (its version in the ETag), or 503 with Retry-After when none was made yet.
-  void wait_for_map3d() {
-    wait_timer_.expires_after(kMap3dPoll);
-    wait_timer_.async_wait([self = self<HttpSession>()](beast::error_code ec) {
-      if (ec || self->server_.stopping) return self->cut();
-      if (Clock::now() < self->wait_deadline_ && self->server_.router.map3d_pending(self->waiting_)) {
-        return self->wait_for_map3d();
-      }
-      Response res = self->server_.router.handle(self->waiting_);
-      self->respond(std::move(res), !self->waiting_.keep_alive());
-    });
-  }
-
-  void respond(Response&& res, bool close) {
-    served_any_ = true;
-    server_.counters.count_response(res.result_int());
-    res.keep_alive(!close);
-    response_ = std::move(res);
-    stream_.expires_after(kCloseGrace);
-    bhttp::async_write(stream_, response_,
-                       [self = self<HttpSession>(), close](beast::error_code ec, std::size_t) {
-                         if (ec) return self->cut();
-                         if (close || self->server_.stopping) return self->linger();
-                         self->read();
-                       });
-  }
-
-  // Half-close, then read and discard what the client still sends until it closes too, so
-  // unread request bytes do not turn our close into a reset that loses the response.
-  void linger() {
-    beast::error_code ignored;
-    stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
-    stream_.expires_after(kLingerTime);
-    drain();
-  }
-
-  void drain() {
-    stream_.async_read_some(net::buffer(scratch_),
-                            [self = self<HttpSession>()](beast::error_code ec, std::size_t n) {
-                              self->drained_ += n;
-                              if (ec || self->drained_ > kLingerBytes) return self->cut();
-                              self->drain();
-                            });
-  }
-
-  void cut() {
-    beast::error_code ignored;
-    stream_.socket().close(ignored);
-    wait_timer_.cancel();
-  }
-
-  static constexpr std::size_t kFirstRead = 1024;
-  AddressSlot slot_;
-  beast::tcp_stream stream_;
-  net::steady_timer wait_timer_;
-  Request waiting_;  // a GET waiting for the 3D map's encoding
-  Clock::time_point wait_deadline_{};
-  beast::flat_buffer buffer_;
-  std::optional<bhttp::request_parser<bhttp::string_body>> parser_;
-  Response response_;
-  net::ip::address remote_;
-  std::array<char, 4096> scratch_{};
-  std::size_t drained_ = 0;
-  bool reject_;
-  bool served_any_ = false;
-};
-
-// ---------------------------------------------------------------------------------------------
-// The server
 
 std::string ApiServer::Impl::start() {
   if (std::string bad = options.validate(); !bad.empty()) return bad;
@@ -583,8 +78,8 @@ void ApiServer::Impl::on_accept(beast::error_code ec, tcp::socket socket) {
     socket.set_option(tcp::no_delay(true), ignored);
     const auto remote = socket.remote_endpoint(ignored).address();
     const auto mine = per_address.find(remote);
-    const bool full = static_cast<std::int64_t>(connections.size()) - rejecting >=
-                      options.max_connections;
+    const bool full =
+        static_cast<std::int64_t>(connections.size()) - rejecting >= options.max_connections;
     if (mine != per_address.end() && mine->second >= options.max_connections_per_address) {
       counters.count(Rejection::kTooManyFromAddress);
       refuse_at_once(socket);
@@ -592,7 +87,7 @@ void ApiServer::Impl::on_accept(beast::error_code ec, tcp::socket socket) {
       counters.count(Rejection::kTooManyConnections);
       socket.close(ignored);  // a flood: no time for manners
     } else {
-      std::make_shared<HttpSession>(*this, std::move(socket), remote, full)->start();
+      start_http_session(*this, std::move(socket), remote, full);
     }
   } else if (ec != net::error::operation_aborted) {
     // Out of file descriptors, say: accepting again at once would spin; let connections end.
@@ -609,9 +104,10 @@ void ApiServer::Impl::on_accept(beast::error_code ec, tcp::socket socket) {
 // client's address holds its share of connections, and this one gets no session at all.
 void ApiServer::Impl::refuse_at_once(tcp::socket& socket) {
   static const std::string kAnswer = [] {
-    const std::string body = error_body("too_many_from_address",
-                                        "this address has its share of connections open; close one first");
-    return "HTTP/1.1 503 Service Unavailable\r\nServer: refmapd\r\nContent-Type: application/json\r\n"
+    const std::string body = error_body(
+        "too_many_from_address", "this address has its share of connections open; close one first");
+    return "HTTP/1.1 503 Service Unavailable\r\nServer: refmapd\r\nContent-Type: "
+           "application/json\r\n"
            "Retry-After: 1\r\nConnection: close\r\nContent-Length: " +
            std::to_string(body.size()) + "\r\n\r\n" + body;
   }();
@@ -649,7 +145,8 @@ LiveQueue::Frame ApiServer::Impl::map3d_frame() {
   if (!snapshot) return nullptr;
   if (snapshot != map3d_snapshot) {
     nlohmann::json j = map3d_frame_json(*snapshot, /*with_objects=*/true);
-    j["objects_changed"] = !map3d_snapshot || !same_objects3d(map3d_snapshot->objects, snapshot->objects);
+    j["objects_changed"] =
+        !map3d_snapshot || !same_objects3d(map3d_snapshot->objects, snapshot->objects);
     map3d_frame_cache = std::make_shared<const std::string>(dump(j));
     map3d_snapshot = std::move(snapshot);
   }
@@ -668,12 +165,8 @@ void ApiServer::Impl::greet(LiveSession& client) {
                                 {"drop_limit", options.live_drop_limit}};
   client.push(FrameKind::kControl, std::make_shared<const std::string>(dump(hello)));
   const auto now = Clock::now();
-  if (MapEncodings* map = router.map(); map != nullptr && !map->empty()) {
-    client.push(FrameKind::kMap, map->live_frame());
-    client.map_sent = &map->snapshot();
-    client.map_version_sent = map->snapshot().version;
-    client.map_time = now;
-  }
+  if (MapEncodings* map = router.map(); map != nullptr && !map->empty())
+    send_map(client, *map, now);
   try {
     if (const std::uint64_t v = backend.objects_version(); v > 0) {
       client.push(FrameKind::kObjects, objects_frame());
@@ -686,6 +179,31 @@ void ApiServer::Impl::greet(LiveSession& client) {
   } catch (const std::exception&) {
     // Objects and the 3D map come with the next change.
   }
+}
+
+void ApiServer::Impl::send_map(LiveSession& client, MapEncodings& map, Clock::time_point now) {
+  LiveQueue::Frame frame = map.live_frame();
+  if (client.wants.map_tiles) {
+    map_tiles.observe(map);
+    const LiveSession::MapHeld held = client.map_received();
+    if (held.epoch != 0 && map_tiles.can_update(held.epoch, held.version)) {
+      frame = map_tiles.frame_since(held.version);
+    }
+    client.map_queued({map_tiles.epoch(), map_tiles.version()});
+  }
+  client.push(FrameKind::kMap, frame);
+  client.map_sent = &map.snapshot();
+  client.map_version_sent = map.snapshot().version;
+  client.map_time = now;
+}
+
+LiveQueue::Frame ApiServer::Impl::status_frame() {
+  if (!status_cache) {
+    nlohmann::json j = router.status_json();
+    j["type"] = "status";
+    status_cache = std::make_shared<const std::string>(dump(j));
+  }
+  return status_cache;
 }
 
 void ApiServer::Impl::tick() {
@@ -727,16 +245,19 @@ void ApiServer::Impl::tick() {
   LatestScan& scan = router.scan();
   const auto map_period = period(options.live_map_rate_hz);
   const auto scan_period = period(options.live_scan_rate_hz);
+  const auto status_period = period(options.live_status_rate_hz);
+  status_cache = nullptr;
   // Copy: a push may close a client, which leaves the list when its handlers finish.
   const std::vector<LiveSession*> clients = live_clients;
   for (LiveSession* c : clients) {
     if (map != nullptr && !map->empty() &&
         (c->map_sent != &map->snapshot() || c->map_version_sent != map->snapshot().version) &&
         now - c->map_time >= map_period) {
-      c->push(FrameKind::kMap, map->live_frame());
-      c->map_sent = &map->snapshot();
-      c->map_version_sent = map->snapshot().version;
-      c->map_time = now;
+      send_map(*c, *map, now);
+    }
+    if (c->wants.status && now - c->status_time >= status_period) {
+      c->push(FrameKind::kStatus, status_frame());
+      c->status_time = now;
     }
     if (objects && c->objects_version_sent != objects_frame_version) {
       c->push(FrameKind::kObjects, objects);

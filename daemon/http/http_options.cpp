@@ -68,6 +68,8 @@ std::string HttpOptions::validate() const {
     return out_of_range("live_map_rate_hz", live_map_rate_hz, "must be in (0, 100]");
   if (!(live_scan_rate_hz > 0.0 && live_scan_rate_hz <= 100.0))
     return out_of_range("live_scan_rate_hz", live_scan_rate_hz, "must be in (0, 100]");
+  if (!(live_status_rate_hz > 0.0 && live_status_rate_hz <= 100.0))
+    return out_of_range("live_status_rate_hz", live_status_rate_hz, "must be in (0, 100]");
   if (live_queue_frames < 1 || live_queue_frames > 65536)
     return out_of_range("live_queue_frames", live_queue_frames, "must be in [1, 65536]");
   if (live_drop_limit < 1 || live_drop_limit > 1000000)

@@ -34,6 +34,7 @@ struct HttpOptions {
 
   double live_map_rate_hz = 1.0;   // WebSocket "map" frames at most this often   (0, 100]
   double live_scan_rate_hz = 10.0;  // WebSocket "scan" frames per client at most  (0, 100]
+  double live_status_rate_hz = 1.0;  // "status" frames to a client that asked (status=1)  (0, 100]
   int live_queue_frames = 64;      // frames waiting per WebSocket client          [1, 65536]
   int live_drop_limit = 256;  // frames dropped without catching up, beyond: close 1008  [1, 1e6]
   double feed_poll_hz = 25.0;  // the server drains the live feed and trajectory this often (0, 1000]

@@ -10,6 +10,7 @@ LiveQueue::Push LiveQueue::push(FrameKind kind, Frame frame) {
     case FrameKind::kObjects:
     case FrameKind::kMap3d:
     case FrameKind::kTrajectory:
+    case FrameKind::kStatus:
       // Replace the waiting one (never the one being written).
       for (std::size_t i = in_flight_ ? 1 : 0; i < frames_.size(); ++i) {
         if (frames_[i].kind == kind) {

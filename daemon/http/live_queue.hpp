@@ -4,7 +4,7 @@
 // - Event frames (pose, scan) are bounded: when `max_events` wait, a new one is dropped and
 //   counted. When the queue runs empty again the client has caught up and is told how many it
 //   missed ({"type":"dropped","frames":N}).
-// - State frames (map, objects, map3d, trajectory) are never dropped: a new one replaces the waiting one of the
+// - State frames (map, objects, map3d, trajectory, status) are never dropped: a new one replaces the waiting one of the
 //   same kind, so at most one of each waits.
 // - Control frames (hello, dropped) are always queued.
 // - More than `drop_limit` drops without catching up in between: the client is too slow.
@@ -18,8 +18,9 @@
 
 namespace refmap::daemon::http {
 
-// kTrajectory: the Foxglove trajectory (the whole path, state like the map).
-enum class FrameKind : std::uint8_t { kControl, kMap, kObjects, kEvent, kMap3d, kTrajectory };
+// kTrajectory: the Foxglove trajectory (the whole path, state like the map). kStatus: the
+// status document, state too (the newest replaces the waiting one).
+enum class FrameKind : std::uint8_t { kControl, kMap, kObjects, kEvent, kMap3d, kTrajectory, kStatus };
 
 class LiveQueue {
  public:

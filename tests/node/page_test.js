@@ -7,9 +7,9 @@
 //   node page_test.js BIN_DIR WORK_DIR [SCREENSHOT_COPY]
 "use strict";
 const assert = require("assert/strict");
-const { execFile } = require("child_process");
 const fs = require("fs");
 const path = require("path");
+const { capturePage } = require("./headless_browser");
 const { decodePng } = require("./png_decode");
 const { get, getJson, parsePgm, startRun, waitFor } = require("./refmapd_run");
 
@@ -18,18 +18,6 @@ const screenshotCopy = screenshotArg || process.env.REFMAP_PAGE_SCREENSHOT;
 if (!binDir || !workDir) {
   console.error("usage: node page_test.js BIN_DIR WORK_DIR [SCREENSHOT_COPY]");
   process.exit(2);
-}
-
-function chromium(args) {
-  const binary = ["/usr/bin/chromium", "/usr/bin/chromium-browser"].find((b) => fs.existsSync(b));
-  assert.ok(binary, "Debian's chromium is installed (scripts/install-deps.sh)");
-  const common = ["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--force-device-scale-factor=1",
-                  "--window-size=1280,860", `--user-data-dir=${path.join(workDir, "chromium-profile")}`,
-                  "--virtual-time-budget=6000", "--run-all-compositor-stages-before-draw"];
-  return new Promise((resolve, reject) => {
-    execFile(binary, [...common, ...args], { maxBuffer: 64 << 20, timeout: 120000 }, (error, stdout, stderr) =>
-      error ? reject(new Error(`${binary}: ${error.message}\n${stderr}`)) : resolve(stdout));
-  });
 }
 
 function near(rgb, target, tolerance) {
@@ -46,13 +34,17 @@ async function main() {
     assert.equal(page.status, 200);
     assert.match(page.headers["content-type"], /^text\/html/);
 
-    const dom = await chromium(["--dump-dom", url]);
+    // Ready: the WebSocket is open, its first map is drawn and a status frame was shown.
+    const { dom, png: shotBytes } = await capturePage({
+      url, profileDir: path.join(workDir, "chromium-profile"),
+      readyExpression: "document.getElementById('connection').textContent === 'live' && " +
+                       "!!document.getElementById('map').dataset.view && " +
+                       "/finished/.test(document.getElementById('s-link').textContent)" });
     const shot = path.join(workDir, "page.png");
-    fs.rmSync(shot, { force: true });
-    await chromium([`--screenshot=${shot}`, url]);
+    fs.writeFileSync(shot, shotBytes);
     if (screenshotCopy) fs.copyFileSync(shot, screenshotCopy);
 
-    // The DOM: status filled in from /api/v1/status, one table row per object.
+    // The DOM: status filled in from the WebSocket's status frames, one table row per object.
     const text = (id) => {
       const m = new RegExp(`id="${id}"[^>]*>([^<]*)<`).exec(dom);
       return m ? m[1] : null;

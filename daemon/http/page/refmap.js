@@ -1,6 +1,6 @@
 // refmapd's live page (docs/page.md): the map, the robot and its path, the current scan, mirrors
-// and glass, drawn on a canvas from the /api/v1/live WebSocket; the status from /api/v1/status
-// once a second. Plain JavaScript, no library.
+// and glass, drawn on a canvas from the /api/v1/live WebSocket (the map as changed tiles, the
+// status once a second: ?map=tiles&status=1). Plain JavaScript, no library.
 "use strict";
 
 const KIND_COLOURS = { mirror: "#e61a1a", glass: "#00bfe6" };
@@ -9,7 +9,7 @@ const canvas = document.getElementById("map");
 const ctx = canvas.getContext("2d");
 
 const state = {
-  map: null,       // {image, width, height, resolution, origin: [x, y], version}
+  map: null,       // {image (a canvas), width, height, resolution, origin: [x, y], version}
   path: [],        // [[x, y], ...]
   robot: null,     // {x, y, yaw}
   scan: null,      // {pose, points}
@@ -99,16 +99,54 @@ function redraw() {
   requestAnimationFrame(() => { drawPending = false; draw(); });
 }
 
-function onMap(frame) {
-  const image = new Image();
-  image.onload = () => {
-    state.map = { image, width: frame.width, height: frame.height, resolution: frame.resolution,
-                  origin: frame.origin, version: frame.version };
-    document.getElementById("s-map").textContent =
-      `v${frame.version}, ${frame.width} x ${frame.height} cells of ${(frame.resolution * 100).toFixed(1)} cm`;
-    redraw();
-  };
-  image.src = `data:image/png;base64,${frame.png_base64}`;
+function decodePng(base64) {
+  return new Promise((resolve, reject) => {
+    const image = new Image();
+    image.onload = () => resolve(image);
+    image.onerror = () => reject(new Error("undecodable PNG"));
+    image.src = `data:image/png;base64,${base64}`;
+  });
+}
+
+// A whole map replaces the image; map_tiles first moves the held image to the frame's extent
+// (by the origins' difference, docs/api.md), then pastes the changed tiles.
+async function composeMap(frame) {
+  const held = state.map;
+  if (frame.type === "map_tiles" && (!held || held.version !== frame.base_version)) {
+    throw new Error(`tiles for v${frame.base_version}, holding ${held ? "v" + held.version : "none"}`);
+  }
+  const image = document.createElement("canvas");
+  image.width = frame.width;
+  image.height = frame.height;
+  const g = image.getContext("2d");
+  g.imageSmoothingEnabled = false;
+  if (frame.type === "map") {
+    g.drawImage(await decodePng(frame.png_base64), 0, 0);
+  } else {
+    g.fillStyle = "rgb(205,205,205)";
+    g.fillRect(0, 0, image.width, image.height);
+    const res = frame.resolution;
+    const dx = Math.round((held.origin[0] - frame.origin[0]) / res);
+    const dy = Math.round((frame.origin[1] + frame.height * res - (held.origin[1] + held.height * res)) / res);
+    g.drawImage(held.image, dx, dy);
+    const tiles = await Promise.all(frame.tiles.map((t) => decodePng(t.png_base64)));
+    frame.tiles.forEach((t, i) => g.drawImage(tiles[i], t.x, t.y));
+  }
+  state.map = { image, width: frame.width, height: frame.height, resolution: frame.resolution,
+                origin: frame.origin, version: frame.version };
+  document.getElementById("s-map").textContent =
+    `v${frame.version}, ${frame.width} x ${frame.height} cells of ${(frame.resolution * 100).toFixed(1)} cm`;
+  redraw();
+}
+
+// Frames are composed in arrival order, each after the previous one's images decoded.
+let mapChain = Promise.resolve();
+function onMap(frame, ws) {
+  mapChain = mapChain.then(() => composeMap(frame)).catch((e) => {
+    console.warn(`map: ${e.message}; reconnecting for a whole map`);
+    state.map = null;
+    ws.close();
+  });
 }
 
 function onPoses(poses) {
@@ -137,7 +175,8 @@ function onObjects(doc) {
 
 function connect() {
   const badge = document.getElementById("connection");
-  const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/api/v1/live`);
+  const scheme = location.protocol === "https:" ? "wss" : "ws";
+  const ws = new WebSocket(`${scheme}://${location.host}/api/v1/live?map=tiles&status=1`);
   ws.onopen = () => { badge.textContent = "live"; badge.className = "badge live"; };
   ws.onclose = () => {
     badge.textContent = "disconnected";
@@ -146,10 +185,11 @@ function connect() {
   };
   ws.onmessage = (event) => {
     const frame = JSON.parse(event.data);
-    if (frame.type === "map") onMap(frame);
+    if (frame.type === "map" || frame.type === "map_tiles") onMap(frame, ws);
     else if (frame.type === "poses") onPoses(frame.poses);
     else if (frame.type === "scan") { state.scan = frame; state.robot = frame.pose; redraw(); }
     else if (frame.type === "objects") onObjects(frame);
+    else if (frame.type === "status") { lastStatusFrame = Date.now(); onStatus(frame); }
   };
 }
 
@@ -157,22 +197,30 @@ function latencyText(l) {
   return l && l.count ? `${(l.median_us / 1000).toFixed(2)} / ${(l.p99_us / 1000).toFixed(2)} ms` : "-";
 }
 
+// The WebSocket's status frames, and GET status while they do not come (not yet connected, or
+// the connection dropped).
+let lastStatusFrame = 0;
 async function pollStatus() {
-  try {
-    const s = await (await fetch("/api/v1/status")).json();
-    const set = (id, text) => { document.getElementById(id).textContent = text; };
-    set("s-link", `${s.source.link}${s.finished ? " (finished)" : ""}`);
-    set("source", `${s.mode}: ${s.source.scene || s.source.input}`);
-    set("s-rate", `${s.source.scan_rate_hz.toFixed(1)} scans/s`);
-    set("s-processed", String(s.counters.scans_processed));
-    set("s-dropped", `${s.counters.dropped} (live feed ${s.counters.live_feed_dropped})`);
-    set("s-latency", `pre-filter ${latencyText(s.latency.prefilter)}, SLAM ${latencyText(s.latency.slam)}`);
-    set("s-postfilter", s.postfilter ? `${s.postfilter.runs} (${s.postfilter.loop_closures} loop closures)` : "off");
-    if (s.pose) set("s-pose", `x ${s.pose.x.toFixed(2)} m, y ${s.pose.y.toFixed(2)} m, yaw ${(s.pose.yaw * 180 / Math.PI).toFixed(1)} deg`);
-  } catch (e) {
-    document.getElementById("s-link").textContent = `no status (${e.message})`;
+  if (Date.now() - lastStatusFrame > 2000) {
+    try {
+      onStatus(await (await fetch("/api/v1/status")).json());
+    } catch (e) {
+      document.getElementById("s-link").textContent = `no status (${e.message})`;
+    }
   }
   setTimeout(pollStatus, 1000);
+}
+
+function onStatus(s) {
+  const set = (id, text) => { document.getElementById(id).textContent = text; };
+  set("s-link", `${s.source.link}${s.finished ? " (finished)" : ""}`);
+  set("source", `${s.mode}: ${s.source.scene || s.source.input}`);
+  set("s-rate", `${s.source.scan_rate_hz.toFixed(1)} scans/s`);
+  set("s-processed", String(s.counters.scans_processed));
+  set("s-dropped", `${s.counters.dropped} (live feed ${s.counters.live_feed_dropped})`);
+  set("s-latency", `pre-filter ${latencyText(s.latency.prefilter)}, SLAM ${latencyText(s.latency.slam)}`);
+  set("s-postfilter", s.postfilter ? `${s.postfilter.runs} (${s.postfilter.loop_closures} loop closures)` : "off");
+  if (s.pose) set("s-pose", `x ${s.pose.x.toFixed(2)} m, y ${s.pose.y.toFixed(2)} m, yaw ${(s.pose.yaw * 180 / Math.PI).toFixed(1)} deg`);
 }
 
 async function start() {

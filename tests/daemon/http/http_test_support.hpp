@@ -190,7 +190,9 @@ inline std::string raw_exchange(ClientLoop& loop, std::uint16_t port, const std:
 // WebSocket client of /api/v1/live.
 class LiveClient {
  public:
-  LiveClient(ClientLoop& loop, std::uint16_t port, int receive_buffer = 0) : ws_(loop.ioc()) {
+  LiveClient(ClientLoop& loop, std::uint16_t port, int receive_buffer = 0,
+             const std::string& target = "/api/v1/live")
+      : ws_(loop.ioc()) {
     auto& sock = beast::get_lowest_layer(ws_).socket();
     sock.open(tcp::v4());
     if (receive_buffer > 0) sock.set_option(net::socket_base::receive_buffer_size(receive_buffer));
@@ -202,7 +204,7 @@ class LiveClient {
     t.keep_alive_pings = false;
     ws_.set_option(t);
     ws_.read_message_max(64 << 20);
-    await(ws_.async_handshake("127.0.0.1", "/api/v1/live", net::use_future));
+    await(ws_.async_handshake("127.0.0.1", target, net::use_future));
   }
 
   // The next text frame as JSON; nullopt when the server closed (close_reason() says why).
