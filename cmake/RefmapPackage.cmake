@@ -24,6 +24,8 @@ set(CPACK_DEBIAN_FILE_NAME "DEB-DEFAULT")  # refmap_<version>_<arch>.deb
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "procps")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "systemd")
+# Stripped, as Debian ships binaries (the build tree keeps the debug information).
+set(CPACK_STRIP_FILES ON)
 # Install with the packaging prefix in force (DESTDIR stages), so that the unit written at install
 # time names /usr/bin/refmapd, and the absolute /etc and /lib destinations land in the package.
 set(CPACK_SET_DESTDIR ON)
