@@ -19,3 +19,5 @@ refmap_node_test(mcap_reader mcap_reader_test.js)
 # refmap-capture --to-mcap of the shared .ubh recording (skips without ../shared).
 refmap_node_test(capture_mcap capture_mcap_test.js ${REFMAP_SHARED_DIR})
 refmap_node_test(live_page page_test.js)  # headless Chromium (docs/page.md)
+# Every command line in README.md and docs/ against the binaries' --help and the scripts.
+refmap_node_test(doc_commands doc_commands_test.js ${PROJECT_SOURCE_DIR})
