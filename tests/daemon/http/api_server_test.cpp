@@ -13,15 +13,8 @@ namespace {
 
 using namespace testing;
 
-class ApiServerTest : public ::testing::Test {
+class ApiServerTest : public ServerTest<> {
  protected:
-  void start(HttpOptions options = {}) {
-    options.port = 0;
-    server_ = std::make_unique<ApiServer>(options, backend_, &feed_, &trajectory_);
-    ASSERT_EQ(server_->start(), "");
-    port_ = server_->port();
-    ASSERT_NE(port_, 0);
-  }
 
   Response get(const std::string& target) { return testing::get(loop_, port_, target); }
   Response post(const std::string& target, std::string body = {}, std::string token = {}) {
@@ -38,12 +31,6 @@ class ApiServerTest : public ::testing::Test {
     EXPECT_FALSE(j.at("reason").get<std::string>().empty());
   }
 
-  TestBackend backend_;
-  LiveFeed feed_;
-  pipeline::TrajectoryLog trajectory_;
-  ClientLoop loop_;
-  std::unique_ptr<ApiServer> server_;
-  std::uint16_t port_ = 0;
 };
 
 TEST_F(ApiServerTest, StatusObjectsAndMetricsAreServed) {

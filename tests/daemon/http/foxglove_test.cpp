@@ -105,14 +105,8 @@ std::string base64_decode(const std::string& in) {
   return out;
 }
 
-class FoxgloveTest : public ::testing::Test {
+class FoxgloveTest : public ServerTest<> {
  protected:
-  void start(HttpOptions options = {}) {
-    options.port = 0;
-    server_ = std::make_unique<ApiServer>(options, backend_, &feed_, &trajectory_);
-    ASSERT_EQ(server_->start(), "");
-    port_ = server_->port();
-  }
   std::uint32_t channel_id(const nlohmann::json& advertise, const std::string& topic) {
     for (const auto& c : advertise["channels"]) {
       if (c["topic"] == topic) return c["id"].get<std::uint32_t>();
@@ -120,12 +114,6 @@ class FoxgloveTest : public ::testing::Test {
     ADD_FAILURE() << "no channel " << topic;
     return 0;
   }
-  TestBackend backend_;
-  LiveFeed feed_{16};
-  pipeline::TrajectoryLog trajectory_;
-  ClientLoop loop_;
-  std::unique_ptr<ApiServer> server_;
-  std::uint16_t port_ = 0;
 };
 
 TEST_F(FoxgloveTest, HandshakeServerInfoAndTheTwoDimensionalChannels) {

@@ -21,14 +21,8 @@ using Clock = std::chrono::steady_clock;
 const net::ip::address kAttacker = net::ip::make_address("127.0.0.1");
 const net::ip::address kOther = net::ip::make_address("127.0.0.2");
 
-class HardeningTest : public ::testing::Test {
+class HardeningTest : public ServerTest<> {
  protected:
-  void start(HttpOptions options = {}) {
-    options.port = 0;
-    server_ = std::make_unique<ApiServer>(options, backend_, &feed_, &trajectory_);
-    ASSERT_EQ(server_->start(), "");
-    port_ = server_->port();
-  }
   // A connection from `from` (any port).
   std::unique_ptr<beast::tcp_stream> connect_from(const net::ip::address& from) {
     auto s = std::make_unique<beast::tcp_stream>(loop_.ioc());
@@ -59,12 +53,6 @@ class HardeningTest : public ::testing::Test {
     }
   }
 
-  TestBackend backend_;
-  LiveFeed feed_;
-  pipeline::TrajectoryLog trajectory_;
-  ClientLoop loop_;
-  std::unique_ptr<ApiServer> server_;
-  std::uint16_t port_ = 0;
 };
 
 TEST_F(HardeningTest, CrossOriginPostIsRefusedOnLoopbackWithoutToken) {

@@ -3,6 +3,7 @@
 // hanging it), and decoders for PGM and PNG written independently of the server.
 #pragma once
 
+#include <gtest/gtest.h>
 #include <png.h>
 
 #include <atomic>
@@ -27,6 +28,9 @@
 #include <nlohmann/json.hpp>
 
 #include "daemon/api_backend.hpp"
+#include "daemon/http/api_server.hpp"
+#include "daemon/live_feed.hpp"
+#include "pipeline/trajectory_log.hpp"
 #include "pipeline/pipeline2d.hpp"
 #include "slam/occupancy_export.hpp"
 
@@ -276,5 +280,27 @@ inline std::optional<Image> decode_png(const std::string& bytes) {
   if (!png_image_finish_read(&image, nullptr, img.pixels.data(), 0, nullptr)) return std::nullopt;
   return img;
 }
+
+// --- a server on loopback ---------------------------------------------------------------------
+
+// A real ApiServer on a free loopback port over `Backend`, a live feed and a trajectory log,
+// with the client loop to talk to it. Declared so that the server goes first.
+template <typename Backend = TestBackend>
+class ServerTest : public ::testing::Test {
+ protected:
+  void start(HttpOptions options = {}) {
+    options.port = 0;
+    server_ = std::make_unique<ApiServer>(options, backend_, &feed_, &trajectory_);
+    ASSERT_EQ(server_->start(), "");
+    port_ = server_->port();
+    ASSERT_NE(port_, 0);
+  }
+  Backend backend_;
+  LiveFeed feed_{16};
+  pipeline::TrajectoryLog trajectory_;
+  ClientLoop loop_;
+  std::unique_ptr<ApiServer> server_;
+  std::uint16_t port_ = 0;
+};
 
 }  // namespace refmap::daemon::http::testing

@@ -32,20 +32,8 @@ void push_scan(LiveFeed& feed, std::uint64_t sequence, int points) {
   feed.on_scan(scan, slam::ScanResult{});
 }
 
-class LiveTest : public ::testing::Test {
+class LiveTest : public ServerTest<> {
  protected:
-  void start(HttpOptions options) {
-    options.port = 0;
-    server_ = std::make_unique<ApiServer>(options, backend_, &feed_, &trajectory_);
-    ASSERT_EQ(server_->start(), "");
-    port_ = server_->port();
-  }
-  TestBackend backend_;
-  LiveFeed feed_{16};
-  pipeline::TrajectoryLog trajectory_;
-  ClientLoop loop_;
-  std::unique_ptr<ApiServer> server_;
-  std::uint16_t port_ = 0;
 };
 
 TEST_F(LiveTest, HelloThenMapThenPushedPosesMapsObjectsAndScans) {

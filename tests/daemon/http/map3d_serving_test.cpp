@@ -49,15 +49,12 @@ std::shared_ptr<const pipeline::Map3dSnapshot> snapshot(std::uint64_t version, s
   return s;
 }
 
-class Map3dServingTest : public ::testing::Test {
+class Map3dServingTest : public ServerTest<Map3dBackend> {
  protected:
   void start(double wait_s) {
     HttpOptions options;
-    options.port = 0;
     options.map3d_wait_s = wait_s;
-    server_ = std::make_unique<ApiServer>(options, backend_, &feed_, &trajectory_);
-    ASSERT_EQ(server_->start(), "");
-    port_ = server_->port();
+    ServerTest::start(options);
   }
   std::future<Response> get_async(const std::string& target) {
     return std::async(std::launch::async, [this, target] { return testing::get(loop_, port_, target); });
@@ -67,13 +64,6 @@ class Map3dServingTest : public ::testing::Test {
     for (int i = 0; i < 3000 && (backend_.requests() & parts) != parts; ++i) std::this_thread::sleep_for(10ms);
     return (backend_.requests() & parts) == parts;
   }
-
-  Map3dBackend backend_;
-  LiveFeed feed_;
-  pipeline::TrajectoryLog trajectory_;
-  ClientLoop loop_;
-  std::unique_ptr<ApiServer> server_;
-  std::uint16_t port_ = 0;
 };
 
 TEST_F(Map3dServingTest, AGetWaitsForTheNextPublicationToCarryTheMap) {

@@ -168,20 +168,13 @@ TEST(MapTileTracker, AnotherResolutionOrARestartedCountIsANewEpoch) {
   EXPECT_NE(tiles.epoch(), before);
 }
 
-class LiveTilesTest : public ::testing::Test {
+class LiveTilesTest : public ServerTest<> {
  protected:
   void SetUp() override {
     HttpOptions options;
-    options.port = 0;
     options.live_map_rate_hz = 100.0;
-    server_ = std::make_unique<ApiServer>(options, backend_, nullptr, nullptr);
-    ASSERT_EQ(server_->start(), "");
-    port_ = server_->port();
+    start(options);
   }
-  TestBackend backend_;
-  ClientLoop loop_;
-  std::unique_ptr<ApiServer> server_;
-  std::uint16_t port_ = 0;
 };
 
 TEST_F(LiveTilesTest, ATilesClientFollowsTheMapAsGetMapPgmServesIt) {
