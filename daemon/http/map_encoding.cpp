@@ -23,6 +23,17 @@ std::string base64(std::string_view bytes) {
   return out;
 }
 
+nlohmann::json map_frame_header(const pipeline::MapSnapshot& snapshot) {
+  const auto& g = snapshot.grid;
+  return {{"version", snapshot.version},
+          {"scans", snapshot.scans},
+          {"width", g.width},
+          {"height", g.height},
+          {"resolution", static_cast<double>(g.resolution)},
+          {"origin", {static_cast<double>(g.origin.x()), static_cast<double>(g.origin.y())}},
+          {"pose", {{"x", snapshot.pose.x}, {"y", snapshot.pose.y}, {"yaw", snapshot.pose.yaw}}}};
+}
+
 MapEncodings::MapEncodings(std::shared_ptr<const pipeline::MapSnapshot> snapshot)
     : snapshot_(std::move(snapshot)) {}
 
@@ -47,17 +58,9 @@ const std::string& MapEncodings::png() {
 
 const std::shared_ptr<const std::string>& MapEncodings::live_frame() {
   if (!live_frame_) {
-    const auto& g = snapshot_->grid;
-    const nlohmann::json frame = {
-        {"type", "map"},
-        {"version", snapshot_->version},
-        {"scans", snapshot_->scans},
-        {"width", g.width},
-        {"height", g.height},
-        {"resolution", static_cast<double>(g.resolution)},
-        {"origin", {static_cast<double>(g.origin.x()), static_cast<double>(g.origin.y())}},
-        {"pose", {{"x", snapshot_->pose.x}, {"y", snapshot_->pose.y}, {"yaw", snapshot_->pose.yaw}}},
-        {"png_base64", base64(png())}};
+    nlohmann::json frame = map_frame_header(*snapshot_);
+    frame["type"] = "map";
+    frame["png_base64"] = base64(png());
     live_frame_ = std::make_shared<const std::string>(frame.dump());
   }
   return live_frame_;

@@ -9,6 +9,8 @@
 #include <string>
 #include <string_view>
 
+#include <nlohmann/json.hpp>
+
 #include "daemon/image/png.hpp"
 #include "pipeline/pipeline2d.hpp"
 #include "slam/occupancy_export.hpp"
@@ -20,6 +22,9 @@ using image::encode_rgb_png;
 // The same gray values as slam::to_pgm: 254 free, 0 occupied, 205 unknown, first row = highest y.
 std::string to_png(const slam::OccupancyGrid& grid);
 std::string base64(std::string_view bytes);
+// The keys every WebSocket map frame carries: version, scans, width, height, resolution,
+// origin [x, y], pose {x, y, yaw}.
+nlohmann::json map_frame_header(const pipeline::MapSnapshot& snapshot);
 
 class MapEncodings {
  public:

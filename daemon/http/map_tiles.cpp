@@ -101,7 +101,7 @@ bool MapTileTracker::can_update(std::uint64_t epoch, std::uint64_t base) const {
 
 std::shared_ptr<const std::string> MapTileTracker::frame_since(std::uint64_t base) {
   if (const auto it = frames_.find(base); it != frames_.end()) return it->second;
-  const slam::OccupancyGrid& g = snapshot_->grid;
+  const int width = snapshot_->grid.width;
   nlohmann::json tiles = nlohmann::json::array();
   std::string crop;
   for (const auto& [key, tile] : tiles_) {
@@ -109,7 +109,7 @@ std::shared_ptr<const std::string> MapTileTracker::frame_since(std::uint64_t bas
     const Rect r = rect_of(key);
     crop.clear();
     for (int row = r.y; row < r.y + r.height; ++row) {
-      crop.append(raster_, static_cast<std::size_t>(row) * static_cast<std::size_t>(g.width) + r.x,
+      crop.append(raster_, static_cast<std::size_t>(row) * static_cast<std::size_t>(width) + r.x,
                   static_cast<std::size_t>(r.width));
     }
     const auto* pixels = reinterpret_cast<const std::uint8_t*>(crop.data());
@@ -120,18 +120,11 @@ std::shared_ptr<const std::string> MapTileTracker::frame_since(std::uint64_t bas
          {"height", r.height},
          {"png_base64", base64(encode_gray_png(r.width, r.height, {pixels, crop.size()}))}});
   }
-  const nlohmann::json frame = {
-      {"type", "map_tiles"},
-      {"version", version_},
-      {"base_version", base},
-      {"scans", snapshot_->scans},
-      {"width", g.width},
-      {"height", g.height},
-      {"resolution", static_cast<double>(g.resolution)},
-      {"origin", {static_cast<double>(g.origin.x()), static_cast<double>(g.origin.y())}},
-      {"pose", {{"x", snapshot_->pose.x}, {"y", snapshot_->pose.y}, {"yaw", snapshot_->pose.yaw}}},
-      {"tile_size", kTilePixels},
-      {"tiles", std::move(tiles)}};
+  nlohmann::json frame = map_frame_header(*snapshot_);
+  frame["type"] = "map_tiles";
+  frame["base_version"] = base;
+  frame["tile_size"] = kTilePixels;
+  frame["tiles"] = std::move(tiles);
   auto out = std::make_shared<const std::string>(dump(frame));
   frames_.emplace(base, out);
   return out;
