@@ -20,6 +20,8 @@ add_library(refmap_http STATIC
   rate_limiter.cpp
   live_queue.cpp
   api_router.cpp
+  api_router_3d.cpp
+  http_responses.cpp
   cross_origin.cpp
   api_server.cpp
   http_session.cpp

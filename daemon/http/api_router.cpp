@@ -6,9 +6,9 @@
 #include <charconv>
 #include <exception>
 
-#include "daemon/cloud/pcd_encoding.hpp"
 #include "daemon/http/api_json.hpp"
 #include "daemon/http/cross_origin.hpp"
+#include "daemon/http/http_responses.hpp"
 #include "daemon/http/live_page.hpp"
 #include "daemon/http/map_overlay.hpp"
 #include "pipeline/trajectory_tum.hpp"
@@ -19,31 +19,6 @@ namespace refmap::daemon::http {
 namespace bhttp = boost::beast::http;
 
 namespace {
-
-constexpr std::string_view kJson = "application/json";
-
-Response make_response(bhttp::status status, std::string_view content_type, std::string body,
-                       unsigned version) {
-  Response res{status, version};
-  res.set(bhttp::field::server, "refmapd");
-  res.set(bhttp::field::content_type, bsv(content_type));
-  res.body() = std::move(body);
-  res.prepare_payload();
-  return res;
-}
-
-// 304 to a conditional GET whose If-None-Match names the current representation.
-Response not_modified(const std::string& etag, unsigned version) {
-  Response res{bhttp::status::not_modified, version};
-  res.set(bhttp::field::server, "refmapd");
-  res.set(bhttp::field::etag, etag);
-  res.set(bhttp::field::cache_control, "no-cache");
-  return res;
-}
-
-Response json_response(const nlohmann::json& j, unsigned version) {
-  return make_response(bhttp::status::ok, kJson, dump(j), version);
-}
 
 struct Route {
   std::string_view path;
@@ -69,25 +44,6 @@ constexpr std::array<Route, 17> kRoutes{{
     {"/api/v1/reset", bhttp::verb::post},
     {"/metrics", bhttp::verb::get},
 }};
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  return s;
-}
-
-// If-None-Match: a list of entity tags (weak ones compare too, RFC 9110 13.1.2), or "*".
-bool etag_matches(std::string_view if_none_match, std::string_view etag) {
-  while (!if_none_match.empty()) {
-    const std::size_t comma = if_none_match.find(',');
-    std::string_view tag = trim(if_none_match.substr(0, comma));
-    if (tag.starts_with("W/")) tag.remove_prefix(2);
-    if (tag == "*" || tag == etag) return true;
-    if (comma == std::string_view::npos) break;
-    if_none_match.remove_prefix(comma + 1);
-  }
-  return false;
-}
 
 // Compares without an early exit, so the time taken does not tell how much of the token matched.
 bool same_secret(std::string_view a, std::string_view b) {
@@ -160,28 +116,6 @@ Response ApiRouter::handle(const Request& request) {
   }
   add_cors_headers(options_, request, res);
   return res;
-}
-
-unsigned ApiRouter::map3d_part(std::string_view path, std::string_view query) {
-  if (path == "/api/v1/map3d.bt") return pipeline::kMap3dBinary;
-  if (path == "/api/v1/cloud.pcd") {
-    const auto source = query_value(query, "source");
-    return !source || *source == "map" ? pipeline::kMap3dOccupied : 0u;
-  }
-  return 0u;
-}
-
-bool ApiRouter::map3d_pending(const Request& request) {
-  if (request.method() != bhttp::verb::get) return false;
-  const std::string_view target = sv(request.target());
-  const std::size_t q = target.find('?');
-  const unsigned part =
-      map3d_part(target.substr(0, q), q == std::string_view::npos ? "" : target.substr(q + 1));
-  if (part == 0 || !backend_.map3d_enabled()) return false;
-  const auto snapshot = backend_.map3d();
-  if (!snapshot) return false;  // 503 no_map3d at once
-  backend_.request_map3d(part);
-  return !snapshot->final && !snapshot->fresh(static_cast<pipeline::Map3dPart>(part));
 }
 
 Response ApiRouter::dispatch(const Request& request, std::string_view path,
@@ -324,98 +258,6 @@ Response ApiRouter::serve_trajectory(const Request& request, std::string_view qu
         "format must be json (the default) or tum (TUM: timestamp tx ty tz qx qy qz qw)", v);
   }
   return json_response(trajectory_json(*trajectory_, since), v);
-}
-
-const std::string& CloudCache::pcd(const std::shared_ptr<const pipeline::Map3dSnapshot>& snapshot, Source source) {
-  if (source == Source::kMap && snapshot->occupied.value != centres_) {
-    centres_ = snapshot->occupied.value;
-    map_.reset();
-  }
-  if (source == Source::kSweep && snapshot != sweep_snapshot_) {
-    sweep_snapshot_ = snapshot;
-    sweep_.reset();
-  }
-  std::optional<std::string>& bytes = source == Source::kMap ? map_ : sweep_;
-  if (!bytes) {
-    std::vector<cloud::CloudPoint> points;
-    if (source == Source::kMap) {
-      points.reserve(centres_->size());
-      for (const Eigen::Vector3f& c : *centres_) points.push_back({c.x(), c.y(), c.z(), 0.0f, 0});
-    } else {
-      points.reserve(snapshot->cloud.size());
-      for (const pipeline::CloudPoint3& p : snapshot->cloud) {
-        points.push_back({p.x, p.y, p.z, p.intensity, static_cast<std::uint32_t>(p.label)});
-      }
-    }
-    bytes = cloud::encode_pcd_binary(points);
-  }
-  return *bytes;
-}
-
-// 404 with 3D off, 503 before the first 3D snapshot; nullopt when there is one to serve.
-std::optional<Response> ApiRouter::no_map3d(const Request& request,
-                                            const std::shared_ptr<const pipeline::Map3dSnapshot>& snapshot) const {
-  if (!backend_.map3d_enabled()) {
-    return error_response(404, "no_3d", "3D is off (rig.enabled: false): there is no 3D map", request.version());
-  }
-  if (!snapshot) {
-    return error_response(503, "no_map3d", "no 3D map yet: the first sweep (half a rig turn) is not mapped",
-                          request.version());
-  }
-  return std::nullopt;
-}
-
-// A 3D snapshot whose map encoding is not there yet (none made so far): retry shortly.
-static Response not_encoded_yet(unsigned v) {
-  Response res = error_response(503, "no_map3d", "the 3D map is being encoded for the next sweep: try again", v);
-  res.set(bhttp::field::retry_after, "1");
-  return res;
-}
-
-// The map's encodings carry the version of the snapshot they were made for (it may be older
-// than the newest snapshot when the wait for the next one ran out): ETag and version say which.
-Response ApiRouter::serve_map3d(const Request& request) {
-  const unsigned v = request.version();
-  const auto snapshot = backend_.map3d();
-  if (auto refused = no_map3d(request, snapshot)) return std::move(*refused);
-  if (!snapshot->octomap_bt.value) return not_encoded_yet(v);
-  const std::uint64_t version = snapshot->octomap_bt.version;
-  const std::string etag = "\"3d-" + std::to_string(version) + "\"";
-  const auto inm = request.find(bhttp::field::if_none_match);
-  if (inm != request.end() && etag_matches(sv(inm->value()), etag)) return not_modified(etag, v);
-  Response res = make_response(bhttp::status::ok, "application/octet-stream", *snapshot->octomap_bt.value, v);
-  res.set(bhttp::field::etag, etag);
-  res.set(bhttp::field::cache_control, "no-cache");
-  res.set(bhttp::field::content_disposition, "attachment; filename=\"map3d.bt\"");
-  res.set("X-Map3d-Version", std::to_string(version));
-  return res;
-}
-
-Response ApiRouter::serve_cloud(const Request& request, std::string_view query) {
-  const unsigned v = request.version();
-  CloudCache::Source source = CloudCache::Source::kMap;
-  if (const auto value = query_value(query, "source")) {
-    if (*value == "sweep") {
-      source = CloudCache::Source::kSweep;
-    } else if (*value != "map") {
-      counters_.count(Rejection::kBadRequest);
-      return error_response(400, "bad_query", "source must be map (the map's occupied voxel centres) or sweep (the "
-                                              "latest filtered sweep)", v);
-    }
-  }
-  const auto snapshot = backend_.map3d();
-  if (auto refused = no_map3d(request, snapshot)) return std::move(*refused);
-  const bool map = source == CloudCache::Source::kMap;
-  if (map && !snapshot->occupied.value) return not_encoded_yet(v);
-  const std::size_t points = map ? snapshot->occupied.value->size() : snapshot->cloud.size();
-  const std::uint64_t version = map ? snapshot->occupied.version : snapshot->version;
-  Response res = make_response(bhttp::status::ok, "application/octet-stream", clouds_.pcd(snapshot, source), v);
-  res.set(bhttp::field::cache_control, "no-cache");
-  res.set(bhttp::field::etag, "\"3d-" + std::to_string(version) + (map ? "-map" : "-sweep") + "\"");
-  res.set(bhttp::field::content_disposition, "attachment; filename=\"cloud.pcd\"");
-  res.set("X-Map3d-Version", std::to_string(version));
-  res.set("X-Points", std::to_string(points));
-  return res;
 }
 
 std::optional<Response> ApiRouter::check_token(const Request& request) const {
