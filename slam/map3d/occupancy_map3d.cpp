@@ -19,7 +19,15 @@ octomap::point3d to_octo(const Eigen::Vector3d& p) {
   return {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())};
 }
 octomap::point3d to_octo(const Eigen::Vector3f& p) { return {p.x(), p.y(), p.z()}; }
-Eigen::Vector3d from_octo(const octomap::point3d& p) { return {p.x(), p.y(), p.z()}; }
+
+// A node's centre, in double precision from its key. OctoMap's point3d overload of keyToCoord
+// rounds each coordinate to float, and GCC 12 at -O2 leaves that rounding out for two of the
+// three axes (it keeps keyToCoord's double results): a voxel whose centre lies exactly on a
+// region's boundary (exactly `depth` behind the plane, or on the cone's edge) then fell inside
+// at -O2 and outside at -O1. The double centre is the grid's own and the same at every level.
+Eigen::Vector3d centre_of(const octomap::OcTree& tree, const octomap::OcTreeKey& key, unsigned depth) {
+  return {tree.keyToCoord(key[0], depth), tree.keyToCoord(key[1], depth), tree.keyToCoord(key[2], depth)};
+}
 
 std::string range_error(const char* field, double value, const char* range) {
   std::ostringstream s;
@@ -84,7 +92,7 @@ class ShadowClearing {
   // True when the caller is to remove `node` (it is then a leaf).
   bool clear(octomap::OcTreeNode* node, const octomap::OcTreeKey& key, unsigned depth) {
     const double size = tree_.getNodeSize(depth);
-    const Eigen::Vector3d centre = from_octo(tree_.keyToCoord(key, depth));
+    const Eigen::Vector3d centre = centre_of(tree_, key, depth);
     const Eigen::AlignedBox3d cell(centre.array() - 0.5 * size, centre.array() + 0.5 * size);
     if (!cell.intersects(bounds_)) return false;
     const bool leaf = !tree_.nodeHasChildren(node);

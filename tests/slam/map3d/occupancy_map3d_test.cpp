@@ -149,11 +149,15 @@ TEST(OccupancyMap3d, ClearBehindSplitsPrunedBlocksVoxelExactly) {
   ASSERT_EQ(map.occupied_voxels(), 64u * 64u * 64u);
   const Eigen::Vector3d origin(0.0125, 0.0125, 0.0125);
   const PlanarQuad mirror = mirror_at_x2();
+  // Centres as the grid defines them, (index + 0.5) * voxel (the block starts at voxel 81 along
+  // x): the layer i = 39 lies exactly 1 m behind the plane and cells of i = 15 exactly on the
+  // cone's top and bottom edges, so the boundary decides; both sides must evaluate the same
+  // centres bit for bit.
   std::size_t expected = 0;
   for (int i = 0; i < 64; ++i)
     for (int j = -32; j < 32; ++j)
       for (int k = -32; k < 32; ++k) {
-        const Eigen::Vector3d c(2.0375 + i * kVoxel, (j + 0.5) * kVoxel, (k + 0.5) * kVoxel);
+        const Eigen::Vector3d c((81 + i + 0.5) * kVoxel, (j + 0.5) * kVoxel, (k + 0.5) * kVoxel);
         if (c.x() - mirror.corners[0].x() <= 1.0 && mirror.crossing(origin, c)) ++expected;
       }
   ASSERT_GT(expected, 1000u);
