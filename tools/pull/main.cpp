@@ -13,7 +13,6 @@
 #include <array>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/ip/tcp.hpp>
-#include <boost/asio/use_future.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/core/detail/base64.hpp>
 #include <boost/beast/http.hpp>
@@ -29,7 +28,9 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 
+#include "daemon/http/completion_future.hpp"
 #include "version/build_info.hpp"
 
 namespace po = boost::program_options;
@@ -38,6 +39,7 @@ namespace beast = boost::beast;
 namespace bhttp = boost::beast::http;
 namespace websocket = boost::beast::websocket;
 using tcp = net::ip::tcp;
+namespace http = refmap::daemon::http;
 
 namespace {
 
@@ -136,11 +138,11 @@ class Client {
     req.set(bhttp::field::user_agent, "refmap-pull");
     if (!token.empty()) req.set(bhttp::field::authorization, "Bearer " + token);
     stream.expires_after(timeout_);
-    await(bhttp::async_write(stream, req, net::use_future), "send the request");
+    await(bhttp::async_write(stream, req, http::use_completion), "send the request");
     beast::flat_buffer buffer;
     bhttp::response_parser<bhttp::string_body> parser;
     parser.body_limit(1ull << 32);
-    await(bhttp::async_read(stream, buffer, parser, net::use_future), "read the answer");
+    await(bhttp::async_read(stream, buffer, parser, http::use_completion), "read the answer");
     return parser.release();
   }
 
@@ -157,15 +159,18 @@ class Client {
       if (!token.empty()) req.set(bhttp::field::authorization, "Bearer " + token);
     }));
     ws.read_message_max(1ull << 30);
-    await(ws.async_handshake(url_.host + ":" + url_.port, "/api/v1/live", net::use_future),
+    await(ws.async_handshake(url_.host + ":" + url_.port, "/api/v1/live", http::use_completion),
           "open /api/v1/live");
     return ws;
   }
 
+  // The loop thread's outcome as a value (use_completion): the error is thrown here, on the
+  // waiting thread, so no exception object is shared between the threads.
   template <typename T>
-  T await(std::future<T> f, const std::string& what) {
+  auto await(std::future<T> f, const std::string& what)
+      -> decltype(http::value_or_throw(std::declval<T>())) {
     try {
-      return f.get();
+      return http::value_or_throw(f.get());
     } catch (const boost::system::system_error& e) {
       throw Failure{3, "cannot " + what + " at " + url_.host + ":" + url_.port + ": " +
                            e.code().message()};
@@ -175,10 +180,10 @@ class Client {
  private:
   void connect(beast::tcp_stream& stream) {
     tcp::resolver resolver(ioc_);
-    const auto endpoints = await(resolver.async_resolve(url_.host, url_.port, net::use_future),
+    const auto endpoints = await(resolver.async_resolve(url_.host, url_.port, http::use_completion),
                                  "resolve the host");
     stream.expires_after(timeout_);
-    await(stream.async_connect(endpoints, net::use_future), "connect");
+    await(stream.async_connect(endpoints, http::use_completion), "connect");
   }
 
   Url url_;
@@ -229,7 +234,7 @@ int follow(Client& client, const std::string& token, const std::string& map_out,
   int maps = 0;
   while (count <= 0 || maps < count) {
     beast::flat_buffer buffer;
-    auto f = ws.async_read(buffer, net::use_future);
+    auto f = ws.async_read(buffer, http::use_completion);
     if (until != std::chrono::steady_clock::time_point::max() &&
         f.wait_until(until) != std::future_status::ready) {
       beast::get_lowest_layer(ws).cancel();
@@ -262,7 +267,7 @@ int follow(Client& client, const std::string& token, const std::string& map_out,
               << frame.value("resolution", 0.0) << std::endl;
   }
   try {
-    client.await(ws.async_close(websocket::close_code::normal, net::use_future), "close");
+    client.await(ws.async_close(websocket::close_code::normal, http::use_completion), "close");
   } catch (const Failure&) {
   }
   return 0;

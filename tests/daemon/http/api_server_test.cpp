@@ -396,9 +396,9 @@ TEST_F(ApiServerTest, StartReportsBadOptionsAndBusyPorts) {
 TEST_F(ApiServerTest, StopIsCleanWithClientsConnected) {
   start();
   backend_.publish(snapshot_of(known_grid(), 1));
-  auto idle = connect(loop_, port_);                      // connected, said nothing
-  auto partial = connect(loop_, port_);                   // half a request
-  await(net::async_write(*partial, net::buffer(std::string("GET /api/v1/st")), net::use_future));
+  auto idle = connect(loop_, port_);     // connected, said nothing
+  auto partial = connect(loop_, port_);  // half a request
+  await(net::async_write(*partial, net::buffer(std::string("GET /api/v1/st")), use_completion));
   LiveClient live(loop_, port_);
   ASSERT_EQ((*live.next())["type"], "hello");
   server_->stop();

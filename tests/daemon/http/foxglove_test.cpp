@@ -23,7 +23,7 @@ class FoxgloveClient {
     sock.open(tcp::v4());
     if (receive_buffer > 0) sock.set_option(net::socket_base::receive_buffer_size(receive_buffer));
     await(beast::get_lowest_layer(ws_).async_connect(
-        tcp::endpoint(net::ip::address_v4::loopback(), port), net::use_future));
+        tcp::endpoint(net::ip::address_v4::loopback(), port), use_completion));
     websocket::stream_base::timeout t{};
     t.handshake_timeout = kDeadline;
     t.idle_timeout = kDeadline;
@@ -34,7 +34,7 @@ class FoxgloveClient {
         req.set(bhttp::field::sec_websocket_protocol, "json, " + subprotocol);
     }));
     ws_.read_message_max(64 << 20);
-    await(ws_.async_handshake(response_, "127.0.0.1", target, net::use_future));
+    await(ws_.async_handshake(response_, "127.0.0.1", target, use_completion));
   }
 
   struct Frame {
@@ -44,7 +44,7 @@ class FoxgloveClient {
   std::optional<Frame> next() {
     beast::flat_buffer buffer;
     try {
-      await(ws_.async_read(buffer, net::use_future));
+      await(ws_.async_read(buffer, use_completion));
     } catch (const std::exception&) {
       return std::nullopt;
     }
@@ -59,7 +59,7 @@ class FoxgloveClient {
   }
   void send(const nlohmann::json& j) {
     ws_.text(true);
-    await(ws_.async_write(net::buffer(j.dump()), net::use_future));
+    await(ws_.async_write(net::buffer(j.dump()), use_completion));
   }
   const websocket::response_type& response() const { return response_; }
   websocket::close_reason close_reason() const { return ws_.reason(); }

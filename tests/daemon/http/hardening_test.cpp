@@ -11,6 +11,7 @@
 
 #include "daemon/http/api_server.hpp"
 #include "http_test_support.hpp"
+#include "tests/support/timeout_scale.hpp"
 
 namespace refmap::daemon::http {
 namespace {
@@ -35,7 +36,7 @@ class HardeningTest : public ::testing::Test {
     s->socket().open(tcp::v4());
     s->socket().bind(tcp::endpoint(from, 0));
     s->expires_after(kDeadline);
-    await(s->async_connect(tcp::endpoint(kAttacker, port_), net::use_future));
+    await(s->async_connect(tcp::endpoint(kAttacker, port_), use_completion));
     return s;
   }
   Response send(bhttp::request<bhttp::string_body> req) { return fetch(loop_, port_, req); }
@@ -45,13 +46,13 @@ class HardeningTest : public ::testing::Test {
     return req;
   }
   // True when the server closed `s` (EOF or reset) before `limit`; false if it stayed open.
-  static bool closed_by_server(beast::tcp_stream& s, std::chrono::seconds limit,
+  static bool closed_by_server(beast::tcp_stream& s, std::chrono::milliseconds limit,
                                std::string* got = nullptr) {
     std::array<char, 512> chunk{};
     for (;;) {
       s.expires_after(limit);
       try {
-        const std::size_t n = await(s.async_read_some(net::buffer(chunk), net::use_future));
+        const std::size_t n = await(s.async_read_some(net::buffer(chunk), use_completion));
         if (got) got->append(chunk.data(), n);
       } catch (const boost::system::system_error& e) {
         return e.code() != beast::error::timeout;
@@ -175,7 +176,7 @@ TEST_F(HardeningTest, ASilentConnectionIsClosedAfterTheHeadDeadline) {
   bool cut = false;
   for (char ch : head) {
     try {
-      await(net::async_write(*trickle, net::buffer(&ch, 1), net::use_future));
+      await(net::async_write(*trickle, net::buffer(&ch, 1), use_completion));
     } catch (const std::exception&) {
       cut = true;
       break;
@@ -194,20 +195,26 @@ TEST_F(HardeningTest, ASilentConnectionIsClosedAfterTheHeadDeadline) {
 // Issue 16's acceptance: 200 half-open connections from one address; the other client gets
 // every request answered, the attacker's connections beyond its share are closed at once.
 TEST_F(HardeningTest, TwoHundredHalfOpenConnectionsFromOneAddressDenyNobodyElse) {
-  start();  // the defaults: 64 connections, 16 per address, 5 s for a request head
+  // The defaults: 64 connections, 16 per address, 5 s for a request head. The head deadline is
+  // scaled for slow builds: under a sanitizer, opening the 200 connections can take longer than
+  // 5 s, and the first ones' deadline would then free share slots before the attack is in place.
   const HttpOptions defaults;
+  HttpOptions options;
+  options.request_head_timeout_s *= ::refmap::testing::timeout_scale();
+  start(options);
   constexpr int kAttack = 200;
   std::vector<std::unique_ptr<beast::tcp_stream>> attack;
   for (int i = 0; i < kAttack; ++i) {
     attack.push_back(connect_from(kAttacker));
     // Half a request, never finished: the classic slow-headers hold.
     await(net::async_write(*attack.back(), net::buffer(std::string("GET /api/v1/st")),
-                           net::use_future));
+                           use_completion));
   }
   // Wait (bounded) until the server has turned away every connection beyond the share.
   const std::uint64_t expected_refused = kAttack - defaults.max_connections_per_address;
-  for (int i = 0;
-       i < 500 && server_->counters().get(Rejection::kTooManyFromAddress) < expected_refused; ++i) {
+  const auto refusals_due = Clock::now() + ::refmap::testing::scaled(5s);
+  while (Clock::now() < refusals_due &&
+         server_->counters().get(Rejection::kTooManyFromAddress) < expected_refused) {
     std::this_thread::sleep_for(10ms);
   }
   EXPECT_EQ(server_->counters().get(Rejection::kTooManyFromAddress), expected_refused);
@@ -234,7 +241,7 @@ TEST_F(HardeningTest, TwoHundredHalfOpenConnectionsFromOneAddressDenyNobodyElse)
   // Of the attacker's connections, the ones beyond its share were closed by the server.
   int closed = 0;
   for (auto& s : attack) {
-    if (closed_by_server(*s, 1s)) ++closed;
+    if (closed_by_server(*s, ::refmap::testing::scaled(1s))) ++closed;
     if (closed >= static_cast<int>(expected_refused)) break;
   }
   EXPECT_GE(closed, static_cast<int>(expected_refused));

@@ -9,7 +9,6 @@
 #include <boost/asio/connect.hpp>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/ip/tcp.hpp>
-#include <boost/asio/use_future.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
@@ -18,15 +17,15 @@
 #include <future>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "daemon/api_backend.hpp"
+#include "daemon/http/completion_future.hpp"
 #include "pipeline/pipeline2d.hpp"
 #include "slam/occupancy_export.hpp"
 
@@ -49,9 +48,9 @@ inline slam::OccupancyGrid known_grid() {
   g.height = 3;
   g.resolution = 0.05f;
   g.origin = {-1.0f, 2.0f};
-  g.cells = {O::kFree,    O::kFree,    O::kFree,     O::kFree,    O::kFree,     //
-             O::kFree,    O::kOccupied, O::kFree,    O::kUnknown, O::kFree,     //
-             O::kUnknown, O::kUnknown, O::kUnknown,  O::kUnknown, O::kUnknown};
+  g.cells = {O::kFree,    O::kFree,     O::kFree,    O::kFree,    O::kFree,  //
+             O::kFree,    O::kOccupied, O::kFree,    O::kUnknown, O::kFree,  //
+             O::kUnknown, O::kUnknown,  O::kUnknown, O::kUnknown, O::kUnknown};
   return g;
 }
 // The same grid as image rows, top (highest y) first: 254 free, 0 occupied, 205 unknown.
@@ -104,7 +103,9 @@ class TestBackend : public ApiBackend {
   std::vector<std::pair<std::string, nlohmann::json>> commands_;
 };
 
-// The client side's io_context, on a thread of its own; operations are awaited as futures.
+// The client side's io_context, on a thread of its own; operations are awaited as futures of
+// plain values (use_completion, daemon/http/completion_future.hpp): an error is thrown as a
+// system_error on the awaiting thread, not handed over as an exception_ptr.
 class ClientLoop {
  public:
   ClientLoop() : work_(net::make_work_guard(ioc_)), thread_([this] { ioc_.run(); }) {}
@@ -122,15 +123,15 @@ class ClientLoop {
 };
 
 template <typename T>
-T await(std::future<T> f) {
+auto await(std::future<T> f) {
   if (f.wait_for(kDeadline + 5s) != std::future_status::ready) throw std::runtime_error("deadline");
-  return f.get();
+  return value_or_throw(f.get());
 }
 
 inline std::unique_ptr<beast::tcp_stream> connect(ClientLoop& loop, std::uint16_t port) {
   auto s = std::make_unique<beast::tcp_stream>(loop.ioc());
   s->expires_after(kDeadline);
-  await(s->async_connect(tcp::endpoint(net::ip::address_v4::loopback(), port), net::use_future));
+  await(s->async_connect(tcp::endpoint(net::ip::address_v4::loopback(), port), use_completion));
   return s;
 }
 
@@ -147,13 +148,13 @@ inline bhttp::request<bhttp::string_body> make_request(bhttp::verb method, std::
 
 inline Response roundtrip(beast::tcp_stream& s, const bhttp::request<bhttp::string_body>& req) {
   s.expires_after(kDeadline);
-  await(bhttp::async_write(s, req, net::use_future));
+  await(bhttp::async_write(s, req, use_completion));
   beast::flat_buffer buffer;
   Response res;
   bhttp::response_parser<bhttp::string_body> parser;
   parser.body_limit(64 << 20);
   if (req.method() == bhttp::verb::head) parser.skip(true);
-  await(bhttp::async_read(s, buffer, parser, net::use_future));
+  await(bhttp::async_read(s, buffer, parser, use_completion));
   return parser.release();
 }
 
@@ -171,13 +172,13 @@ inline Response get(ClientLoop& loop, std::uint16_t port, std::string target) {
 inline std::string raw_exchange(ClientLoop& loop, std::uint16_t port, const std::string& bytes,
                                 bool half_close = false) {
   auto s = connect(loop, port);
-  await(net::async_write(*s, net::buffer(bytes), net::use_future));
+  await(net::async_write(*s, net::buffer(bytes), use_completion));
   if (half_close) s->socket().shutdown(tcp::socket::shutdown_send);
   std::string answer;
   std::array<char, 4096> chunk{};
   for (;;) {
     s->expires_after(kDeadline);
-    auto f = s->async_read_some(net::buffer(chunk), net::use_future);
+    auto f = s->async_read_some(net::buffer(chunk), use_completion);
     try {
       answer.append(chunk.data(), await(std::move(f)));
     } catch (const std::exception&) {
@@ -195,21 +196,21 @@ class LiveClient {
     sock.open(tcp::v4());
     if (receive_buffer > 0) sock.set_option(net::socket_base::receive_buffer_size(receive_buffer));
     await(beast::get_lowest_layer(ws_).async_connect(
-        tcp::endpoint(net::ip::address_v4::loopback(), port), net::use_future));
+        tcp::endpoint(net::ip::address_v4::loopback(), port), use_completion));
     websocket::stream_base::timeout t{};
     t.handshake_timeout = kDeadline;
     t.idle_timeout = kDeadline;
     t.keep_alive_pings = false;
     ws_.set_option(t);
     ws_.read_message_max(64 << 20);
-    await(ws_.async_handshake("127.0.0.1", "/api/v1/live", net::use_future));
+    await(ws_.async_handshake("127.0.0.1", "/api/v1/live", use_completion));
   }
 
   // The next text frame as JSON; nullopt when the server closed (close_reason() says why).
   std::optional<nlohmann::json> next() {
     beast::flat_buffer buffer;
     try {
-      await(ws_.async_read(buffer, net::use_future));
+      await(ws_.async_read(buffer, use_completion));
     } catch (const std::exception&) {
       return std::nullopt;
     }
@@ -219,7 +220,7 @@ class LiveClient {
   std::optional<std::string> next_raw() {
     beast::flat_buffer buffer;
     try {
-      await(ws_.async_read(buffer, net::use_future));
+      await(ws_.async_read(buffer, use_completion));
     } catch (const std::exception&) {
       return std::nullopt;
     }
@@ -235,7 +236,7 @@ class LiveClient {
   websocket::close_reason close_reason() const { return ws_.reason(); }
   void close() {
     try {
-      await(ws_.async_close(websocket::close_code::normal, net::use_future));
+      await(ws_.async_close(websocket::close_code::normal, use_completion));
     } catch (const std::exception&) {
     }
   }
