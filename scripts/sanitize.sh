@@ -29,10 +29,13 @@ fi
 # GCC 12 at -O1 with instrumentation warns falsely inside Boost.Asio's headers
 # (-Wmismatched-new-delete on its coroutine frames), so these trees do not add -Werror.
 # Timeouts are five times the normal ones (REFMAP_TEST_TIMEOUT_SCALE): nothing is excluded.
+# ctest hands the factor to every test (tests/support/timeout_scale.hpp); it is also exported
+# here, for a test binary not relinked since the tree was configured with another factor.
+timeout_scale=5
 build_and_test() {
   local dir=$1 flags=$2
   cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREFMAP_WERROR=OFF \
-    -DREFMAP_BUILD_BENCH=OFF -DREFMAP_BUILD_FUZZ=OFF -DREFMAP_TEST_TIMEOUT_SCALE=5 "${launcher[@]}" \
+    -DREFMAP_BUILD_BENCH=OFF -DREFMAP_BUILD_FUZZ=OFF -DREFMAP_TEST_TIMEOUT_SCALE=$timeout_scale "${launcher[@]}" \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g -DNDEBUG" \
     -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
     -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags"
@@ -41,7 +44,7 @@ build_and_test() {
   cmake --build "$dir" -j"$jobs"
   t1=$(date +%s)
   echo "sanitize.sh: $dir built in $((t1 - t0)) s"
-  (cd "$dir" && ctest --output-on-failure -j"$jobs") || status=$?
+  (cd "$dir" && REFMAP_TEST_TIMEOUT_SCALE=$timeout_scale ctest --output-on-failure -j"$jobs") || status=$?
   echo "sanitize.sh: $dir suite ran in $(($(date +%s) - t1)) s (ctest status $status)"
   if compgen -G "$reports/*" >/dev/null; then
     echo "sanitize.sh: sanitizer reports in $reports:" >&2

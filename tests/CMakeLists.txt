@@ -9,6 +9,8 @@ get_filename_component(REFMAP_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOL
 math(EXPR REFMAP_TEST_TIMEOUT "120 * ${REFMAP_TEST_TIMEOUT_SCALE}")
 math(EXPR REFMAP_DISCOVERY_TIMEOUT "60 * ${REFMAP_TEST_TIMEOUT_SCALE}")
 math(EXPR REFMAP_SCRIPT_TEST_TIMEOUT "300 * ${REFMAP_TEST_TIMEOUT_SCALE}")
+# ...and the tests' own waits (tests/support/timeout_scale.hpp, tests/node/refmapd_run.js).
+set(REFMAP_TEST_ENVIRONMENT "REFMAP_TEST_TIMEOUT_SCALE=${REFMAP_TEST_TIMEOUT_SCALE}")
 
 # refmap_test_suite(name DIR LIBS ...): one executable per tested folder, from its *_test.cpp.
 function(refmap_test_suite name)
@@ -22,7 +24,7 @@ function(refmap_test_suite name)
                              REFMAP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   refmap_strict(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${REFMAP_DISCOVERY_TIMEOUT}
-                       PROPERTIES TIMEOUT ${REFMAP_TEST_TIMEOUT})
+                       PROPERTIES TIMEOUT ${REFMAP_TEST_TIMEOUT} ENVIRONMENT ${REFMAP_TEST_ENVIRONMENT})
 endfunction()
 
 refmap_test_suite(refmap_scip_tests DIR drivers/scip LIBS refmap_drivers nlohmann_json::nlohmann_json)

@@ -16,6 +16,7 @@
 
 #include "tests/support/child_process.hpp"
 #include "tests/support/http_get.hpp"
+#include "tests/support/timeout_scale.hpp"
 
 namespace {
 
@@ -25,6 +26,8 @@ using refmap::testing::ChildProcess;
 using refmap::testing::free_tcp_port;
 using refmap::testing::http_get;
 using refmap::testing::http_request;
+using refmap::testing::scaled;
+using refmap::testing::timeout_scale;
 
 nlohmann::json status_of(unsigned short port) {
   const auto r = http_get(port, "/api/v1/status");
@@ -42,17 +45,22 @@ TEST(Lifecycle, ResetsDuringPostFilterUpdatesAndReloadsDuringRequests) {
     std::ofstream(config, std::ios::trunc) << "mode: sim\ncheckpoint:\n  interval_s: " << interval_s
                                            << "\nwatchdog:\n  stall_limit_s: " << stall_s << "\n";
   };
-  write_config(2, 5);
+  // Waits, the watchdog's limit and the pace follow REFMAP_TEST_TIMEOUT_SCALE: a sanitizer
+  // build runs refmapd several times slower (at 4x it lost track and published no map in 60 s).
+  const double scale = timeout_scale();
+  const auto stall_limit = [scale](double s) { return s * scale; };
+  write_config(2, stall_limit(5));
   const unsigned short port = free_tcp_port();
-  ChildProcess refmapd(
-      {REFMAP_BIN_DIR "/refmapd", "--config", config.string(), "--speed", "4", "--state-dir",
-       (dir / "state").string(), "--http", "127.0.0.1:" + std::to_string(port),
-       // The test's clients ask far faster than the default 50 per second allows.
-       "--set", "http.rate_limit_per_s=10000", "--set", "http.rate_burst=10000"},
-      dir / "refmapd.log");
+  ChildProcess refmapd({REFMAP_BIN_DIR "/refmapd", "--config", config.string(), "--speed",
+                        std::to_string(4.0 / scale), "--state-dir", (dir / "state").string(),
+                        "--http", "127.0.0.1:" + std::to_string(port),
+                        // The test's clients ask far faster than the default 50 per second allows.
+                        "--set", "http.rate_limit_per_s=10000", "--set", "http.rate_burst=10000"},
+                       dir / "refmapd.log");
   // Wait (bounded) for the map and a first Post-Filter run.
   nlohmann::json s;
-  for (int i = 0; i < 600; ++i) {
+  for (const auto due = std::chrono::steady_clock::now() + scaled(60s);
+       std::chrono::steady_clock::now() < due;) {
     s = status_of(port);
     if (s.is_object() && !s["map"].is_null()) break;
     std::this_thread::sleep_for(100ms);
@@ -83,10 +91,11 @@ TEST(Lifecycle, ResetsDuringPostFilterUpdatesAndReloadsDuringRequests) {
   });
   int hups = 0;
   for (int i = 0; i < 16; ++i) {
-    write_config(i % 2 == 0 ? 1 : 2, i % 2 == 0 ? 4 : 5);  // both reloadable: both replaced
+    write_config(i % 2 == 0 ? 1 : 2,
+                 stall_limit(i % 2 == 0 ? 4 : 5));  // both reloadable: both replaced
     refmapd.signal(SIGHUP);
     ++hups;
-    std::this_thread::sleep_for(300ms);
+    std::this_thread::sleep_for(scaled(300ms));
   }
   stop = true;
   commands.join();
@@ -99,7 +108,8 @@ TEST(Lifecycle, ResetsDuringPostFilterUpdatesAndReloadsDuringRequests) {
   // the last checkpointer a reload installed writes (a slow build, e.g. under ThreadSanitizer,
   // may need several of its intervals for the SLAM stage's state: waited for, bounded).
   nlohmann::json last;
-  for (int i = 0; i < 600; ++i) {
+  for (const auto due = std::chrono::steady_clock::now() + scaled(60s);
+       std::chrono::steady_clock::now() < due;) {
     last = status_of(port);
     if (last.is_object() && last["counters"]["map_resets"] == resets_accepted.load() &&
         last["counters"]["reloads"].get<int>() >= 1 &&
@@ -115,7 +125,7 @@ TEST(Lifecycle, ResetsDuringPostFilterUpdatesAndReloadsDuringRequests) {
   EXPECT_GT(last["postfilter"]["runs"].get<int>(), 0);
   EXPECT_GT(last["checkpoint"]["written"].get<int>(), 0);
   refmapd.signal(SIGTERM);
-  EXPECT_EQ(refmapd.wait(60s).value_or(-1), 0) << refmapd.log();
+  EXPECT_EQ(refmapd.wait(scaled(60s)).value_or(-1), 0) << refmapd.log();
   fs::remove_all(dir);
 }
 

@@ -19,6 +19,7 @@
 
 #include "tests/support/child_process.hpp"
 #include "tests/support/http_get.hpp"
+#include "tests/support/timeout_scale.hpp"
 
 namespace {
 
@@ -28,6 +29,7 @@ using nlohmann::json;
 using refmap::testing::ChildProcess;
 using refmap::testing::free_tcp_port;
 using refmap::testing::http_request;
+using refmap::testing::scaled;
 
 const std::string kBin = REFMAP_BIN_DIR;
 const fs::path kScenes = fs::path(REFMAP_SOURCE_DIR) / "config/scenes";
@@ -63,7 +65,8 @@ class PostFilterE2e : public ::testing::Test {
     argv.insert(argv.end(), extra.begin(), extra.end());
     auto sim = std::make_unique<ChildProcess>(argv, dir_ / (scene + "-sim.log"));
     port = 0;
-    for (int i = 0; i < 3000 && !fs::exists(port_file); ++i) std::this_thread::sleep_for(10ms);
+    const auto due = std::chrono::steady_clock::now() + scaled(30s);
+    while (!fs::exists(port_file) && std::chrono::steady_clock::now() < due) std::this_thread::sleep_for(10ms);
     std::ifstream(port_file) >> port;
     return sim;
   }
@@ -81,14 +84,14 @@ class PostFilterE2e : public ::testing::Test {
                           "--stop-on-disconnect", "--overload", "wait", "--http", "off", "--output-dir",
                           out.string()},
                          dir_ / (scene + "-refmapd.log"));
-    const auto code = refmapd.wait(120s);
+    const auto code = refmapd.wait(scaled(120s));
     EXPECT_EQ(code.value_or(-1), 0) << refmapd.log();
-    EXPECT_EQ(sim->wait(30s).value_or(-1), 0) << sim->log();
+    EXPECT_EQ(sim->wait(scaled(30s)).value_or(-1), 0) << sim->log();
     if (code.value_or(-1) != 0) return nullptr;
     const fs::path eval_log = dir_ / (scene + "-eval.json");
     ChildProcess eval({kBin + "/refmap-eval", "--truth", truth.string(), "--run", out.string(), "--json"},
                       eval_log);
-    EXPECT_EQ(eval.wait(120s).value_or(-1), 0) << eval.log();
+    EXPECT_EQ(eval.wait(scaled(120s)).value_or(-1), 0) << eval.log();
     const json j = read_json(eval_log);
     EXPECT_FALSE(j.is_discarded()) << eval.log();
     return j.is_discarded() ? json(nullptr) : j;
@@ -153,14 +156,14 @@ TEST_F(PostFilterE2e, ObjectsDoNotDependOnWhenTriggersArrive) {
     ChildProcess cap({kBin + "/refmap-capture", "--scanner", "127.0.0.1:" + std::to_string(sim_port),
                       "--stop-on-disconnect", "--output", capture.string()},
                      dir_ / "capture.log");
-    ASSERT_EQ(cap.wait(120s).value_or(-1), 0) << cap.log();
-    ASSERT_EQ(sim->wait(30s).value_or(-1), 0) << sim->log();
+    ASSERT_EQ(cap.wait(scaled(120s)).value_or(-1), 0) << cap.log();
+    ASSERT_EQ(sim->wait(scaled(30s)).value_or(-1), 0) << sim->log();
   }
 
   ChildProcess plain({kBin + "/refmapd", "--replay", capture.string(), "--http", "off", "--output-dir",
                       (dir_ / "plain").string()},
                      dir_ / "plain.log");
-  ASSERT_EQ(plain.wait(120s).value_or(-1), 0) << plain.log();
+  ASSERT_EQ(plain.wait(scaled(120s)).value_or(-1), 0) << plain.log();
 
   // Paced at 12x (about 5 s for the 64 s capture), a trigger every 0.3 s until it ends.
   const unsigned short port = free_tcp_port();
@@ -168,12 +171,12 @@ TEST_F(PostFilterE2e, ObjectsDoNotDependOnWhenTriggersArrive) {
                           "127.0.0.1:" + std::to_string(port), "--output-dir", (dir_ / "triggered").string()},
                          dir_ / "triggered.log");
   int accepted = 0;
-  const auto deadline = std::chrono::steady_clock::now() + 120s;
+  const auto deadline = std::chrono::steady_clock::now() + scaled(120s);
   while (triggered.running() && std::chrono::steady_clock::now() < deadline) {
     if (http_request(port, "POST", "/api/v1/postfilter").status == 202) ++accepted;
     std::this_thread::sleep_for(300ms);
   }
-  ASSERT_EQ(triggered.wait(30s).value_or(-1), 0) << triggered.log();
+  ASSERT_EQ(triggered.wait(scaled(30s)).value_or(-1), 0) << triggered.log();
 
   const json a = read_json(dir_ / "plain/objects.json");
   const json b = read_json(dir_ / "triggered/objects.json");

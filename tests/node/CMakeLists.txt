@@ -11,7 +11,8 @@ function(refmap_node_test name script)
   add_test(NAME ${name}
            COMMAND ${REFMAP_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
                    ${CMAKE_CURRENT_BINARY_DIR}/${name} ${ARGN})
-  set_tests_properties(${name} PROPERTIES TIMEOUT ${REFMAP_SCRIPT_TEST_TIMEOUT} LABELS node)
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${REFMAP_SCRIPT_TEST_TIMEOUT} LABELS node
+                                           ENVIRONMENT ${REFMAP_TEST_ENVIRONMENT})
 endfunction()
 
 refmap_node_test(foxglove_client foxglove_client_test.js)

@@ -11,7 +11,7 @@ const { execFile } = require("child_process");
 const fs = require("fs");
 const path = require("path");
 const { decodePng } = require("./png_decode");
-const { get, getJson, parsePgm, startRun, waitFor } = require("./refmapd_run");
+const { get, getJson, parsePgm, startRun, timeoutScale, waitFor } = require("./refmapd_run");
 
 const [binDir, workDir, screenshotArg] = process.argv.slice(2);
 const screenshotCopy = screenshotArg || process.env.REFMAP_PAGE_SCREENSHOT;
@@ -27,7 +27,7 @@ function chromium(args) {
                   "--window-size=1280,860", `--user-data-dir=${path.join(workDir, "chromium-profile")}`,
                   "--virtual-time-budget=6000", "--run-all-compositor-stages-before-draw"];
   return new Promise((resolve, reject) => {
-    execFile(binary, [...common, ...args], { maxBuffer: 64 << 20, timeout: 120000 }, (error, stdout, stderr) =>
+    execFile(binary, [...common, ...args], { maxBuffer: 64 << 20, timeout: 120000 * timeoutScale }, (error, stdout, stderr) =>
       error ? reject(new Error(`${binary}: ${error.message}\n${stderr}`)) : resolve(stdout));
   });
 }

@@ -7,11 +7,18 @@ const fs = require("fs");
 const http = require("http");
 const path = require("path");
 
+// REFMAP_TEST_TIMEOUT_SCALE (ctest passes the CMake option of that name; 5 in the sanitizer trees
+// of scripts/sanitize.sh): every wait is that many times longer, and the simulated scanner that
+// many times slower, so that a slow build keeps up with the scans as a normal one does. What the
+// tests assert does not change.
+const timeoutScale = Number(process.env.REFMAP_TEST_TIMEOUT_SCALE) > 0 ? Number(process.env.REFMAP_TEST_TIMEOUT_SCALE) : 1;
+
 function sleep(ms) {
   return new Promise((resolve) => setTimeout(resolve, ms));
 }
 
-async function waitFor(what, seconds, check) {
+async function waitFor(what, unscaledSeconds, check) {
+  const seconds = unscaledSeconds * timeoutScale;
   const end = Date.now() + seconds * 1000;
   for (;;) {
     const value = await check();
@@ -73,7 +80,7 @@ async function startRun({ binDir, workDir, scene, speed, extraArgs = [] }) {
   };
   const sim = spawn(path.join(binDir, "refmap-sim"), [
     "--scene", path.join(sourceDir, "config", "scenes", `${scene}.yaml`), "--listen", "127.0.0.1:0",
-    "--port-file", portFile, "--speed", String(speed), "--once", "--quiet"]);
+    "--port-file", portFile, "--speed", String(speed / timeoutScale), "--once", "--quiet"]);
   children.push(sim);
   logOf("refmap-sim.log", sim);
   const simPort = await waitFor("refmap-sim's port file", 30, () =>
@@ -106,4 +113,4 @@ async function startRun({ binDir, workDir, scene, speed, extraArgs = [] }) {
   };
 }
 
-module.exports = { sleep, waitFor, get, getJson, parsePgm, startRun };
+module.exports = { timeoutScale, sleep, waitFor, get, getJson, parsePgm, startRun };

@@ -218,7 +218,9 @@ struct Server::Impl : std::enable_shared_from_this<Impl> {
         s->stalled = true;
         ++counters.faults.stalls;
         log("stalling (--stall-after)");
-        s->deadline += host_seconds(f.stall_seconds);
+        // The silence starts now: a schedule that is behind (speed 0, a slow host) would
+        // otherwise shorten it by the lag.
+        s->deadline = std::max(s->deadline, Clock::now()) + host_seconds(f.stall_seconds);
       }
     }
     flush(s);

@@ -11,4 +11,4 @@ target_compile_definitions(refmap_sim_tests PRIVATE REFMAP_SOURCE_DIR="${PROJECT
 add_dependencies(refmap_sim_tests refmap-sim)
 refmap_strict(refmap_sim_tests)
 gtest_discover_tests(refmap_sim_tests DISCOVERY_TIMEOUT ${REFMAP_DISCOVERY_TIMEOUT}
-                     PROPERTIES TIMEOUT ${REFMAP_TEST_TIMEOUT})
+                     PROPERTIES TIMEOUT ${REFMAP_TEST_TIMEOUT} ENVIRONMENT ${REFMAP_TEST_ENVIRONMENT})

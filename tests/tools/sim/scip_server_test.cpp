@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "drivers/scip/client.hpp"
+#include "tests/support/timeout_scale.hpp"
 #include "tests/tools/sim/sim_server_support.hpp"
 #include "tools/sim/server.hpp"
 
@@ -276,16 +277,23 @@ TEST(ScipServerFaults, CorruptChecksAndGarbage) {
   EXPECT_LT(c.parser.counters().scans, 40u);  // corrupted scans were rejected
 }
 
+// The silence is measured against bounds a slow host (a sanitizer build, a loaded machine)
+// cannot break, not as the gap between two arrivals (a late second reply shortens that gap):
+// a reply arrives no earlier than it was sent and the second scan was sent no earlier than the
+// command, so the third scan, sent `stall` after the second, arrives `stall` or more after the
+// command; the second arrives well before that, so the silence lies between the two.
 TEST(ScipServerFaults, StallAfter) {
+  const auto stall = refmap::testing::scaled(300ms);
   ServerConfig config = fast();
   config.faults.stall_after = 2;
-  config.faults.stall_seconds = 0.3;
+  config.faults.stall_seconds = std::chrono::duration<double>(stall).count();
   RunningServer s(config);
   TestClient c(s.port());
+  const auto sent = std::chrono::steady_clock::now();
   ASSERT_TRUE(c.send("MD0000108001004\n"));
-  ASSERT_TRUE(c.wait_replies(5));
-  EXPECT_GE(c.reply_times[3] - c.reply_times[2], 280ms);
-  EXPECT_LT(c.reply_times[2] - c.reply_times[1], 100ms);
+  ASSERT_TRUE(c.wait_replies(5, 5s + stall));
+  EXPECT_GE(c.reply_times[3] - sent, stall);
+  EXPECT_LT(c.reply_times[2] - sent, stall / 3);         // no silence before the second scan
   EXPECT_EQ(c.sink.replies[3].scan->timestamp_ms, 50u);  // the clock paused with the stall
 }
 
