@@ -8,6 +8,7 @@
 
 #include "daemon/http/api_server.hpp"
 #include "http_test_support.hpp"
+#include "tests/support/timeout_scale.hpp"
 #include "tools/sim/raytracer.hpp"
 #include "tools/sim/scene.hpp"
 #include "tools/sim/scip_steps.hpp"
@@ -97,8 +98,15 @@ TEST(PipelineServing, MapIsServedWhileThePipelineRuns) {
   EXPECT_GE(pgm_by_version.size(), 2u);
 
   // Once the pipeline has processed everything, the served map is the last snapshot's, exactly.
-  const auto deadline = std::chrono::steady_clock::now() + 60s;
-  while (pipe.stats().slam.processed < scans.size() && std::chrono::steady_clock::now() < deadline) {
+  // The SLAM stage counts a scan before it publishes the snapshot that scan completes (under
+  // TSan the count was seen complete with the snapshot one version behind): wait for both.
+  const auto published = [&] {
+    const auto snapshot = pipe.snapshot();
+    return pipe.stats().slam.processed >= scans.size() && snapshot &&
+           snapshot->version >= scans.size() / 40;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + ::refmap::testing::scaled(60s);
+  while (!published() && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(10ms);
   }
   const auto last = pipe.snapshot();
