@@ -155,9 +155,14 @@ TEST_F(RefmapPullTest, LiveWritesEachNewMap) {
   backend_.publish(snapshot_of(known_grid(), 1));
   const fs::path png = dir_ / "live.png";
   Pull pull(dir_, args({"live", "--map-out", png.string(), "--count", "3"}));
-  // New versions until it has seen three maps.
-  std::uint64_t version = 1;
+  // Version 1 stays the only one until refmap-pull has printed its first map (a slow start, as
+  // under TSan, saw a later version first); then new versions until it has seen three maps.
   const auto deadline = std::chrono::steady_clock::now() + kDeadline;
+  while (pull.out().find("map version=") == std::string::npos && !pull.poll() &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(10ms);
+  }
+  std::uint64_t version = 1;
   while (!pull.poll() && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(50ms);
     backend_.publish(snapshot_of(known_grid(), ++version));
