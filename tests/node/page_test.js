@@ -11,7 +11,7 @@ const fs = require("fs");
 const path = require("path");
 const { capturePage } = require("./headless_browser");
 const { decodePng } = require("./png_decode");
-const { get, getJson, parsePgm, startRun, waitFor } = require("./refmapd_run");
+const { get, getJson, parsePgm, startRun, timeoutScale, waitFor } = require("./refmapd_run");
 
 const [binDir, workDir, screenshotArg] = process.argv.slice(2);
 const screenshotCopy = screenshotArg || process.env.REFMAP_PAGE_SCREENSHOT;
@@ -36,7 +36,7 @@ async function main() {
 
     // Ready: the WebSocket is open, its first map is drawn and a status frame was shown.
     const { dom, png: shotBytes } = await capturePage({
-      url, profileDir: path.join(workDir, "chromium-profile"),
+      url, profileDir: path.join(workDir, "chromium-profile"), timeoutS: 60 * timeoutScale,
       readyExpression: "document.getElementById('connection').textContent === 'live' && " +
                        "!!document.getElementById('map').dataset.view && " +
                        "/finished/.test(document.getElementById('s-link').textContent)" });
