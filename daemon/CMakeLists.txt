@@ -6,6 +6,7 @@ add_subdirectory(http)         # live map server (Boost.Beast): refmap_http
 add_subdirectory(systemd)      # sd_notify, watchdog, journal logging: refmap_systemd
 add_subdirectory(persistence)  # checkpoints, session recording: refmap_persistence
 add_subdirectory(cloud)        # PCD encoding with PCL's io (issue 7): refmap_pcd
+add_subdirectory(progress)     # the progress line of replays and evaluations: refmap_progress
 
 # The default scene of mode sim, compiled in (daemon/sim_process.cpp).
 set(REFMAP_EMBEDDED_SCENE corridor-glass)
@@ -18,7 +19,8 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/embedded_scene.hpp.in
 # refmap_daemon: configuration, wiring of sources, pipeline and outputs; refmapd is a thin front
 # end over it.
 add_library(refmap_daemon STATIC config.cpp config_registry.cpp output_files.cpp run_outputs.cpp stop_signal.cpp
-                                 sim_process.cpp scan_source.cpp service.cpp objects_json.cpp)
+                                 sim_process.cpp scan_source.cpp service.cpp objects_json.cpp
+                                 progress_report.cpp)
 target_include_directories(refmap_daemon PUBLIC ${PROJECT_SOURCE_DIR}
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(refmap_daemon PRIVATE
@@ -28,6 +30,7 @@ target_link_libraries(refmap_daemon PUBLIC refmap_pipeline refmap_drivers nlohma
                       PUBLIC refmap_postfilter
                       # Issue 7: the 3D stage and the rig's motor (created only with rig.enabled).
                       PUBLIC refmap_motor refmap_pipeline3d
+                      PUBLIC refmap_progress  # progress_report.hpp
                       PRIVATE refmap_http refmap_pcd refmap_systemd refmap_persistence yaml-cpp spdlog::spdlog)
 refmap_strict(refmap_daemon)
 

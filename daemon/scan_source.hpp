@@ -82,6 +82,9 @@ class ReplayScanSource : public ScanSource {
   SourceCounters counters() const override;
   // After run(): how the replay ended.
   const scip::ReplayReport& report() const { return report_; }
+  // Any thread: how far the replay is (the progress line): bytes of this pass, scans delivered.
+  std::uint64_t bytes_read() const { return replay_.bytes_read(); }
+  std::uint64_t scans() const { return counting_.scans(); }
 
  private:
   std::filesystem::path file_;

@@ -18,6 +18,7 @@
 #include "daemon/persistence/checkpoint_store.hpp"
 #include "daemon/persistence/checkpointer.hpp"
 #include "daemon/persistence/session_recorder.hpp"
+#include "daemon/progress_report.hpp"
 #include "daemon/run_outputs.hpp"
 #include "daemon/scan_source.hpp"
 #include "daemon/systemd/heartbeat_watchdog.hpp"
@@ -467,14 +468,20 @@ int Service::run(StopSignal& signals) {
   auto finish_run = [&](const std::string& reason) -> int {
     p.source->stop();
     p.source_thread.join();
-    if (p.pipe3d) p.pipe3d->finish();  // before the 2D pipeline: the last sweeps wait for its poses
+    if (p.pipe3d) {  // before the 2D pipeline: the last sweeps wait for its poses
+      const FinalRunWatch watch("final 3D Post-Filter", p.pipe3d->postfilter_progress());
+      p.pipe3d->finish();
+    }
     if (p.motor) {
       p.motor->stop();  // goal 0, torque off, while refmap-sim's pty (mode sim) still exists
       spdlog::info("refmapd: motor stopped (torque off)");
     }
     p.pipe->finish();
     if (p.postfilter) {
-      p.postfilter->finish(/*run_at_end=*/true);
+      {
+        const FinalRunWatch watch("final 2D Post-Filter", p.postfilter->progress());
+        p.postfilter->finish(/*run_at_end=*/true);
+      }
       if (const std::size_t n = p.pipe->apply_pending_edits(); n > 0) {
         spdlog::info("refmapd: {} map update(s) from the Post-Filter applied", n);
       }
@@ -544,6 +551,9 @@ int Service::run(StopSignal& signals) {
     return code;
   };
 
+  // On a terminal, the replay's progress line until the source ends (docs/refmapd.md).
+  std::optional<ReplayProgress> replay_progress;
+  if (p.replay) replay_progress.emplace(*p.replay, config_.replay.loop);
   rate_time_ = std::chrono::steady_clock::now();
   bool ready = false;
   std::string reason;
@@ -551,6 +561,7 @@ int Service::run(StopSignal& signals) {
   for (;;) {
     const StopSignal::Event event = signals.wait_event(0.25);
     sample_rate();
+    if (replay_progress) p.source_ended ? replay_progress->finish() : replay_progress->update();
     if (run_.keep_serving && p.source_ended && !p.finished) {
       spdlog::info("refmapd: the source ended: finishing the pipelines, then serving the final maps until a signal");
       code = finish_run("source ended");
@@ -574,6 +585,7 @@ int Service::run(StopSignal& signals) {
     }
   }
 
+  if (replay_progress) replay_progress->finish();  // its newline before the log goes on
   spdlog::info("refmapd: stopping ({})", reason);
   p.notifier.stopping();
   if (!p.finished) code = finish_run(reason);

@@ -49,6 +49,7 @@ add_subdirectory(version)  # issue 17: --version of every binary
 # Issue 5's libraries each bring their own suite (their CMakeLists.txt call refmap_test_suite).
 # No existence check: a suite whose folder went missing is a configuration error, not a suite
 # silently dropped from the run.
-foreach(dir daemon/http daemon/systemd daemon/persistence tools/pull pipeline/postfilter daemon/cloud daemon/3d)
+foreach(dir daemon/http daemon/systemd daemon/persistence tools/pull pipeline/postfilter daemon/cloud daemon/3d
+            daemon/progress)
   add_subdirectory(${dir})
 endforeach()

@@ -137,6 +137,7 @@ ReplayReport ReplaySource::run() {
     report_.plain_bytes = plain_;
     ++report_.passes;
     pass_has_time_ = false;
+    bytes_read_.store(0, std::memory_order_relaxed);
     clock_.reset();  // each pass replays the same clocks again
     const std::uint64_t scans_before = report_.scans;
     bool session_open = false;
@@ -145,6 +146,7 @@ ReplayReport ReplaySource::run() {
       const auto record = reader.next();
       if (!record) break;
       ++report_.records;
+      bytes_read_.store(reader.offset(), std::memory_order_relaxed);
       // Bytes before any SessionStart (plain files, hand-made captures) form one session.
       if (!session_open && record->type != RecordType::SessionStart) {
         start_session();

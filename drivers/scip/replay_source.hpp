@@ -69,6 +69,8 @@ class ReplaySource : private ReplySink {
   ReplayReport run();
   // Thread-safe; interrupts a paced wait, run() returns soon after.
   void stop();
+  // Any thread: file bytes read so far in this pass (records whole; the progress line's count).
+  std::uint64_t bytes_read() const { return bytes_read_.load(std::memory_order_relaxed); }
 
  private:
   void on_reply(const Reply& reply) override;
@@ -87,6 +89,7 @@ class ReplaySource : private ReplySink {
   ReplayReport report_;
 
   std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> bytes_read_{0};
   std::mutex mutex_;
   std::condition_variable wake_;
 

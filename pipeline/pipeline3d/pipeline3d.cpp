@@ -513,10 +513,10 @@ void Pipeline3d::Impl::on_sweep(const sweep::Sweep& sw) {
 void Pipeline3d::Impl::run_postfilter() {
   if (!use_postfilter || history.size() == 0) return;
   const auto start = std::chrono::steady_clock::now();
-  classified = postfilter.run(history);
+  classified = postfilter.run(history, &owner.postfilter_progress_);
   have_classified = true;
-  const postfilter3d::MapUpdate3dStats u =
-      postfilter3d::apply_map_update(classified, history, map, options.postfilter_options);
+  const postfilter3d::MapUpdate3dStats u = postfilter3d::apply_map_update(
+      classified, history, map, options.postfilter_options, &owner.postfilter_progress_);
   postfilter_latency.record(elapsed_us(start));
   postfilter_runs.fetch_add(1, std::memory_order_relaxed);
   postfilter_objects.store(classified.size(), std::memory_order_relaxed);

@@ -246,6 +246,8 @@ class Pipeline3d : public scip::ScanSink {
 
   // After finish() only: the map itself (the map thread owns it while running).
   const slam3d::OccupancyMap3d* map() const;
+  // Any thread: the step of the 3D Post-Filter run going on (issue 17: a long final run is logged).
+  const RunProgress& postfilter_progress() const { return postfilter_progress_; }
 
  private:
   struct Impl;
@@ -255,6 +257,7 @@ class Pipeline3d : public scip::ScanSink {
   std::atomic<bool> postfilter_requested_{false};
   std::atomic<unsigned> map_parts_requested_{0};
   std::atomic<bool> finished_{false};
+  RunProgress postfilter_progress_;  // written by the map thread's Post-Filter runs
 };
 
 }  // namespace refmap::pipeline

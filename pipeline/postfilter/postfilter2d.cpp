@@ -46,7 +46,10 @@ constexpr float kMinEdgeCosine = 0.5f;  // 60 deg incidence
 // lines 4-19); where sectors overlap, the line the beam meets first decides.
 std::vector<Evidence> relabel_history(std::span<const FullScan> scans,
                                       std::span<const LineSegment> segments, bool edges,
-                                      const PostFilterOptions& options, PostFilterRunStats& stats) {
+                                      const PostFilterOptions& options, PostFilterRunStats& stats,
+                                      RunProgress& progress) {
+  progress.begin(edges ? "re-labelling the history" : "re-labelling the history at the mirrors' ends",
+                 "scans", scans.size());
   std::vector<Evidence> evidence(segments.size());
   std::vector<ObjectView> views(segments.size()), edge_views(segments.size());
   stats.relabelled_valid = stats.relabelled_surface = stats.relabelled_behind = 0;
@@ -97,6 +100,7 @@ std::vector<Evidence> relabel_history(std::span<const FullScan> scans,
         e.behind_points.push_back({p.world, p.intensity, scan.pose, scan.sequence, p.beam});
       }
     }
+    progress.advance();
   }
   return evidence;
 }
@@ -132,9 +136,12 @@ std::span<const BehindPoint> PostFilter2d::behind_points(std::uint32_t id) const
   return it->second;
 }
 
-const std::vector<ReflectiveObject>& PostFilter2d::run() {
+const std::vector<ReflectiveObject>& PostFilter2d::run(RunProgress* progress_or_null) {
+  RunProgress unwatched;
+  RunProgress& progress = progress_or_null != nullptr ? *progress_or_null : unwatched;
   const std::span<const FullScan> scans = history_.full_scans();
   stats_ = PostFilterRunStats{};
+  progress.begin("collecting surface points", "scans", scans.size());
 
   // Object recognition over all surface points of the history (Algorithm 11 line 3), in
   // sequence and beam order so that the result does not depend on the order of add().
@@ -156,7 +163,9 @@ const std::vector<ReflectiveObject>& PostFilter2d::run() {
       }
       begin = end;
     }
+    progress.advance();
   }
+  progress.begin("fitting objects", "surface points", 0);
   const std::vector<FittedObject> fitted = fit_objects(samples, options_);
 
   std::vector<Candidate> candidates;
@@ -196,7 +205,7 @@ const std::vector<ReflectiveObject>& PostFilter2d::run() {
 
   std::vector<LineSegment> segments;
   for (const Candidate& c : candidates) segments.push_back(c.segment);
-  std::vector<Evidence> evidence = relabel_history(scans, segments, true, options_, stats_);
+  std::vector<Evidence> evidence = relabel_history(scans, segments, true, options_, stats_, progress);
 
   // Identify the object types (Algorithm 12) and keep better-supported earlier decisions.
   const std::vector<Eigen::Vector2f> valid = history_.valid_centroids();
@@ -206,6 +215,7 @@ const std::vector<ReflectiveObject>& PostFilter2d::run() {
   last_run_number_ = run_number;
   std::vector<ReflectiveObject> fresh;
   bool geometry_changed = false;
+  progress.begin("voting", "objects", candidates.size());
   for (std::size_t c = 0; c < candidates.size(); ++c) {
     const Candidate& candidate = candidates[c];
     Evidence& e = evidence[c];
@@ -238,10 +248,13 @@ const std::vector<ReflectiveObject>& PostFilter2d::run() {
     o.last_seen = candidate.last_seen;
     o.decided_in_run = run_number;
     fresh.push_back(o);
+    progress.advance();
   }
   // The mirrors' ends moved: label again, so that the points behind them (for the map update)
   // and the counts match the final geometry. The votes stay those of the first labelling.
-  if (geometry_changed) evidence = relabel_history(scans, segments, false, options_, stats_);
+  if (geometry_changed)
+    evidence = relabel_history(scans, segments, false, options_, stats_, progress);
+  progress.end();
 
   std::vector<ReflectiveObject> next;
   std::map<std::uint32_t, std::vector<BehindPoint>> next_behind;

@@ -21,6 +21,7 @@
 #include "pipeline/postfilter/postfilter_options.hpp"
 #include "pipeline/postfilter/scan_history.hpp"
 #include "pipeline/postfilter/votes.hpp"
+#include "pipeline/run_progress.hpp"
 #include "slam/pose2.hpp"
 
 namespace refmap::pipeline::postfilter {
@@ -69,7 +70,8 @@ class PostFilter2d {
   bool add(const MaskedScan& scan, const slam::Pose2& world_from_sensor);
 
   // Filter chain (Algorithm 11) over the whole history; returns objects() (ordered by id).
-  const std::vector<ReflectiveObject>& run();
+  // `progress`, if given, follows its steps (a watch may log them from another thread).
+  const std::vector<ReflectiveObject>& run(RunProgress* progress = nullptr);
 
   const std::vector<ReflectiveObject>& objects() const { return objects_; }
   // History points behind object `id` after the last run (empty for an unknown id).

@@ -78,7 +78,7 @@ void PostFilterStage::run_thread() {
 
 void PostFilterStage::run_chain(const char* trigger) {
   const auto start = std::chrono::steady_clock::now();
-  const std::vector<ReflectiveObject>& objects = filter_.run();
+  const std::vector<ReflectiveObject>& objects = filter_.run(&progress_);
   stored_at_last_run_ = stored_.load(std::memory_order_relaxed);
   auto snap = std::make_shared<ObjectsSnapshot>();
   snap->runs = static_cast<int>(runs_.fetch_add(1, std::memory_order_relaxed) + 1);
@@ -101,7 +101,11 @@ void PostFilterStage::run_chain(const char* trigger) {
   snap->history_scans = filter_.history().size();
   snap->history_bytes = filter_.history().memory().total_bytes();
   last_run_ms_.store(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-  if (on_run_) on_run_(*snap, filter_);
+  if (on_run_) {
+    progress_.begin("handing the map update over", "objects", objects.size());
+    on_run_(*snap, filter_);
+    progress_.end();
+  }
   snapshot_.store(std::move(snap));
 }
 

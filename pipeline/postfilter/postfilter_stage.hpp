@@ -76,6 +76,8 @@ class PostFilterStage : public ScanObserver {
 
   std::shared_ptr<const ObjectsSnapshot> objects() const { return snapshot_.load(); }
   PostFilterStageStats stats() const;
+  // Any thread: the step of the run going on (issue 17: a long final run is logged).
+  const RunProgress& progress() const { return progress_; }
 
  private:
   struct Frame {
@@ -95,6 +97,7 @@ class PostFilterStage : public ScanObserver {
   std::atomic<std::shared_ptr<const ObjectsSnapshot>> snapshot_;
   std::atomic<std::uint64_t> stored_{0}, dropped_{0}, loops_{0}, runs_{0};
   std::atomic<double> last_run_ms_{0.0};
+  RunProgress progress_;
   std::atomic<std::uint64_t> history_bytes_{0}, history_compactions_{0}, history_decimated_{0},
       history_summarised_{0};
   std::uint64_t stored_at_last_run_ = 0;

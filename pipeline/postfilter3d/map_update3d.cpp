@@ -55,13 +55,18 @@ ReflectionFitOptions reflection_fit_options(const PostFilter3dOptions& options) 
 }  // namespace
 
 MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects, const SweepHistory3d& history,
-                                  slam3d::OccupancyMap3d& map, const PostFilter3dOptions& options) {
+                                  slam3d::OccupancyMap3d& map, const PostFilter3dOptions& options,
+                                  RunProgress* progress_or_null) {
+  RunProgress unwatched;
+  RunProgress& progress = progress_or_null != nullptr ? *progress_or_null : unwatched;
   MapUpdate3dStats stats;
   const float eps = options.classify.vision_cone_threshold_m;
 
   // 1. Clear behind mirrors first: a surface inserted before would lose its voxels whose centres
   //    lie just behind the plane.
+  progress.begin("map update: clearing behind mirrors", "objects", objects.size());
   for (const Classified3d& o : objects) {
+    progress.advance();
     if (o.kind != ObjectKind::kMirror) continue;
     const std::vector<Eigen::Vector3d> views = viewpoints_of(o, history);
     stats.viewpoints += views.size();
@@ -74,7 +79,9 @@ MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects, cons
                                       [](const Classified3d& o) { return o.kind == ObjectKind::kMirror; });
   const std::vector<Eigen::Vector3f> valid =
       any_mirror && options.reflect_fit ? history.valid_centroids() : std::vector<Eigen::Vector3f>{};
+  progress.begin("map update: re-inserting the echoes behind objects", "objects", objects.size());
   for (const Classified3d& o : objects) {
+    progress.advance();
     if (o.kind == ObjectKind::kUnknown) continue;
     std::vector<Eigen::Vector3f> behind, origins;
     std::map<std::tuple<float, float, float>, std::vector<Eigen::Vector3f>> through_glass;  // by origin
@@ -124,10 +131,12 @@ MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects, cons
   }
 
   // 3. Surfaces last: the rays above passed through them.
+  progress.begin("map update: inserting the surfaces", "objects", 0);
   for (const Classified3d& o : objects) {
     if (o.kind == ObjectKind::kUnknown) continue;
     stats.surface_voxels += map.insert_surface(quad_of(o));
   }
+  progress.end();
   return stats;
 }
 

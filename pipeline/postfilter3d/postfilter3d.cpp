@@ -301,7 +301,9 @@ Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std:
 PostFilter3d::PostFilter3d(const PostFilter3dOptions& options) : impl_(std::make_unique<Impl>(options)) {}
 PostFilter3d::~PostFilter3d() = default;
 
-std::vector<Classified3d> PostFilter3d::run(const SweepHistory3d& history) {
+std::vector<Classified3d> PostFilter3d::run(const SweepHistory3d& history, RunProgress* progress_or_null) {
+  RunProgress unwatched;
+  RunProgress& progress = progress_or_null != nullptr ? *progress_or_null : unwatched;
   Impl& m = *impl_;
   m.stats = {};
   const auto sweeps = history.sweeps();
@@ -315,6 +317,7 @@ std::vector<Classified3d> PostFilter3d::run(const SweepHistory3d& history) {
   }
   m.stats.pre_objects = all.size();
   const prefilter3d::MergeRule rule{m.options.merge_angle_rad, m.options.merge_offset_m, m.options.merge_gap_m};
+  progress.begin("merging the sweeps' objects", "objects", all.size());
   Groups groups(all.size());
   const auto rect_of = [&](const Member& x) -> const PlaneRect& {
     return sweeps[x.sweep].objects[static_cast<std::size_t>(x.object)].rect;
@@ -328,6 +331,7 @@ std::vector<Classified3d> PostFilter3d::run(const SweepHistory3d& history) {
         groups.unite(i, j);
       }
     }
+    progress.advance();
   }
   std::vector<std::vector<Member>> merged;
   std::vector<std::size_t> root_of_group;
@@ -346,10 +350,14 @@ std::vector<Classified3d> PostFilter3d::run(const SweepHistory3d& history) {
   const std::vector<Eigen::Vector3f> valid = history.valid_centroids();
   m.stats.valid_cells = valid.size();
   std::vector<Classified3d> out;
+  const std::size_t to_build = std::min(merged.size(), static_cast<std::size_t>(std::max(0, m.options.max_objects)));
+  progress.begin("re-labelling the history and voting", "objects", to_build);
   for (const auto& members : merged) {
-    if (static_cast<int>(out.size()) >= m.options.max_objects) break;
+    if (out.size() >= to_build) break;
     out.push_back(m.build(history, members, valid));
+    progress.advance();
   }
+  progress.end();
   // Ids in order of the first sweep that saw each (the groups are in that order already), from 1.
   for (std::size_t i = 0; i < out.size(); ++i) out[i].id = static_cast<std::uint32_t>(i + 1);
   return out;

@@ -22,6 +22,7 @@
 #include "pipeline/prefilter3d/prefilter3d_options.hpp"
 #include "pipeline/prefilter3d/votes3d.hpp"  // Votes3, ObjectKind
 #include "pipeline/sweep/sweep_assembler.hpp"
+#include "pipeline/run_progress.hpp"
 
 namespace refmap::slam3d {
 class OccupancyMap3d;
@@ -200,8 +201,9 @@ class PostFilter3d {
   PostFilter3d(const PostFilter3d&) = delete;
   PostFilter3d& operator=(const PostFilter3d&) = delete;
 
-  // Deterministic in (options, history contents).
-  std::vector<Classified3d> run(const SweepHistory3d& history);
+  // Deterministic in (options, history contents). `progress`, if given, follows its steps (a
+  // watch may log them from another thread).
+  std::vector<Classified3d> run(const SweepHistory3d& history, RunProgress* progress = nullptr);
 
   const PostFilter3dStats& last_run() const;
   const PostFilter3dOptions& options() const;
@@ -227,6 +229,7 @@ struct MapUpdate3dStats {
 // it are inserted, nothing is cleared. Unknown objects are left alone. Idempotent in effect:
 // applying the same update twice leaves the same occupied voxels.
 MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects, const SweepHistory3d& history,
-                                  slam3d::OccupancyMap3d& map, const PostFilter3dOptions& options);
+                                  slam3d::OccupancyMap3d& map, const PostFilter3dOptions& options,
+                                  RunProgress* progress = nullptr);
 
 }  // namespace refmap::pipeline::postfilter3d
