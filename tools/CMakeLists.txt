@@ -5,7 +5,7 @@ refmap_executable(refmap-scip-dump SOURCES scip_dump/main.cpp
 # --to-mcap writes with refmapd's MCAP recorder and Foxglove messages (refmap_http, refmap_mcap).
 refmap_executable(refmap-capture SOURCES capture/main.cpp capture/refcap_to_mcap.cpp
                   LIBS refmap_drivers refmap_ubh refmap_daemon refmap_http refmap_pipeline
-                       Boost::program_options)
+                       refmap_progress Boost::program_options)
 add_subdirectory(pull)
 if(REFMAP_BUILD_FUZZ)
   add_subdirectory(fuzz)

@@ -10,11 +10,13 @@
 #include <boost/program_options.hpp>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
 #include <thread>
 
+#include "daemon/progress/terminal_progress.hpp"
 #include "daemon/stop_signal.hpp"
 #include "drivers/scip/capture.hpp"
 #include "drivers/scip/client.hpp"
@@ -89,7 +91,20 @@ int convert_ubh(const std::string& input, const std::string& output) {
 
 // --to-mcap: the capture's scans as Foxglove's LaserScan messages in an MCAP file.
 int convert_to_mcap(const std::string& capture, const std::string& mcap) {
-  const refmap::capture::McapConversion c = refmap::capture::refcap_to_mcap(capture, mcap);
+  // On a terminal: bytes of the capture converted, scans per second, time left (docs/tools.md).
+  namespace progress = refmap::daemon::progress;
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(capture, ec);
+  progress::TerminalProgress line("to-mcap", progress::ProgressUnit::Bytes,
+                                  ec ? 0.0 : static_cast<double>(size));
+  progress::ProgressState last;
+  const refmap::capture::McapConversion c = refmap::capture::refcap_to_mcap(
+      capture, mcap, [&](std::uint64_t bytes, std::uint64_t scans) {
+        last = {static_cast<double>(bytes), scans};
+        line.update(last);
+      });
+  const bool whole = c.error.empty() && !ec;
+  line.finish(whole ? progress::ProgressState{static_cast<double>(size), c.scans} : last);
   if (!c.damage.empty()) spdlog::warn("{}: {}", capture, c.damage);
   if (!c.error.empty()) {
     std::cerr << "refmap-capture: " << c.error << "\n";

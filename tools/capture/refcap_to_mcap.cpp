@@ -40,7 +40,9 @@ void mask_every_echo(const pipeline::LaserScan& scan, pipeline::MaskedScan& out)
 
 class ScanWriter final : public scip::ScanSink {
  public:
-  explicit ScanWriter(fg::McapRecorder& recorder) : recorder_(recorder) {}
+  using AfterScan = std::function<void(std::uint64_t scans)>;
+  ScanWriter(fg::McapRecorder& recorder, AfterScan after_scan)
+      : recorder_(recorder), after_scan_(std::move(after_scan)) {}
 
   // The sensor's parameters (PP) as the pipeline takes them (pipeline2d.cpp).
   void on_device(const scip::DeviceInfo& device) override {
@@ -62,12 +64,14 @@ class ScanWriter final : public scip::ScanSink {
       recorder_.write(fg::scan_channel(echo), t, fg::laser_scan_message(*masked_, echo, t));
     }
     ++scans_;
+    if (after_scan_) after_scan_(scans_);
   }
 
   std::uint64_t scans() const { return scans_; }
 
  private:
   fg::McapRecorder& recorder_;
+  AfterScan after_scan_;
   pipeline::SensorGeometry geometry_;
   // Large (every beam's echoes): once, on the heap.
   std::unique_ptr<pipeline::LaserScan> laser_ = std::make_unique<pipeline::LaserScan>();
@@ -77,8 +81,9 @@ class ScanWriter final : public scip::ScanSink {
 
 }  // namespace
 
-McapConversion refcap_to_mcap(const std::filesystem::path& capture,
-                              const std::filesystem::path& mcap) {
+McapConversion refcap_to_mcap(
+    const std::filesystem::path& capture, const std::filesystem::path& mcap,
+    const std::function<void(std::uint64_t bytes, std::uint64_t scans)>& after_scan) {
   McapConversion result;
   // Written beside the target and renamed over it when complete: an existing file is replaced
   // whole or not at all.
@@ -90,8 +95,12 @@ McapConversion refcap_to_mcap(const std::filesystem::path& capture,
     result.error = recorder.error();
     return result;
   }
-  ScanWriter writer(recorder);
+  const scip::ReplaySource* reading = nullptr;  // set below: the writer reports its offset
+  ScanWriter writer(recorder, [&](std::uint64_t scans) {
+    if (after_scan && reading != nullptr) after_scan(reading->bytes_read(), scans);
+  });
   scip::ReplaySource replay(capture, scip::ReplayOptions{}, writer);
+  reading = &replay;
   const scip::ReplayReport report = replay.run();
   result.scans = writer.scans();
   result.parse_errors = report.parse_errors;

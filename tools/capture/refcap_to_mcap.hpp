@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace refmap::capture {
@@ -22,7 +23,10 @@ struct McapConversion {
 
 // Writes `mcap` from `capture` (a .refcap or a plain SCIP byte file). On error the partial
 // output is removed and error() says why (no decodable scan, a write failure).
-McapConversion refcap_to_mcap(const std::filesystem::path& capture,
-                              const std::filesystem::path& mcap);
+// `after_scan`, if given, is called after each scan with the capture bytes read so far and the
+// scans converted (the progress line of refmap-capture --to-mcap).
+McapConversion refcap_to_mcap(
+    const std::filesystem::path& capture, const std::filesystem::path& mcap,
+    const std::function<void(std::uint64_t bytes, std::uint64_t scans)>& after_scan = {});
 
 }  // namespace refmap::capture

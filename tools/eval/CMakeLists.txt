@@ -10,7 +10,7 @@ target_link_libraries(refmap_eval_lib PUBLIC refmap_slam refmap_eval3d_lib refma
 refmap_strict(refmap_eval_lib)
 
 refmap_executable(refmap-eval SOURCES main.cpp
-                  LIBS refmap_eval_lib refmap_slam nlohmann_json::nlohmann_json
+                  LIBS refmap_eval_lib refmap_slam refmap_progress nlohmann_json::nlohmann_json
                   Boost::program_options)
 
 # Issue 7: scoring of a 3D map and its objects against a 3D scene (pure; refmap-eval's 3D mode

@@ -29,7 +29,8 @@ ErrorStats error_stats(std::vector<double> values) {
 }
 
 CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOptions& options,
-                                 float no_return_range) {
+                                 float no_return_range,
+                                 const std::function<void(std::size_t)>& after_scan) {
   CarmenEvalReport report;
   if (log.scans.empty()) return report;
   const int beams = static_cast<int>(log.scans.front().ranges.size());
@@ -68,6 +69,7 @@ CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOpti
                                {}});
     report.peak_map_bytes =
         std::max(report.peak_map_bytes, slam.map().allocated_tiles() * tile_bytes);
+    if (after_scan) after_scan(report.trajectory.size());
   }
   for (std::size_t i = 1; i < log.scans.size(); ++i) {
     const slam::Pose2 est = slam::between(report.trajectory[i - 1], report.trajectory[i]);

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "slam/pose2.hpp"
@@ -53,10 +54,16 @@ struct CarmenEvalReport {
 // the Intel log: 0.5 passes, 0.4 and 0.6 do not.
 slam::TsdSlam2dOptions carmen_slam_options();
 
+// CARMEN's FLASER ranges at or beyond this (m) are "no return".
+inline constexpr float kCarmenNoReturnRange = 80.0f;
+
 // Ranges >= no_return_range (m) are "no return" and dropped. The beam layout is the log's
 // (flaser_geometry of its beam count and field of view).
+// `after_scan`, if given, is called with the number of scans mapped so far after each one (the
+// progress line of refmap-eval carmen).
 CarmenEvalReport evaluate_carmen(const CarmenLog& log, const slam::TsdSlam2dOptions& options,
-                                 float no_return_range = 80.0f);
+                                 float no_return_range = kCarmenNoReturnRange,
+                                 const std::function<void(std::size_t)>& after_scan = {});
 
 ErrorStats error_stats(std::vector<double> values);
 
