@@ -41,7 +41,7 @@ refmap_test_suite(refmap_map3d_tests DIR slam/map3d LIBS refmap_map3d ${OCTOMAP_
 target_include_directories(refmap_map3d_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 refmap_test_suite(refmap_eval_tests DIR tools/eval LIBS refmap_eval_lib)
 refmap_test_suite(refmap_sim3d_tests DIR tools/sim3d LIBS refmap_sim3d)
-refmap_test_suite(refmap_daemon_tests DIR daemon LIBS refmap_daemon yaml-cpp)
+refmap_test_suite(refmap_daemon_tests DIR daemon LIBS refmap_daemon yaml-cpp spdlog::spdlog)
 add_dependencies(refmap_daemon_tests refmapd refmap-sim refmap-eval refmap-capture)  # tests exec them
 add_subdirectory(tools/sim)
 add_subdirectory(node)  # issue 17: against the npm reference clients
