@@ -50,6 +50,6 @@ add_subdirectory(version)  # issue 17: --version of every binary
 # No existence check: a suite whose folder went missing is a configuration error, not a suite
 # silently dropped from the run.
 foreach(dir daemon/http daemon/systemd daemon/persistence tools/pull pipeline/postfilter daemon/cloud daemon/3d
-            daemon/progress)
+            daemon/progress daemon/image)
   add_subdirectory(${dir})
 endforeach()

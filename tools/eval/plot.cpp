@@ -1,7 +1,10 @@
 #include "tools/eval/plot.hpp"
 
+#include "daemon/image/bitmap_font.hpp"
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 namespace refmap::eval {
@@ -110,6 +113,22 @@ void draw_map(const RunArtifacts& run, const Plot& plot, image::RgbCanvas& canva
   }
 }
 
+// The label beside the object's middle (down and right of it), kept inside the picture (left out
+// of a picture narrower than it).
+void draw_label(const Plot& plot, image::RgbCanvas& canvas, const FoundObject& o,
+                std::optional<double> length_err_m) {
+  const std::string text = object_label(o.kind, length_err_m);
+  const Eigen::Vector2d mid = plot.pixel(0.5 * (o.a + o.b));
+  const long w = image::text_width(text, kLabelScale), h = image::text_height(kLabelScale);
+  const long pad = kLabelScale;  // the white box's border
+  if (w + 2 * pad > plot.width || h + 2 * pad > plot.height) return;  // no room for it at all
+  const long col = std::clamp(std::lround(std::floor(mid.x())) + 3 * pad, pad,
+                              std::max(pad, static_cast<long>(plot.width) - w - pad));
+  const long row = std::clamp(std::lround(std::floor(mid.y())) + 3 * pad, pad,
+                              std::max(pad, static_cast<long>(plot.height) - h - pad));
+  image::draw_text(canvas, col, row, text, found_colour(o.kind), kLabelScale, colour::kLabelBackground);
+}
+
 void draw_path(const Plot& plot, image::RgbCanvas& canvas, std::span<const Eigen::Vector2d> path,
                Rgb c) {
   for (std::size_t i = 1; i < path.size(); ++i) {
@@ -151,7 +170,17 @@ Plot plot_run(const RunArtifacts& run) {
   }
   draw_path(plot, canvas, run.reference, colour::kTruePath);
   draw_path(plot, canvas, run.estimated, colour::kEstimatedPath);
+  for (std::size_t i = 0; i < run.found.size(); ++i) {  // on top: text must stay legible
+    draw_label(plot, canvas, run.found[i],
+               i < run.found_length_err_m.size() ? run.found_length_err_m[i] : std::nullopt);
+  }
   return plot;
+}
+
+std::string object_label(const std::string& kind, std::optional<double> length_err_m) {
+  if (!length_err_m) return kind;
+  const long cm = std::lround(*length_err_m * 100.0);
+  return kind + " " + (cm > 0 ? "+" : "") + std::to_string(cm) + " cm";
 }
 
 }  // namespace refmap::eval

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -25,6 +26,9 @@ struct RunArtifacts {
   std::vector<TruthSegment> surfaces;  // every truth surface
   std::vector<UnmappedPart> unmapped;  // seen parts no occupied cell covers
   std::vector<FoundObject> found;
+  // Per found object (same order): its length minus the truth's span when it lies on a truth
+  // object of the scene (evaluate_objects' found_length_m - truth_span_m), else nothing.
+  std::vector<std::optional<double>> found_length_err_m;
   std::vector<Eigen::Vector2d> estimated, reference;  // the aligned path and the true one
   double tolerance_m = 0.05;                          // of the phantom test (score_map)
 };
@@ -32,7 +36,8 @@ struct RunArtifacts {
 // Colours, in drawing order. Background: the map's free space white, unknown gray. Truth
 // surfaces as thin lines by category; occupied cells black where a truth surface lies within the
 // tolerance, red where none does (phantoms); seen but unmapped truth thick orange; the found
-// objects thick by kind; the true path magenta, the estimated one blue.
+// objects thick by kind, each labelled (object_label) in its colour on white; the true path
+// magenta, the estimated one blue.
 namespace plot_colour {
 using image::Rgb;
 inline constexpr Rgb kUnknown{205, 205, 205};
@@ -49,6 +54,7 @@ inline constexpr Rgb kFoundGlass{0, 140, 200};
 inline constexpr Rgb kFoundOther{140, 90, 0};
 inline constexpr Rgb kTruePath{230, 0, 200};
 inline constexpr Rgb kEstimatedPath{0, 60, 255};
+inline constexpr Rgb kLabelBackground{255, 255, 255};
 }  // namespace plot_colour
 
 struct Plot {
@@ -62,5 +68,11 @@ struct Plot {
 
 // The picture at the map's resolution over the truth's and the map's extent (0.5 m margin).
 Plot plot_run(const RunArtifacts& run);
+
+// A found object's label: its kind and, when it lies on a truth object, its length error in
+// whole centimetres ("mirror +2 cm", "glass -13 cm", "mirror 0 cm"); the kind alone otherwise.
+std::string object_label(const std::string& kind, std::optional<double> length_err_m);
+// Label text: 5 x 7 glyphs at twice their size (14 pixels tall, 0.7 m at 5 cm cells).
+inline constexpr int kLabelScale = 2;
 
 }  // namespace refmap::eval

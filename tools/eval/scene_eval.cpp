@@ -18,6 +18,21 @@ nlohmann::json optional_json(const std::optional<double>& v) {
   return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
 }
 
+// Per found object: found_length_m - truth_span_m of the evaluate_objects entry it is the
+// found_id of (signed: too long is positive), or nothing when it lies on no truth object.
+std::vector<std::optional<double>> found_length_errors(const std::vector<FoundObject>& found,
+                                                       const nlohmann::json& entries) {
+  std::vector<std::optional<double>> errors(found.size());
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    for (const auto& e : entries) {
+      if (!e["found_id"].is_string() || e["found_id"].get<std::string>() != found[i].id) continue;
+      errors[i] = e["found_length_m"].get<double>() - e["truth_span_m"].get<double>();
+      break;
+    }
+  }
+  return errors;
+}
+
 }  // namespace
 
 nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir,
@@ -124,6 +139,7 @@ nlohmann::json evaluate_run(const Truth& truth, const std::string& run_dir,
     artifacts->surfaces = all;
     artifacts->unmapped = coverage.unmapped_seen;
     artifacts->found = found;
+    artifacts->found_length_err_m = found_length_errors(found, object_scores.at("objects"));
     artifacts->estimated.clear();
     for (const Eigen::Vector2d& p : estimated) artifacts->estimated.push_back(scene_from_map.apply(p));
     artifacts->reference = reference;

@@ -89,3 +89,57 @@ TEST(Plot, CoversTheTruthAndTheMapWithAMargin) {
 
 }  // namespace
 }  // namespace refmap::eval
+
+namespace refmap::eval {
+namespace {
+
+TEST(ObjectLabel, KindAndSignedLengthErrorInWholeCentimetres) {
+  EXPECT_EQ(object_label("mirror", 0.02), "mirror +2 cm");
+  EXPECT_EQ(object_label("glass", -0.134), "glass -13 cm");
+  EXPECT_EQ(object_label("mirror", 0.004), "mirror 0 cm");
+  EXPECT_EQ(object_label("unknown", std::nullopt), "unknown");  // on no truth object
+}
+
+// A 10 m x 4 m wall box (220 x 100 pixels with the margin) and a found mirror from (2, 2) to
+// (4, 2): its middle is pixel (70, 50), its label's top-left 3 scale units down and right.
+TEST(Plot, FoundObjectsCarryTheirLabelBesideTheirMiddle) {
+  RunArtifacts run;
+  run.surfaces = {{0, {0.0, 0.0}, {10.0, 0.0}, SurfaceCategory::Wall, std::nullopt},
+                  {1, {0.0, 4.0}, {10.0, 4.0}, SurfaceCategory::Wall, std::nullopt}};
+  run.found = {{"1", "mirror", {2.0, 2.0}, {4.0, 2.0}}};
+  run.found_length_err_m = {0.02};
+  const Plot plot = plot_run(run);
+  ASSERT_EQ(plot.width, 220);
+  ASSERT_EQ(plot.height, 100);
+  const auto at = [&](long col, long row) {
+    const std::size_t i = (static_cast<std::size_t>(row) * 220 + static_cast<std::size_t>(col)) * 3;
+    return Rgb{plot.rgb[i], plot.rgb[i + 1], plot.rgb[i + 2]};
+  };
+  constexpr long kCol = 76, kRow = 56;  // 70 + 3 * 2, 50 + 3 * 2
+  // "mirror +2 cm": 12 cells of 6 x 2 columns. The 'm' (rows 2-6: ##.#., #.#.#, #.#.#, #...#,
+  // #...#) in the mirror's colour on white.
+  const char* m_rows[] = {".....", ".....", "##.#.", "#.#.#", "#.#.#", "#...#", "#...#"};
+  for (int gy = 0; gy < 7; ++gy) {
+    for (int gx = 0; gx < 5; ++gx) {
+      const Rgb want = m_rows[gy][gx] == '#' ? colour::kFoundMirror : colour::kLabelBackground;
+      for (int s = 0; s < 4; ++s) {
+        EXPECT_EQ(at(kCol + gx * 2 + s % 2, kRow + gy * 2 + s / 2), want) << gx << "," << gy;
+      }
+    }
+  }
+  // The '+' (cell 7): its bar across row 3 (pixel rows 62, 63), all five columns.
+  for (long x = kCol + 7 * 12; x < kCol + 7 * 12 + 10; ++x) {
+    EXPECT_EQ(at(x, kRow + 6), colour::kFoundMirror) << x;
+    EXPECT_EQ(at(x, kRow + 7), colour::kFoundMirror) << x;
+  }
+  // The white box: 2 pixels around the 142 x 14 text, the picture's unknown gray outside it.
+  EXPECT_EQ(at(kCol - 2, kRow - 2), colour::kLabelBackground);
+  EXPECT_EQ(at(kCol + 142 + 1, kRow + 14 + 1), colour::kLabelBackground);
+  EXPECT_EQ(at(kCol - 3, kRow - 2), colour::kUnknown);
+  EXPECT_EQ(at(kCol + 142 + 2, kRow + 14 + 1), colour::kUnknown);
+  // The object itself still drawn under its middle.
+  EXPECT_EQ(at(60, 50), colour::kFoundMirror);
+}
+
+}  // namespace
+}  // namespace refmap::eval
