@@ -1,14 +1,14 @@
 #include "daemon/service.hpp"
 
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+
 #include <array>
 #include <cmath>
 #include <map>
 #include <numbers>
 #include <sstream>
 #include <thread>
-
-#include <spdlog/spdlog.h>
-#include <yaml-cpp/yaml.h>
 
 #include "daemon/cloud/pcd_encoding.hpp"
 #include "daemon/http/api_json.hpp"
@@ -24,9 +24,9 @@
 #include "daemon/systemd/heartbeat_watchdog.hpp"
 #include "daemon/systemd/logging.hpp"
 #include "daemon/systemd/service_notifier.hpp"
+#include "daemon/track_log.hpp"
 #include "drivers/motor/dynamixel_motor.hpp"
 #include "pipeline/observer_fanout.hpp"
-#include "daemon/track_log.hpp"
 #include "pipeline/postfilter/map_updater.hpp"
 #include "pipeline/postfilter/postfilter_stage.hpp"
 

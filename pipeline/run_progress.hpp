@@ -11,8 +11,8 @@ namespace refmap::pipeline {
 class RunProgress {
  public:
   struct Reading {
-    const char* step = nullptr;  // what the run does now; nullptr: no run in progress
-    const char* unit = "";       // of done / total, e.g. "scans"
+    const char* step = nullptr;         // what the run does now; nullptr: no run in progress
+    const char* unit = "";              // of done / total, e.g. "scans"
     std::uint64_t done = 0, total = 0;  // total 0: not known
   };
 

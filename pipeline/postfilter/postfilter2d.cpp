@@ -48,8 +48,9 @@ std::vector<Evidence> relabel_history(std::span<const FullScan> scans,
                                       std::span<const LineSegment> segments, bool edges,
                                       const PostFilterOptions& options, PostFilterRunStats& stats,
                                       RunProgress& progress) {
-  progress.begin(edges ? "re-labelling the history" : "re-labelling the history at the mirrors' ends",
-                 "scans", scans.size());
+  progress.begin(
+      edges ? "re-labelling the history" : "re-labelling the history at the mirrors' ends", "scans",
+      scans.size());
   std::vector<Evidence> evidence(segments.size());
   std::vector<ObjectView> views(segments.size()), edge_views(segments.size());
   stats.relabelled_valid = stats.relabelled_surface = stats.relabelled_behind = 0;
@@ -205,7 +206,8 @@ const std::vector<ReflectiveObject>& PostFilter2d::run(RunProgress* progress_or_
 
   std::vector<LineSegment> segments;
   for (const Candidate& c : candidates) segments.push_back(c.segment);
-  std::vector<Evidence> evidence = relabel_history(scans, segments, true, options_, stats_, progress);
+  std::vector<Evidence> evidence =
+      relabel_history(scans, segments, true, options_, stats_, progress);
 
   // Identify the object types (Algorithm 12) and keep better-supported earlier decisions.
   const std::vector<Eigen::Vector2f> valid = history_.valid_centroids();

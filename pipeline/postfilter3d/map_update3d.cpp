@@ -54,8 +54,9 @@ ReflectionFitOptions reflection_fit_options(const PostFilter3dOptions& options) 
 
 }  // namespace
 
-MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects, const SweepHistory3d& history,
-                                  slam3d::OccupancyMap3d& map, const PostFilter3dOptions& options,
+MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects,
+                                  const SweepHistory3d& history, slam3d::OccupancyMap3d& map,
+                                  const PostFilter3dOptions& options,
                                   RunProgress* progress_or_null) {
   RunProgress unwatched;
   RunProgress& progress = progress_or_null != nullptr ? *progress_or_null : unwatched;

@@ -301,7 +301,8 @@ Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std:
 PostFilter3d::PostFilter3d(const PostFilter3dOptions& options) : impl_(std::make_unique<Impl>(options)) {}
 PostFilter3d::~PostFilter3d() = default;
 
-std::vector<Classified3d> PostFilter3d::run(const SweepHistory3d& history, RunProgress* progress_or_null) {
+std::vector<Classified3d> PostFilter3d::run(const SweepHistory3d& history,
+                                            RunProgress* progress_or_null) {
   RunProgress unwatched;
   RunProgress& progress = progress_or_null != nullptr ? *progress_or_null : unwatched;
   Impl& m = *impl_;
@@ -350,7 +351,8 @@ std::vector<Classified3d> PostFilter3d::run(const SweepHistory3d& history, RunPr
   const std::vector<Eigen::Vector3f> valid = history.valid_centroids();
   m.stats.valid_cells = valid.size();
   std::vector<Classified3d> out;
-  const std::size_t to_build = std::min(merged.size(), static_cast<std::size_t>(std::max(0, m.options.max_objects)));
+  const std::size_t to_build =
+      std::min(merged.size(), static_cast<std::size_t>(std::max(0, m.options.max_objects)));
   progress.begin("re-labelling the history and voting", "objects", to_build);
   for (const auto& members : merged) {
     if (out.size() >= to_build) break;

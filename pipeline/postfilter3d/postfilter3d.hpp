@@ -21,8 +21,8 @@
 #include "pipeline/prefilter3d/prefilter3d.hpp"     // Object3d, Prefilter3dResult (no PCL)
 #include "pipeline/prefilter3d/prefilter3d_options.hpp"
 #include "pipeline/prefilter3d/votes3d.hpp"  // Votes3, ObjectKind
-#include "pipeline/sweep/sweep_assembler.hpp"
 #include "pipeline/run_progress.hpp"
+#include "pipeline/sweep/sweep_assembler.hpp"
 
 namespace refmap::slam3d {
 class OccupancyMap3d;
@@ -228,8 +228,9 @@ struct MapUpdate3dStats {
 // inserted where they really are; a pane's surface is inserted and the echoes held back behind
 // it are inserted, nothing is cleared. Unknown objects are left alone. Idempotent in effect:
 // applying the same update twice leaves the same occupied voxels.
-MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects, const SweepHistory3d& history,
-                                  slam3d::OccupancyMap3d& map, const PostFilter3dOptions& options,
+MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects,
+                                  const SweepHistory3d& history, slam3d::OccupancyMap3d& map,
+                                  const PostFilter3dOptions& options,
                                   RunProgress* progress = nullptr);
 
 }  // namespace refmap::pipeline::postfilter3d

@@ -98,8 +98,8 @@ int convert_to_mcap(const std::string& capture, const std::string& mcap) {
   progress::TerminalProgress line("to-mcap", progress::ProgressUnit::Bytes,
                                   ec ? 0.0 : static_cast<double>(size));
   progress::ProgressState last;
-  const refmap::capture::McapConversion c = refmap::capture::refcap_to_mcap(
-      capture, mcap, [&](std::uint64_t bytes, std::uint64_t scans) {
+  const refmap::capture::McapConversion c =
+      refmap::capture::refcap_to_mcap(capture, mcap, [&](std::uint64_t bytes, std::uint64_t scans) {
         last = {static_cast<double>(bytes), scans};
         line.update(last);
       });

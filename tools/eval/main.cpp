@@ -20,8 +20,8 @@
 #include "daemon/progress/terminal_progress.hpp"
 #include "tools/eval/carmen.hpp"
 #include "tools/eval/carmen_eval.hpp"
-#include "tools/eval/scene3d_eval.hpp"
 #include "tools/eval/plot.hpp"
+#include "tools/eval/scene3d_eval.hpp"
 #include "tools/eval/scene_eval.hpp"
 #include "tools/eval/truth_reader.hpp"
 #include "version/build_info.hpp"
@@ -104,11 +104,13 @@ int run_carmen(const std::vector<std::string>& args) {
     return 1;
   }
   // On a terminal: scans mapped of the log's, rate and time left (docs/eval.md).
-  refmap::daemon::progress::TerminalProgress progress(
-      "carmen", refmap::daemon::progress::ProgressUnit::Scans, static_cast<double>(log.scans.size()));
-  const auto r = refmap::eval::evaluate_carmen(log, a.slam, refmap::eval::kCarmenNoReturnRange, [&progress](std::size_t done) {
-    progress.update({static_cast<double>(done), done});
-  });
+  refmap::daemon::progress::TerminalProgress progress("carmen",
+                                                      refmap::daemon::progress::ProgressUnit::Scans,
+                                                      static_cast<double>(log.scans.size()));
+  const auto r = refmap::eval::evaluate_carmen(log, a.slam, refmap::eval::kCarmenNoReturnRange,
+                                               [&progress](std::size_t done) {
+                                                 progress.update({static_cast<double>(done), done});
+                                               });
   progress.finish({static_cast<double>(log.scans.size()), log.scans.size()});
   if (vm.count("per-scan") != 0U) {
     for (std::size_t i = 0; i < r.per_scan.size(); ++i) {

@@ -1,11 +1,11 @@
 #include "tools/eval/plot.hpp"
 
-#include "daemon/image/bitmap_font.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+
+#include "daemon/image/bitmap_font.hpp"
 
 namespace refmap::eval {
 
@@ -120,13 +120,14 @@ void draw_label(const Plot& plot, image::RgbCanvas& canvas, const FoundObject& o
   const std::string text = object_label(o.kind, length_err_m);
   const Eigen::Vector2d mid = plot.pixel(0.5 * (o.a + o.b));
   const long w = image::text_width(text, kLabelScale), h = image::text_height(kLabelScale);
-  const long pad = kLabelScale;  // the white box's border
+  const long pad = kLabelScale;                                       // the white box's border
   if (w + 2 * pad > plot.width || h + 2 * pad > plot.height) return;  // no room for it at all
   const long col = std::clamp(std::lround(std::floor(mid.x())) + 3 * pad, pad,
                               std::max(pad, static_cast<long>(plot.width) - w - pad));
   const long row = std::clamp(std::lround(std::floor(mid.y())) + 3 * pad, pad,
                               std::max(pad, static_cast<long>(plot.height) - h - pad));
-  image::draw_text(canvas, col, row, text, found_colour(o.kind), kLabelScale, colour::kLabelBackground);
+  image::draw_text(canvas, col, row, text, found_colour(o.kind), kLabelScale,
+                   colour::kLabelBackground);
 }
 
 void draw_path(const Plot& plot, image::RgbCanvas& canvas, std::span<const Eigen::Vector2d> path,

@@ -95,8 +95,8 @@ TEST(BitmapFont, ClippedAtTheCanvasEdge) {
   Raster r(4, 4);
   RgbCanvas c = r.canvas();
   draw_text(c, -2, -3, "8", kInk, 1, kPaper);  // no write outside the raster
-  EXPECT_EQ(c.at(0, 0), kInk);   // glyph (2, 3): row 3 of '8' is .###.
-  EXPECT_EQ(c.at(3, 3), kPaper); // glyph (5, 6): the spacing column, inside the box
+  EXPECT_EQ(c.at(0, 0), kInk);                 // glyph (2, 3): row 3 of '8' is .###.
+  EXPECT_EQ(c.at(3, 3), kPaper);               // glyph (5, 6): the spacing column, inside the box
 }
 
 }  // namespace

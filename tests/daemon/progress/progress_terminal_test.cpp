@@ -2,13 +2,12 @@
 // refmapd --replay and refmap-eval carmen with stderr on a pty (a self-overwriting line with a
 // rate and the time left, closed by a newline) and on a pipe (no carriage return at all).
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <poll.h>
 #include <pty.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -87,7 +86,8 @@ ChildRun run_with_stderr_on(bool pty, std::vector<std::string> argv, std::chrono
     ::execv(args[0], args.data());
     ::_exit(127);
   }
-  ::close(channel.write_fd);  // the child's copy is the only writer: EOF (pipe) or EIO (pty) at exit
+  ::close(
+      channel.write_fd);  // the child's copy is the only writer: EOF (pipe) or EIO (pty) at exit
   channel.write_fd = -1;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   char buffer[4096];
@@ -108,10 +108,12 @@ ChildRun run_with_stderr_on(bool pty, std::vector<std::string> argv, std::chrono
 
 // A progress line as drawn: carriage return, the text, erase to the end of the line.
 const std::regex kRunningLine(
-    "\r(\\S+): [0-9.]+/[0-9.]+ (kB|MB|GB|scans) [0-9]+% [0-9.]+ scans/s ETA [0-9]+:[0-9]{2}\x1b\\[K");
+    "\r(\\S+): [0-9.]+/[0-9.]+ (kB|MB|GB|scans) [0-9]+% [0-9.]+ scans/s ETA "
+    "[0-9]+:[0-9]{2}\x1b\\[K");
 // The closing line, then the newline (the pty's output processing makes it "\r\n").
 const std::regex kFinalLine(
-    "\r(\\S+): [0-9.]+/[0-9.]+ (kB|MB|GB|scans) 100% [0-9.]+ scans/s in [0-9]+:[0-9]{2}\x1b\\[K\r?\n");
+    "\r(\\S+): [0-9.]+/[0-9.]+ (kB|MB|GB|scans) 100% [0-9.]+ scans/s in "
+    "[0-9]+:[0-9]{2}\x1b\\[K\r?\n");
 
 TEST(TerminalProgress, DrawsOnATerminalAndClosesWithANewline) {
   Channel pty(true);
@@ -143,10 +145,12 @@ void expect_progress_on_pty_only(const std::vector<std::string>& argv, const std
   ASSERT_EQ(on_pty.status, 0) << on_pty.stderr_text;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(on_pty.stderr_text, m, kRunningLine))
-      << "no running progress line with a rate and ETA:\n" << on_pty.stderr_text;
+      << "no running progress line with a rate and ETA:\n"
+      << on_pty.stderr_text;
   EXPECT_EQ(m[1].str(), label);
   ASSERT_TRUE(std::regex_search(on_pty.stderr_text, m, kFinalLine))
-      << "no closing line ended by a newline:\n" << on_pty.stderr_text;
+      << "no closing line ended by a newline:\n"
+      << on_pty.stderr_text;
   EXPECT_EQ(m[1].str(), label);
 
   const ChildRun on_pipe = run_with_stderr_on(false, argv, 120s);
@@ -157,29 +161,31 @@ void expect_progress_on_pty_only(const std::vector<std::string>& argv, const std
 
 TEST(ProgressOnATerminal, RefmapdReplayOfARealCapture) {
   REFMAP_REQUIRE_SHARED("captures/utm-30lx-ew-me-52scans.ubh");
-  const fs::path dir = fs::temp_directory_path() / ("refmap-progress-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("refmap-progress-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path capture = dir / "52scans.refcap";
-  const ChildRun convert = run_with_stderr_on(
-      false,
-      {kBin + "/refmap-capture", "--from-ubh",
-       testing::shared_path("captures/utm-30lx-ew-me-52scans.ubh").string(), "-o", capture.string()},
-      60s);
+  const ChildRun convert =
+      run_with_stderr_on(false,
+                         {kBin + "/refmap-capture", "--from-ubh",
+                          testing::shared_path("captures/utm-30lx-ew-me-52scans.ubh").string(),
+                          "-o", capture.string()},
+                         60s);
   ASSERT_EQ(convert.status, 0) << convert.stderr_text;
   // Paced at twice the recorded speed: about 2.6 s, several lines at two a second.
-  expect_progress_on_pty_only({kBin + "/refmapd", "--replay", capture.string(), "--paced", "--speed",
-                               "2", "--http", "off"},
-                              "replay");
+  expect_progress_on_pty_only(
+      {kBin + "/refmapd", "--replay", capture.string(), "--paced", "--speed", "2", "--http", "off"},
+      "replay");
   fs::remove_all(dir);
 }
 
 TEST(ProgressOnATerminal, RefmapEvalCarmenOfARealLog) {
   REFMAP_REQUIRE_SHARED("datasets/intel-corrected.log.gz");
   // 80 scans of the Intel log map in a few seconds.
-  expect_progress_on_pty_only({kBin + "/refmap-eval", "carmen",
-                               testing::shared_path("datasets/intel-corrected.log.gz").string(),
-                               "--max-scans", "80"},
-                              "carmen");
+  expect_progress_on_pty_only(
+      {kBin + "/refmap-eval", "carmen",
+       testing::shared_path("datasets/intel-corrected.log.gz").string(), "--max-scans", "80"},
+      "carmen");
 }
 
 }  // namespace
