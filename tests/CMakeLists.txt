@@ -43,7 +43,7 @@ refmap_test_suite(refmap_map3d_tests DIR slam/map3d LIBS refmap_map3d ${OCTOMAP_
 target_include_directories(refmap_map3d_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 refmap_test_suite(refmap_eval_tests DIR tools/eval LIBS refmap_eval_lib)
 refmap_test_suite(refmap_sim3d_tests DIR tools/sim3d LIBS refmap_sim3d)
-refmap_test_suite(refmap_daemon_tests DIR daemon LIBS refmap_daemon yaml-cpp)
+refmap_test_suite(refmap_daemon_tests DIR daemon LIBS refmap_daemon yaml-cpp spdlog::spdlog)
 add_dependencies(refmap_daemon_tests refmapd refmap-sim refmap-eval refmap-capture)  # tests exec them
 add_subdirectory(tools/sim)
 add_subdirectory(node)  # issue 17: against the npm reference clients
@@ -51,6 +51,7 @@ add_subdirectory(version)  # issue 17: --version of every binary
 # Issue 5's libraries each bring their own suite (their CMakeLists.txt call refmap_test_suite).
 # No existence check: a suite whose folder went missing is a configuration error, not a suite
 # silently dropped from the run.
-foreach(dir daemon/http daemon/systemd daemon/persistence tools/pull pipeline/postfilter daemon/cloud daemon/3d)
+foreach(dir daemon/http daemon/systemd daemon/persistence tools/pull pipeline/postfilter daemon/cloud daemon/3d
+            daemon/progress daemon/image)
   add_subdirectory(${dir})
 endforeach()

@@ -21,6 +21,7 @@
 #include "pipeline/prefilter3d/prefilter3d.hpp"     // Object3d, Prefilter3dResult (no PCL)
 #include "pipeline/prefilter3d/prefilter3d_options.hpp"
 #include "pipeline/prefilter3d/votes3d.hpp"  // Votes3, ObjectKind
+#include "pipeline/run_progress.hpp"
 #include "pipeline/sweep/sweep_assembler.hpp"
 
 namespace refmap::slam3d {
@@ -200,8 +201,9 @@ class PostFilter3d {
   PostFilter3d(const PostFilter3d&) = delete;
   PostFilter3d& operator=(const PostFilter3d&) = delete;
 
-  // Deterministic in (options, history contents).
-  std::vector<Classified3d> run(const SweepHistory3d& history);
+  // Deterministic in (options, history contents). `progress`, if given, follows its steps (a
+  // watch may log them from another thread).
+  std::vector<Classified3d> run(const SweepHistory3d& history, RunProgress* progress = nullptr);
 
   const PostFilter3dStats& last_run() const;
   const PostFilter3dOptions& options() const;
@@ -226,7 +228,9 @@ struct MapUpdate3dStats {
 // inserted where they really are; a pane's surface is inserted and the echoes held back behind
 // it are inserted, nothing is cleared. Unknown objects are left alone. Idempotent in effect:
 // applying the same update twice leaves the same occupied voxels.
-MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects, const SweepHistory3d& history,
-                                  slam3d::OccupancyMap3d& map, const PostFilter3dOptions& options);
+MapUpdate3dStats apply_map_update(const std::vector<Classified3d>& objects,
+                                  const SweepHistory3d& history, slam3d::OccupancyMap3d& map,
+                                  const PostFilter3dOptions& options,
+                                  RunProgress* progress = nullptr);
 
 }  // namespace refmap::pipeline::postfilter3d
