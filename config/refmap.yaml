@@ -165,10 +165,11 @@ loop_closure:                  # the Post-Filter's trigger (appendix A.4; docs/p
 
 map_update:                    # how a classified object edits the map (docs/map-update.md)
   segment_margin_m: 0.02       # a beam passes through the object this far beyond its fitted ends
-  erase_margin_m: 0.5          # mirror: erase down to the deepest behind point plus this
-  max_erase_depth_m: 30        # mirror: never deeper (appendix A: max_range 30 m)
-  erase_far_mirrored_surfaces: true  # mirror: deeper still, erase surfaces whose mirror image is mapped
-  keep_real_behind_mirror: true  # mirror: keep surfaces in its shadow that no phantom explains (a wall behind a free-standing mirror)
+  mirror_shadow: rays          # mirror: erase along the rays that went through it, never what was seen directly (region: before issue 15)
+  erase_margin_m: 0.5          # mirror, region: erase down to the deepest behind point plus this
+  max_erase_depth_m: 30        # mirror, region: never deeper (appendix A: max_range 30 m)
+  erase_far_mirrored_surfaces: true  # mirror, region: deeper still, erase surfaces whose mirror image is mapped
+  keep_real_behind_mirror: true  # mirror, region: keep surfaces in its shadow that no phantom explains (a wall behind a free-standing mirror)
 
 robot:                         # the platform carrying the scanner
   footprint_radius_m: 0.30     # its body around the scanner (m): a Pioneer 3-DX, 455 x 381 mm, scanner at the centre

@@ -644,6 +644,8 @@ std::vector<ConfigKey> make_registry() {
       real("loop_closure.rearm_distance_m", REFMAP_FIELD(postfilter.loop.rearm_distance_m)),
       // Ranges: MapUpdateOptions::validate().
       real("map_update.segment_margin_m", REFMAP_FIELD(postfilter.update.segment_margin_m)),
+      choice("map_update.mirror_shadow", REFMAP_FIELD(postfilter.update.mirror_shadow),
+             {{"rays", slam::MirrorShadow::kRays}, {"region", slam::MirrorShadow::kRegion}}),
       real("map_update.erase_margin_m", REFMAP_FIELD(postfilter.update.erase_margin_m)),
       real("map_update.max_erase_depth_m", REFMAP_FIELD(postfilter.update.max_erase_depth_m)),
       boolean("map_update.erase_far_mirrored_surfaces",

@@ -71,6 +71,10 @@ struct MapEdit {
     slam::ReflectiveObject object;
     std::vector<slam::ObjectObservation> observations;
     slam::MapUpdateOptions options;
+    // Mirror: the history's sight lines through it and what was seen directly (issue 15).
+    std::vector<slam::SightLine> through;
+    std::shared_ptr<const slam::DirectEvidence> direct;
+    slam::MirrorEvidence evidence() const { return {through, direct.get()}; }
   };
   std::shared_ptr<const ObjectUpdate> update;
   // ApplyDelta: built by the Post-Filter's thread against the copy `revision` of `epoch`.

@@ -143,7 +143,7 @@ void Pipeline2d::apply_edit(const MapEdit& edit) {
   } else if (edit.kind == MapEdit::Kind::ApplyObject) {
     if (edit.update) {
       const MapEdit::ObjectUpdate& u = *edit.update;
-      slam::apply_object_update(slam_->map(), u.object, u.observations, u.options);
+      slam::apply_object_update(slam_->map(), u.object, u.observations, u.options, u.evidence());
       if (u.object.kind == slam::ObjectKind::kMirror) remember_mirror(u.object);
       object_updates_.fetch_add(1, std::memory_order_relaxed);
     }

@@ -26,6 +26,7 @@ struct PhantomBeam {
 
 struct EraseCount {
   std::size_t cells = 0, far_cells = 0;  // far: of cells, those beyond `depth`
+  float depth = 0.0f;                    // m behind the line
 };
 
 bool near_surface(const TsdCell* c) { return c != nullptr && c->weight > 0.0f && c->tsd < 1.0f; }
@@ -361,6 +362,57 @@ EraseCount erase_seen_through(TsdGrid& grid, const Eigen::Vector2f& a, const Eig
   return erased;
 }
 
+// The shadow as the rays through the mirror (MirrorShadow::kRays): the observations' behind
+// points (their sight lines from the scan's pose) and the history's sight lines.
+ShadowEraseCount erase_rays_shadow(TsdGrid& grid, const Eigen::Vector2f& a, const Eigen::Vector2f& b,
+                                   std::span<const ObjectObservation> observations,
+                                   const MirrorEvidence& evidence, const MapUpdateOptions& options) {
+  std::vector<SightLine> through(evidence.through.begin(), evidence.through.end());
+  for (const ObjectObservation& obs : observations) {
+    const Eigen::Vector2f o = obs.world_from_sensor * Eigen::Vector2f::Zero();
+    for (const Eigen::Vector2f& p : obs.behind) through.push_back({o, obs.world_from_sensor * p, 0.0f});
+  }
+  ShadowOptions shadow;
+  shadow.segment_margin_m = options.segment_margin_m;
+  return erase_mirror_shadow(grid, a, b, through, evidence.direct, shadow);
+}
+
+// The shadow as the region the segment casts from the viewpoints (MirrorShadow::kRegion), down
+// to the deepest behind point plus erase_margin_m (max_erase_depth_m without behind points).
+EraseCount erase_region_shadow(TsdGrid& grid, const Eigen::Vector2f& a, const Eigen::Vector2f& b,
+                               std::span<const Viewpoint> views,
+                               std::span<const ObjectObservation> observations, float deepest,
+                               bool have_rays, const MapUpdateOptions& options) {
+  // The cells near the measured phantoms (world frame): never kept as real; and the beams
+  // that measured them, behind the line.
+  std::unordered_set<std::int64_t> phantoms;
+  std::vector<PhantomBeam> phantom_beams;
+  if (options.keep_real_behind_mirror) {
+    for (const ObjectObservation& obs : observations) {
+      const Eigen::Vector2f o = obs.world_from_sensor * Eigen::Vector2f::Zero();
+      const float o_side = signed_distance(o, a, b);
+      for (const Eigen::Vector2f& p : obs.behind) {
+        const Eigen::Vector2f w = obs.world_from_sensor * p;
+        const float w_side = signed_distance(w, a, b);
+        if (o_side * w_side < 0.0f) phantom_beams.push_back({o + (w - o) * (o_side / (o_side - w_side)), w});
+        const Eigen::Vector2f g = grid.to_grid(w);
+        const int gx = floor_to_int(g.x()), gy = floor_to_int(g.y());
+        for (int dy = -kPhantomRadiusCells; dy <= kPhantomRadiusCells; ++dy)
+          for (int dx = -kPhantomRadiusCells; dx <= kPhantomRadiusCells; ++dx)
+            phantoms.insert(cell_key(gx + dx, gy + dy));
+      }
+    }
+  }
+  const float depth = have_rays ? std::min(options.max_erase_depth_m, deepest + options.erase_margin_m)
+                                : options.max_erase_depth_m;
+  EraseCount erased = erase_seen_through(
+      grid, a, b, views, depth, options.erase_far_mirrored_surfaces ? options.max_erase_depth_m : 0.0f,
+      options.segment_margin_m, phantoms, phantom_beams, options.keep_real_behind_mirror,
+      options.robot_footprint_radius_m);
+  erased.depth = depth;
+  return erased;
+}
+
 }  // namespace
 
 std::string MapUpdateOptions::validate() const {
@@ -384,7 +436,7 @@ std::string MapUpdateOptions::validate() const {
 
 MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& object,
                                     std::span<const ObjectObservation> observations,
-                                    const MapUpdateOptions& options) {
+                                    const MapUpdateOptions& options, const MirrorEvidence& evidence) {
   MapUpdateReport report;
   if (report.error = options.validate(); !report.error.empty()) return report;
   const Eigen::Vector2f a = object.a, b = object.b;
@@ -437,36 +489,16 @@ MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& objec
                         obs.beam_increment * total / bp->range_beyond});
       }
     }
-    // The cells near the measured phantoms (world frame): never kept as real; and the beams
-    // that measured them, behind the line.
-    std::unordered_set<std::int64_t> phantoms;
-    std::vector<PhantomBeam> phantom_beams;
-    if (options.keep_real_behind_mirror) {
-      for (const ObjectObservation& obs : observations) {
-        const Eigen::Vector2f o = obs.world_from_sensor * Eigen::Vector2f::Zero();
-        const float o_side = signed_distance(o, a, b);
-        for (const Eigen::Vector2f& p : obs.behind) {
-          const Eigen::Vector2f w = obs.world_from_sensor * p;
-          const float w_side = signed_distance(w, a, b);
-          if (o_side * w_side < 0.0f) phantom_beams.push_back({o + (w - o) * (o_side / (o_side - w_side)), w});
-          const Eigen::Vector2f g = grid.to_grid(w);
-          const int gx = floor_to_int(g.x()), gy = floor_to_int(g.y());
-          for (int dy = -kPhantomRadiusCells; dy <= kPhantomRadiusCells; ++dy)
-            for (int dx = -kPhantomRadiusCells; dx <= kPhantomRadiusCells; ++dx)
-              phantoms.insert(cell_key(gx + dx, gy + dy));
-        }
-      }
+    // 2. Erase what was seen through the mirror.
+    if (options.mirror_shadow == MirrorShadow::kRays) {
+      report.shadow = erase_rays_shadow(grid, a, b, observations, evidence, options);
+      report.cells_erased = report.shadow.erased + report.shadow.freed;
+    } else {
+      const EraseCount erased = erase_region_shadow(grid, a, b, views, observations, deepest, !rays.empty(), options);
+      report.erase_depth_m = erased.depth;
+      report.cells_erased = erased.cells;
+      report.far_cells_erased = erased.far_cells;
     }
-    // 2. Erase what the viewpoints saw through the mirror.
-    report.erase_depth_m =
-        rays.empty() ? options.max_erase_depth_m
-                     : std::min(options.max_erase_depth_m, deepest + options.erase_margin_m);
-    const EraseCount erased = erase_seen_through(
-        grid, a, b, views, report.erase_depth_m,
-        options.erase_far_mirrored_surfaces ? options.max_erase_depth_m : 0.0f, margin, phantoms,
-        phantom_beams, options.keep_real_behind_mirror, options.robot_footprint_radius_m);
-    report.cells_erased = erased.cells;
-    report.far_cells_erased = erased.far_cells;
     // 3. The true points, along the reflected beams from the mirror on.
     for (const Ray& r : rays) {
       const Eigen::Vector2f end(r.range, 0.0f);

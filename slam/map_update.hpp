@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "slam/mirror_shadow.hpp"
 #include "slam/pose2.hpp"
 #include "slam/tsd_edit.hpp"
 #include "slam/tsd_grid.hpp"
@@ -51,7 +52,19 @@ struct ObjectObservation {
   float beam_increment = 0.0f;  // rad: the scan's angular step (TsdGrid::push; 0: no gap fill)
 };
 
+// How a mirror's update finds what it erases (config map_update.mirror_shadow).
+enum class MirrorShadow : std::uint8_t {
+  // The rays that went through the mirror (slam/mirror_shadow.hpp): the observations' behind
+  // points and the history's sight lines given as MirrorEvidence; a surface seen directly from
+  // two viewpoints and free space seen directly are kept (issue 15, "Do no harm").
+  kRays,
+  // Before issue 15: the region the segment's end points cast from every viewpoint, down to a
+  // depth, with the heuristics below (erase_margin_m .. keep_real_behind_mirror).
+  kRegion,
+};
+
 struct MapUpdateOptions {
+  MirrorShadow mirror_shadow = MirrorShadow::kRays;
   // A beam counts as passing through the object this far beyond the fitted end points (m,
   // >= 0): the fitted ends come from the extreme inliers, the real edge may be a little beyond.
   float segment_margin_m = 0.02f;
@@ -89,15 +102,25 @@ struct MapUpdateReport {
   int points_integrated = 0;     // behind points written (mirror: at their true positions)
   int points_rejected = 0;       // behind points whose beam did not pass through the object
   std::size_t cells_erased = 0;  // mirror: known cells reset behind it
-  float erase_depth_m = 0.0f;    // mirror: depth of the erased region behind the line
-  std::size_t far_cells_erased = 0;  // mirror: of cells_erased, mirrored surfaces beyond it
+  float erase_depth_m = 0.0f;    // mirror, region: depth of the erased region behind the line
+  std::size_t far_cells_erased = 0;  // mirror, region: of cells_erased, mirrored surfaces beyond it
+  ShadowEraseCount shadow;       // mirror, rays: what the shadow held and what was kept
   std::string error;             // non-empty: the grid was left unchanged
+};
+
+// The history's evidence for a mirror's rays shadow (MirrorShadow::kRays), world frame.
+struct MirrorEvidence {
+  // Sight lines of measured beams that may have crossed the mirror (those that did not are
+  // ignored), in addition to the observations' behind points.
+  std::span<const SightLine> through;
+  const DirectEvidence* direct = nullptr;  // null: nothing is protected
 };
 
 // Applies the update for one object. The object's front (the face forced in) is the side most
 // observations were taken from; each observation's "behind" is the side opposite its own pose.
 MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& object,
                                     std::span<const ObjectObservation> observations,
-                                    const MapUpdateOptions& options = {});
+                                    const MapUpdateOptions& options = {},
+                                    const MirrorEvidence& evidence = {});
 
 }  // namespace refmap::slam

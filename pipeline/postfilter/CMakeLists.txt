@@ -9,6 +9,7 @@ add_library(refmap_postfilter STATIC
   point_icp.cpp
   votes.cpp
   reflection_extent.cpp
+  shadow_evidence.cpp
   postfilter2d.cpp
   postfilter_stage.cpp  # the pipeline stage (lead)
   map_updater.cpp)  # the map update it starts (issue 15: live, computed aside)

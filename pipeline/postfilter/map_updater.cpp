@@ -3,6 +3,9 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <optional>
+
+#include "pipeline/postfilter/shadow_evidence.hpp"
 
 namespace refmap::pipeline::postfilter {
 namespace {
@@ -36,7 +39,8 @@ void add_viewpoints(MapEdit::ObjectUpdate& update, const ReflectiveObject& o,
 std::shared_ptr<MapEdit::ObjectUpdate> object_update(const ReflectiveObject& o,
                                                      const PostFilter2d& filter,
                                                      const TrajectoryLog& trajectory,
-                                                     const slam::MapUpdateOptions& options) {
+                                                     const slam::MapUpdateOptions& options,
+                                                     const RunEvidence* evidence) {
   auto update = std::make_shared<MapEdit::ObjectUpdate>();
   update->object = {
       o.a, o.b,
@@ -50,7 +54,23 @@ std::shared_ptr<MapEdit::ObjectUpdate> object_update(const ReflectiveObject& o,
     update->observations[slot->second].behind.push_back(p.scan_pose.inverse() * p.world);
   }
   if (o.kind == ObjectKind::kMirror) add_viewpoints(*update, o, trajectory);
+  if (o.kind == ObjectKind::kMirror && evidence != nullptr &&
+      options.mirror_shadow == slam::MirrorShadow::kRays) {
+    update->through = through_sight_lines(evidence->cells, o, evidence->options);
+    update->direct = evidence->direct;
+  }
   return update;
+}
+
+RunEvidence run_evidence(const PostFilter2d& filter, std::span<const ReflectiveObject> objects,
+                         const slam::MapUpdateOptions& options) {
+  RunEvidence e;
+  e.options.segment_margin_m = options.segment_margin_m;
+  e.options.plane_epsilon_m = filter.options().plane_epsilon_m;
+  e.options.cell_m = filter.options().valid_cell_m;
+  e.cells = filter.history().valid_cell_views();
+  e.direct = direct_evidence(e.cells, objects, e.options);
+  return e;
 }
 
 void MapUpdater::operator()(const ObjectsSnapshot& snap, const PostFilter2d& filter) {
@@ -62,9 +82,15 @@ void MapUpdater::operator()(const ObjectsSnapshot& snap, const PostFilter2d& fil
     (o.kind == ObjectKind::kMirror ? mirrors : glass).push_back(&o);
   }
   std::vector<Pending> pending;
+  // The history's evidence, once per run that updates a mirror (shadow_evidence.hpp).
+  std::optional<RunEvidence> evidence;
   const auto add = [&](const ReflectiveObject& o) {
-    pending.push_back(
-        {o.id, {o.kind, o.a, o.b}, object_update(o, filter, pipe_->trajectory_log(), options_)});
+    if (o.kind == ObjectKind::kMirror && !evidence && options_.mirror_shadow == slam::MirrorShadow::kRays) {
+      evidence = run_evidence(filter, snap.objects, options_);
+    }
+    pending.push_back({o.id, {o.kind, o.a, o.b},
+                       object_update(o, filter, pipe_->trajectory_log(), options_,
+                                     evidence ? &*evidence : nullptr)});
   };
   for (const ReflectiveObject* o : glass) {
     if (changed(*o)) add(*o);
@@ -142,7 +168,8 @@ void MapUpdater::submit_live(const std::vector<Pending>& pending) {
   slam::TsdGrid edited = copy->grid;
   InFlight flight;
   for (const Pending& p : pending) {
-    slam::apply_object_update(edited, p.update->object, p.update->observations, p.update->options);
+    slam::apply_object_update(edited, p.update->object, p.update->observations, p.update->options,
+                              p.update->evidence());
     if (p.update->object.kind == slam::ObjectKind::kMirror)
       delta->mirrors.push_back(p.update->object);
     flight.objects.push_back(p.id);

@@ -28,15 +28,29 @@
 #include "pipeline/pipeline2d.hpp"
 #include "pipeline/postfilter/postfilter2d.hpp"
 #include "pipeline/postfilter/postfilter_stage.hpp"
+#include "pipeline/postfilter/shadow_evidence.hpp"
 
 namespace refmap::pipeline::postfilter {
 
+// The history's evidence of one Post-Filter run (shadow_evidence.hpp): its valid-point cells
+// with their viewpoints, and what they saw directly, past every object of the run.
+struct RunEvidence {
+  ShadowEvidenceOptions options;
+  std::vector<ValidCellViews> cells;
+  std::shared_ptr<const slam::DirectEvidence> direct;
+};
+RunEvidence run_evidence(const PostFilter2d& filter, std::span<const ReflectiveObject> objects,
+                         const slam::MapUpdateOptions& options);
+
 // The map update of one decided object: one observation per scan that saw something behind it
-// (sensor frame), and for a mirror every few poses of `trajectory` in front of it.
+// (sensor frame), and for a mirror every few poses of `trajectory` in front of it; with
+// `evidence` (a mirror, MirrorShadow::kRays) the history's sight lines through it and the
+// run's direct evidence.
 std::shared_ptr<MapEdit::ObjectUpdate> object_update(const ReflectiveObject& o,
                                                      const PostFilter2d& filter,
                                                      const TrajectoryLog& trajectory,
-                                                     const slam::MapUpdateOptions& options);
+                                                     const slam::MapUpdateOptions& options,
+                                                     const RunEvidence* evidence = nullptr);
 
 struct MapUpdaterStats {
   std::uint64_t submitted = 0;   // object updates handed to the SLAM stage

@@ -21,11 +21,19 @@ std::int64_t cell_key(const Eigen::Vector2f& p, float cell_m) {
 
 }  // namespace
 
-void ScanHistory::add_valid(const Eigen::Vector2f& world) {
+void ScanHistory::add_valid(const Eigen::Vector2f& world, const Eigen::Vector2f& origin) {
   Cell& cell = cells_[cell_key(world, options_.valid_cell_m)];
   cell.sum_x_um += std::llround(static_cast<double>(world.x()) * 1e6);
   cell.sum_y_um += std::llround(static_cast<double>(world.y()) * 1e6);
   ++cell.count;
+  if (cell.view_count == ValidCellViews::kMaxViews) return;
+  const float baseline = options_.valid_cell_m;
+  for (int k = 0; k < cell.view_count; ++k) {
+    const auto& v = cell.views[static_cast<std::size_t>(k)];
+    const float dx = v[0] - origin.x(), dy = v[1] - origin.y();
+    if (dx * dx + dy * dy < baseline * baseline) return;  // the same viewpoint
+  }
+  cell.views[cell.view_count++] = {origin.x(), origin.y()};
 }
 
 bool ScanHistory::add(const MaskedScan& scan, const slam::Pose2& world_from_sensor,
@@ -39,12 +47,13 @@ bool ScanHistory::add(const MaskedScan& scan, const slam::Pose2& world_from_sens
   summary.sequence = scan.sequence;
   summary.host_time_ns = scan.host_time_ns;
   summary.pose = world_from_sensor;
+  const Eigen::Vector2f origin = world_from_sensor * Eigen::Vector2f::Zero();
   for (const ScanPoint& p : scan.mapping_points()) {
     if (p.label == EchoLabel::kSurface) {
       ++summary.surface_count;
     } else {
       ++summary.valid_count;
-      add_valid(world_from_sensor * Eigen::Vector2f(p.x_m, p.y_m));
+      add_valid(world_from_sensor * Eigen::Vector2f(p.x_m, p.y_m), origin);
     }
   }
   summary.affected_count = static_cast<std::uint16_t>(scan.held_back_count);
@@ -174,6 +183,25 @@ std::vector<Eigen::Vector2f> ScanHistory::valid_centroids() const {
   std::vector<Eigen::Vector2f> out;
   out.reserve(keyed.size());
   for (const auto& entry : keyed) out.push_back(entry.second);
+  return out;
+}
+
+std::vector<ValidCellViews> ScanHistory::valid_cell_views() const {
+  std::vector<std::pair<std::int64_t, const Cell*>> keyed;
+  keyed.reserve(cells_.size());
+  for (const auto& [key, cell] : cells_) keyed.emplace_back(key, &cell);
+  std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<ValidCellViews> out(keyed.size());
+  for (std::size_t i = 0; i < keyed.size(); ++i) {
+    const Cell& c = *keyed[i].second;
+    const double n = static_cast<double>(c.count);
+    out[i].centroid = Eigen::Vector2f(static_cast<float>(c.sum_x_um / n * 1e-6), static_cast<float>(c.sum_y_um / n * 1e-6));
+    out[i].view_count = c.view_count;
+    for (int k = 0; k < c.view_count; ++k) {
+      const auto& v = c.views[static_cast<std::size_t>(k)];
+      out[i].views[static_cast<std::size_t>(k)] = Eigen::Vector2f(v[0], v[1]);
+    }
+  }
   return out;
 }
 

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -62,6 +63,16 @@ struct HistoryMemory {
   std::size_t total_bytes() const { return summary_bytes + full_bytes + grid_bytes; }
 };
 
+// A cell of the valid-point grid with the distinct viewpoints that hit it: the sight lines
+// (viewpoint -> centroid) that the map update tells apart into direct ones and ones through a
+// mirror once the objects are known (slam/mirror_shadow.hpp).
+struct ValidCellViews {
+  static constexpr int kMaxViews = 8;
+  Eigen::Vector2f centroid{0.0f, 0.0f};
+  std::array<Eigen::Vector2f, kMaxViews> views{};
+  int view_count = 0;
+};
+
 class ScanHistory {
  public:
   explicit ScanHistory(const PostFilterOptions& options = {}) : options_(options) {}
@@ -79,6 +90,11 @@ class ScanHistory {
 
   // Centroids of the valid-point grid cells, in cell order (independent of the add order).
   std::vector<Eigen::Vector2f> valid_centroids() const;
+  // The same cells with their viewpoints, in cell order. A cell keeps the first
+  // ValidCellViews::kMaxViews scan positions (in the order added) at least valid_cell_m from
+  // each other: poses closer than the grid's own resolution see a cell along the same beam
+  // within its cell, one viewpoint (a robot standing still is one).
+  std::vector<ValidCellViews> valid_cell_views() const;
 
   HistoryMemory memory() const;
 
@@ -95,8 +111,10 @@ class ScanHistory {
   struct Cell {
     std::int64_t sum_x_um = 0, sum_y_um = 0;  // integer sums: the same in any order
     std::uint32_t count = 0;
+    std::uint8_t view_count = 0;
+    std::array<std::array<float, 2>, ValidCellViews::kMaxViews> views{};  // world, m
   };
-  void add_valid(const Eigen::Vector2f& world);
+  void add_valid(const Eigen::Vector2f& world, const Eigen::Vector2f& origin);
 
   PostFilterOptions options_;
   std::vector<ScanSummary> summaries_;  // sorted by sequence

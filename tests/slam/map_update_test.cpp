@@ -227,7 +227,7 @@ TEST(MapUpdate, MirrorErasesThePhantomRoomAndPutsItsPointsBack) {
   EXPECT_EQ(report.points_rejected, 0);
   EXPECT_EQ(static_cast<std::size_t>(report.points_integrated), err.size());
   EXPECT_GT(report.cells_erased, 1000U);
-  EXPECT_NEAR(report.erase_depth_m, 6.5f, 0.1f);  // deepest phantom 6 m behind + 0.5 m
+  EXPECT_EQ(report.shadow.through_rays, err.size());  // every behind point's beam crossed it
 
   const OccupancyGrid after = to_occupancy(grid);
   // (a) The mirror is in the map along its length.
@@ -366,6 +366,14 @@ bool known_at(const TsdGrid& grid, float x, float y) {
   return c != nullptr && c->weight > 0.0f;
 }
 
+// The tests of the region shadow (MirrorShadow::kRegion, before issue 15) and its heuristics;
+// the rays shadow has its own, in mirror_shadow_test.cpp.
+const MapUpdateOptions kRegion = [] {
+  MapUpdateOptions o;
+  o.mirror_shadow = MirrorShadow::kRegion;
+  return o;
+}();
+
 TEST(MapUpdate, MirroredSurfacesBeyondTheBehindPointsAreErasedRealOnesStay) {
   // Mirror x = 3, |y| <= 1, seen from (2, 0). The real wall x = 0 (|y| <= 0.5) shows through it
   // as a phantom wall at x = 6, 3 m behind the line, mapped by a scan whose points the
@@ -385,7 +393,7 @@ TEST(MapUpdate, MirroredSurfacesBeyondTheBehindPointsAreErasedRealOnesStay) {
   TsdGrid grid = build();
   ASSERT_TRUE(known_at(grid, 6.0f, 0.0f));
   ASSERT_TRUE(known_at(grid, 7.99f, 3.0f));
-  const MapUpdateReport r = apply_object_update(grid, mirror, std::span(&obs, 1));
+  const MapUpdateReport r = apply_object_update(grid, mirror, std::span(&obs, 1), kRegion);
   ASSERT_TRUE(r.error.empty()) << r.error;
   EXPECT_NEAR(r.erase_depth_m, 1.0f, 0.01f);
   EXPECT_GT(r.far_cells_erased, 0U);
@@ -412,7 +420,7 @@ TEST(MapUpdate, MirroredSurfacesBeyondTheBehindPointsAreErasedRealOnesStay) {
 
   // Off: only the 1 m behind the line is erased, the phantom wall stays.
   TsdGrid old_grid = build();
-  MapUpdateOptions off;
+  MapUpdateOptions off = kRegion;
   off.erase_far_mirrored_surfaces = false;
   const MapUpdateReport r_off = apply_object_update(old_grid, mirror, std::span(&obs, 1), off);
   EXPECT_EQ(r_off.far_cells_erased, 0U);
@@ -440,7 +448,7 @@ TEST(MapUpdate, ARealWallBehindAFreeStandingMirrorStaysItsPhantomGoes) {
   TsdGrid grid = build();
   const int wall_before = occupied_near(to_occupancy(grid), 3.4f, 3.6f, -0.4f, 0.4f);
   ASSERT_GE(wall_before, 15);  // 0.8 m of wall seen at a grazing angle
-  const MapUpdateReport r = apply_object_update(grid, mirror, std::span(&obs, 1));
+  const MapUpdateReport r = apply_object_update(grid, mirror, std::span(&obs, 1), kRegion);
   ASSERT_TRUE(r.error.empty()) << r.error;
   EXPECT_NEAR(r.erase_depth_m, 3.5f, 0.02f);
   const OccupancyGrid map = to_occupancy(grid);
@@ -450,7 +458,7 @@ TEST(MapUpdate, ARealWallBehindAFreeStandingMirrorStaysItsPhantomGoes) {
 
   // Without the rule the shadow takes the real wall too.
   TsdGrid plain = build();
-  MapUpdateOptions off;
+  MapUpdateOptions off = kRegion;
   off.keep_real_behind_mirror = false;
   ASSERT_TRUE(apply_object_update(plain, mirror, std::span(&obs, 1), off).error.empty());
   EXPECT_LT(occupied_near(to_occupancy(plain), 3.4f, 3.6f, -0.4f, 0.4f), wall_before / 4);
@@ -479,7 +487,7 @@ TEST(MapUpdate, ARealWallAPhantomOverlaysStaysWhereAPoseSawItDirectly) {
   TsdGrid grid = build();
   const int wall_before = occupied_near(to_occupancy(grid), 5.9f, 6.1f, -0.1f, 0.1f);
   ASSERT_GE(wall_before, 7);  // 0.2 m of wall
-  const MapUpdateReport r = apply_object_update(grid, mirror, seen_both);
+  const MapUpdateReport r = apply_object_update(grid, mirror, seen_both, kRegion);
   ASSERT_TRUE(r.error.empty()) << r.error;
   EXPECT_GE(occupied_near(to_occupancy(grid), 5.9f, 6.1f, -0.1f, 0.1f), wall_before * 9 / 10);
   EXPECT_EQ(occupied_near(to_occupancy(grid), 6.1f, 8.0f, -1.0f, 1.0f), 0);  // no double wall
@@ -487,7 +495,7 @@ TEST(MapUpdate, ARealWallAPhantomOverlaysStaysWhereAPoseSawItDirectly) {
   // Seen only from (2, 0), through the mirror: it goes with the phantom.
   TsdGrid through_only = build();
   const std::vector<ObjectObservation> seen_through{seen_both.front()};
-  ASSERT_TRUE(apply_object_update(through_only, mirror, seen_through).error.empty());
+  ASSERT_TRUE(apply_object_update(through_only, mirror, seen_through, kRegion).error.empty());
   EXPECT_LT(occupied_near(to_occupancy(through_only), 5.9f, 6.1f, -0.1f, 0.1f), wall_before / 4);
 }
 
@@ -512,7 +520,7 @@ TEST(MapUpdate, FreeSpaceThatPhantomBeamsCarvedBehindARealWallLeavesNoSurfaceThe
   ASSERT_GE(wall_before, 14);  // 0.4 m of wall
   ASSERT_GT(occupied_near(to_occupancy(grid), 3.56f, 4.1f, -0.3f, 0.3f), 0);  // the carving's ripples
 
-  const MapUpdateReport r = apply_object_update(grid, mirror, observations);
+  const MapUpdateReport r = apply_object_update(grid, mirror, observations, kRegion);
   ASSERT_TRUE(r.error.empty()) << r.error;
   const OccupancyGrid map = to_occupancy(grid);
   EXPECT_GE(occupied_near(map, 3.45f, 3.55f, -0.2f, 0.2f), wall_before * 9 / 10);  // the wall stays
