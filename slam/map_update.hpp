@@ -3,14 +3,15 @@
 // pose and the points it measured behind it; this writes the result into the live TSD grid.
 //
 // Mirror: everything mapped behind it from those poses is a phantom. The cells seen through the
-// mirror (the union over the poses of the shadow the segment casts, from the line down to the
-// deepest behind point plus a margin) are reset to unknown; each behind point is put back where
-// it really is (its reflection across the line) and integrated along the reflected beam, from
-// the mirror hit point on, so free space is carved only in front of the mirror where the light
-// really went; finally the mirror's surface is forced in.
-// Glass: the behind points are real (held back by the Pre-Filter only until the object was
-// known); they are pushed from their own scan poses, free space through the pane included;
-// finally the pane's surface is forced in.
+// mirror are reset to unknown: by default (MirrorShadow::kRays, slam/mirror_shadow.hpp) the
+// cells the rays that went through it crossed, never a surface or free space seen directly;
+// before issue 15 (kRegion, slam/mirror_region_shadow.hpp) the union over the poses of the
+// shadow the segment casts, down to the deepest behind point plus a margin. Each behind point is
+// put back where it really is (its reflection across the line) and integrated along the reflected
+// beam, from the mirror hit point on, so free space is carved only in front of the mirror where the
+// light really went; finally the mirror's surface is forced in. Glass: the behind points are real
+// (held back by the Pre-Filter only until the object was known); they are pushed from their own
+// scan poses, free space through the pane included; finally the pane's surface is forced in.
 //
 // The surface goes in last so that the free space carved through or up to it cannot thin it,
 // and force_surface (slam/tsd_edit.hpp) leaves one zero crossing on each side: a raycast from in
@@ -98,14 +99,14 @@ struct MapUpdateOptions {
 };
 
 struct MapUpdateReport {
-  int observations_used = 0;     // observations whose pose is off the object's line
-  int points_integrated = 0;     // behind points written (mirror: at their true positions)
-  int points_rejected = 0;       // behind points whose beam did not pass through the object
-  std::size_t cells_erased = 0;  // mirror: known cells reset behind it
-  float erase_depth_m = 0.0f;    // mirror, region: depth of the erased region behind the line
+  int observations_used = 0;         // observations whose pose is off the object's line
+  int points_integrated = 0;         // behind points written (mirror: at their true positions)
+  int points_rejected = 0;           // behind points whose beam did not pass through the object
+  std::size_t cells_erased = 0;      // mirror: known cells reset behind it
+  float erase_depth_m = 0.0f;        // mirror, region: depth of the erased region behind the line
   std::size_t far_cells_erased = 0;  // mirror, region: of cells_erased, mirrored surfaces beyond it
-  ShadowEraseCount shadow;       // mirror, rays: what the shadow held and what was kept
-  std::string error;             // non-empty: the grid was left unchanged
+  ShadowEraseCount shadow;           // mirror, rays: what the shadow held and what was kept
+  std::string error;                 // non-empty: the grid was left unchanged
 };
 
 // The history's evidence for a mirror's rays shadow (MirrorShadow::kRays), world frame.

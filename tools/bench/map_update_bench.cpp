@@ -32,15 +32,21 @@ using namespace refmap;
 namespace pf = pipeline::postfilter;
 
 // The updates in the order the daemon applies them: glass, mirrors, glass again.
+// With the history's evidence for the mirrors (MapUpdater's run_evidence(); its time goes to
+// `evidence_ms`).
 std::vector<std::shared_ptr<const pipeline::MapEdit::ObjectUpdate>> ordered_updates(
     const pf::ObjectsSnapshot& snap, const pf::PostFilter2d& filter,
-    const pipeline::TrajectoryLog& log) {
+    const pipeline::TrajectoryLog& log, double& evidence_ms) {
   std::vector<std::shared_ptr<const pipeline::MapEdit::ObjectUpdate>> glass, mirrors, all;
+  const auto start = std::chrono::steady_clock::now();
+  const pf::RunEvidence evidence = pf::run_evidence(filter, snap.objects, {});
   for (const pf::ReflectiveObject& o : snap.objects) {
     if (o.kind == pf::ObjectKind::kUnknown) continue;
     (o.kind == pf::ObjectKind::kMirror ? mirrors : glass)
-        .push_back(pf::object_update(o, filter, log, {}));
+        .push_back(pf::object_update(o, filter, log, {}, &evidence));
   }
+  evidence_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   all = glass;
   all.insert(all.end(), mirrors.begin(), mirrors.end());
   if (!mirrors.empty()) all.insert(all.end(), glass.begin(), glass.end());
@@ -51,6 +57,7 @@ struct SceneUpdate {
   slam::TsdGrid map;  // the lossless map before any update
   std::vector<std::shared_ptr<const pipeline::MapEdit::ObjectUpdate>> updates;
   std::vector<slam::CellChange> changes;  // what the updates change on it
+  double evidence_ms = 0.0;               // the history's evidence and the updates' sight lines
 };
 
 const SceneUpdate& scene_update(const std::string& scene) {
@@ -66,11 +73,11 @@ const SceneUpdate& scene_update(const std::string& scene) {
   pfo.lossless = true;
   pfo.loop_closure_trigger = false;
   SceneUpdate* out = slot.get();
-  pf::PostFilterStage stage(
-      pfo, [&](const pf::ObjectsSnapshot& snap, const pf::PostFilter2d& filter) {
-        if (snap.trigger == "end")
-          out->updates = ordered_updates(snap, filter, pipe_ptr->trajectory_log());
-      });
+  pf::PostFilterStage stage(pfo, [&](const pf::ObjectsSnapshot& snap,
+                                     const pf::PostFilter2d& filter) {
+    if (snap.trigger == "end")
+      out->updates = ordered_updates(snap, filter, pipe_ptr->trajectory_log(), out->evidence_ms);
+  });
   pipeline::Pipeline2d pipe(options, &stage);
   pipe_ptr = &pipe;
   scip::ReplaySource source(capture.file, scip::ReplayOptions{}, pipe);
@@ -80,7 +87,7 @@ const SceneUpdate& scene_update(const std::string& scene) {
   out->map = pipe.final_state()->grid;
   slam::TsdGrid edited = out->map;
   for (const auto& u : out->updates)
-    slam::apply_object_update(edited, u->object, u->observations, u->options);
+    slam::apply_object_update(edited, u->object, u->observations, u->options, u->evidence());
   out->changes = slam::diff(out->map, edited);
   return *out;
 }
@@ -92,11 +99,12 @@ void BM_WholeUpdate(benchmark::State& state, const std::string& scene) {
     slam::TsdGrid grid = s.map;
     state.ResumeTiming();
     for (const auto& u : s.updates)
-      slam::apply_object_update(grid, u->object, u->observations, u->options);
+      slam::apply_object_update(grid, u->object, u->observations, u->options, u->evidence());
     benchmark::DoNotOptimize(grid);
   }
   state.counters["objects"] = static_cast<double>(s.updates.size());
   state.counters["cells_changed"] = static_cast<double>(s.changes.size());
+  state.counters["evidence_ms"] = s.evidence_ms;
   state.counters["map_mib"] = static_cast<double>(s.map.memory_bytes()) / (1024.0 * 1024.0);
 }
 
@@ -113,7 +121,7 @@ void BM_Diff(benchmark::State& state, const std::string& scene) {
   const SceneUpdate& s = scene_update(scene);
   slam::TsdGrid edited = s.map;
   for (const auto& u : s.updates)
-    slam::apply_object_update(edited, u->object, u->observations, u->options);
+    slam::apply_object_update(edited, u->object, u->observations, u->options, u->evidence());
   for (auto _ : state) benchmark::DoNotOptimize(slam::diff(s.map, edited));
   state.counters["cells_changed"] = static_cast<double>(s.changes.size());
 }
