@@ -3,10 +3,10 @@
 // pose and the points it measured behind it; this writes the result into the live TSD grid.
 //
 // Mirror: everything mapped behind it from those poses is a phantom. The cells seen through the
-// mirror are reset to unknown: by default (MirrorShadow::kRays, slam/mirror_shadow.hpp) the
-// cells the rays that went through it crossed, never a surface or free space seen directly;
-// before issue 15 (kRegion, slam/mirror_region_shadow.hpp) the union over the poses of the
-// shadow the segment casts, down to the deepest behind point plus a margin. Each behind point is
+// mirror are reset to unknown: with MirrorShadow::kRays (slam/mirror_shadow.hpp) the cells the
+// rays that went through it crossed, never a surface or free space seen directly; with kRegion
+// (the default, slam/mirror_region_shadow.hpp) the union over the poses of the shadow the
+// segment casts, down to the deepest behind point plus a margin. Each behind point is
 // put back where it really is (its reflection across the line) and integrated along the reflected
 // beam, from the mirror hit point on, so free space is carved only in front of the mirror where the
 // light really went; finally the mirror's surface is forced in. Glass: the behind points are real
@@ -65,7 +65,9 @@ enum class MirrorShadow : std::uint8_t {
 };
 
 struct MapUpdateOptions {
-  MirrorShadow mirror_shadow = MirrorShadow::kRays;
+  // kRegion by default until the rays shadow stops raising the phantom fraction where mirrors are
+  // found short or not at all (docs/eval.md, "The rays shadow"; issue 15).
+  MirrorShadow mirror_shadow = MirrorShadow::kRegion;
   // A beam counts as passing through the object this far beyond the fitted end points (m,
   // >= 0): the fitted ends come from the extreme inliers, the real edge may be a little beyond.
   float segment_margin_m = 0.02f;

@@ -152,9 +152,10 @@ ShadowEraseCount erase_mirror_shadow(TsdGrid& grid, const Eigen::Vector2f& a,
       if (!part) continue;
       for (float t = part->first; t <= part->second; t += step) mark(s.from + t * u, kDirectFree);
     }
-    // A surface known within its cell, and within the noise of it (its zero crossing and the
-    // cells on both sides of it that make it an occupied cell).
-    const float reach = 0.5f * direct->surface_cell_m + std::max(noise, cell);
+    // A surface known within its cell (the hits lie in it), and one grid cell around: the
+    // other side of its zero crossing, which makes it an occupied cell. No more: a phantom band
+    // just behind a real wall is no part of it.
+    const float reach = 0.5f * direct->surface_cell_m + cell;
     for (const Eigen::Vector2f& c : direct->surfaces) {
       if ((c.array() < box_lo.array() - reach).any() || (c.array() > box_hi.array() + reach).any())
         continue;

@@ -220,8 +220,10 @@ TEST(MapUpdate, MirrorErasesThePhantomRoomAndPutsItsPointsBack) {
   }
   EXPECT_LT(median(err), 0.02f);
 
+  MapUpdateOptions rays;
+  rays.mirror_shadow = MirrorShadow::kRays;
   const MapUpdateReport report =
-      apply_object_update(grid, {room.mirror.a, room.mirror.b, ObjectKind::kMirror}, observations);
+      apply_object_update(grid, {room.mirror.a, room.mirror.b, ObjectKind::kMirror}, observations, rays);
   ASSERT_TRUE(report.error.empty()) << report.error;
   EXPECT_EQ(report.observations_used, 24);
   EXPECT_EQ(report.points_rejected, 0);

@@ -125,6 +125,12 @@ Scene build(const Hall& hall) {
   return scene;
 }
 
+const MapUpdateOptions kRays = [] {
+  MapUpdateOptions o;
+  o.mirror_shadow = MirrorShadow::kRays;
+  return o;
+}();
+
 DirectEvidence evidence_of(const Scene& scene) {
   DirectEvidence e;
   e.surface_cell_m = kHistoryCell;
@@ -186,7 +192,7 @@ TEST(MirrorShadow, AWallSeenDirectlyBehindAFreeStandingMirrorStaysThePhantomRoom
   ASSERT_GT(seen_free.size(), 1000U);
 
   TsdGrid without = scene.grid;  // the same update without the direct evidence
-  const MapUpdateReport r = apply_object_update(scene.grid, hall.mirror, scene.observations, {},
+  const MapUpdateReport r = apply_object_update(scene.grid, hall.mirror, scene.observations, kRays,
                                                 MirrorEvidence{scene.through, &direct});
   ASSERT_TRUE(r.error.empty()) << r.error;
   EXPECT_EQ(r.shadow.through_rays,
@@ -223,7 +229,7 @@ TEST(MirrorShadow, AWallSeenDirectlyBehindAFreeStandingMirrorStaysThePhantomRoom
   EXPECT_GT(r.shadow.freed, 0U);
 
   // Without the evidence the rays through the mirror take W's middle with them.
-  ASSERT_TRUE(apply_object_update(without, hall.mirror, scene.observations, {},
+  ASSERT_TRUE(apply_object_update(without, hall.mirror, scene.observations, kRays,
                                   MirrorEvidence{scene.through, nullptr})
                   .error.empty());
   EXPECT_LT(wall_rows(to_occupancy(without), 3.2f, 4.8f), 64 / 2);
