@@ -36,7 +36,7 @@ namespace pf = pipeline::postfilter;
 // `evidence_ms`).
 std::vector<std::shared_ptr<const pipeline::MapEdit::ObjectUpdate>> ordered_updates(
     const pf::ObjectsSnapshot& snap, const pf::PostFilter2d& filter,
-    const pipeline::TrajectoryLog& log, double& evidence_ms) {
+    const pipeline::TrajectoryLog& log, double* evidence_ms = nullptr) {
   std::vector<std::shared_ptr<const pipeline::MapEdit::ObjectUpdate>> glass, mirrors, all;
   const auto start = std::chrono::steady_clock::now();
   const pf::RunEvidence evidence = pf::run_evidence(filter, snap.objects, {});
@@ -45,8 +45,10 @@ std::vector<std::shared_ptr<const pipeline::MapEdit::ObjectUpdate>> ordered_upda
     (o.kind == pf::ObjectKind::kMirror ? mirrors : glass)
         .push_back(pf::object_update(o, filter, log, {}, &evidence));
   }
-  evidence_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (evidence_ms != nullptr) {
+    *evidence_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  }
   all = glass;
   all.insert(all.end(), mirrors.begin(), mirrors.end());
   if (!mirrors.empty()) all.insert(all.end(), glass.begin(), glass.end());
@@ -76,7 +78,7 @@ const SceneUpdate& scene_update(const std::string& scene) {
   pf::PostFilterStage stage(pfo, [&](const pf::ObjectsSnapshot& snap,
                                      const pf::PostFilter2d& filter) {
     if (snap.trigger == "end")
-      out->updates = ordered_updates(snap, filter, pipe_ptr->trajectory_log(), out->evidence_ms);
+      out->updates = ordered_updates(snap, filter, pipe_ptr->trajectory_log(), &out->evidence_ms);
   });
   pipeline::Pipeline2d pipe(options, &stage);
   pipe_ptr = &pipe;
