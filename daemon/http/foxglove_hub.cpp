@@ -9,6 +9,7 @@
 
 #include "daemon/http/api_json.hpp"
 #include "daemon/http/live_queue.hpp"
+#include "daemon/http/queued_websocket.hpp"
 
 namespace refmap::daemon::http::foxglove {
 
@@ -20,7 +21,6 @@ using nlohmann::json;
 
 namespace {
 
-constexpr auto kCloseGrace = std::chrono::seconds(10);
 // Subscribe requests list one entry per channel; this is ample and bounds what a client sends.
 constexpr std::size_t kMaxClientMessage = 64 * 1024;
 constexpr std::size_t kMaxSubscriptions = 64;
@@ -92,14 +92,11 @@ bool wants_foxglove(const Request& request) {
 }
 
 // One Foxglove client.
-class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
+class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession>,
+                        public QueuedWebSocket<FoxgloveSession> {
  public:
   FoxgloveSession(FoxgloveHub& hub, beast::tcp_stream&& stream)
-      : hub_(hub),
-        ws_(std::move(stream)),
-        queue_(static_cast<std::size_t>(hub.options().live_queue_frames),
-               static_cast<std::uint64_t>(hub.options().live_drop_limit)),
-        deadline_(ws_.get_executor()) {
+      : QueuedWebSocket(std::move(stream), hub.options(), hub.counters()), hub_(hub) {
     hub_.counters().connections_open.fetch_add(1, std::memory_order_relaxed);
   }
   ~FoxgloveSession() {
@@ -139,15 +136,7 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
     }
   }
 
-  void shutdown() {
-    if (!accepted_ || close_started_) return cut();
-    closing_ = true;
-    queue_.clear_waiting();
-    close_reason_ = websocket::close_reason(websocket::close_code::going_away, "server stopping");
-    close_grace_ = std::chrono::seconds(1);
-    arm_deadline(close_grace_);
-    send_next();
-  }
+  void shutdown() { close_for_stop(); }
 
  private:
   void on_accept(beast::error_code ec) {
@@ -243,89 +232,22 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
     }
   }
 
-  void push(FrameKind kind, Payload frame) {
-    if (closing_ || !frame) return;
-    switch (queue_.push(kind, std::move(frame))) {
-      case LiveQueue::Push::kQueued:
-        break;
-      case LiveQueue::Push::kDropped:
-        hub_.counters().ws_frames_dropped.fetch_add(1, std::memory_order_relaxed);
-        break;
-      case LiveQueue::Push::kTooSlow:
-        hub_.counters().ws_frames_dropped.fetch_add(1, std::memory_order_relaxed);
-        close_slow();
-        break;
-    }
-    send_next();
+  friend class QueuedWebSocket<FoxgloveSession>;
+  std::shared_ptr<FoxgloveSession> shared_session() { return shared_from_this(); }
+  // Control frames are the JSON text messages; everything else is binary message data.
+  void on_sending(FrameKind kind) { ws_.text(kind == FrameKind::kControl); }
+  static Payload dropped_notice(std::uint64_t n) {
+    return status(1, std::to_string(n) + " messages dropped: the connection is too slow",
+                  "dropped");
   }
-
-  void send_next() {
-    if (const LiveQueue::Frame* frame = queue_.next()) {
-      // Control frames are the JSON text messages; everything else is binary message data.
-      ws_.text(queue_.front_kind() == FrameKind::kControl);
-      ws_.async_write(net::buffer(**frame),
-                      [self = shared_from_this(), keep = *frame](
-                          beast::error_code ec, std::size_t) { self->on_write(ec); });
-      return;
-    }
-    if (closing_ && !queue_.in_flight() && !close_started_) begin_close();
-  }
-
-  void on_write(beast::error_code ec) {
-    if (ec) return cut();
-    hub_.counters().ws_frames_sent.fetch_add(1, std::memory_order_relaxed);
-    if (const std::uint64_t missed = queue_.written(); missed > 0 && !closing_) {
-      queue_.push(
-          FrameKind::kControl,
-          status(1, std::to_string(missed) + " messages dropped: the connection is too slow",
-                 "dropped"));
-    }
-    send_next();
-  }
-
-  void close_slow() {
-    const std::uint64_t n = queue_.drops_unreported();
-    hub_.counters().ws_slow_disconnects.fetch_add(1, std::memory_order_relaxed);
-    queue_.clear_waiting();
-    queue_.push(
-        FrameKind::kControl,
-        status(2, "too slow: " + std::to_string(n) + " messages dropped; closing", "dropped"));
-    closing_ = true;
-    close_reason_ = websocket::close_reason(websocket::close_code::policy_error,
-                                            "too slow: " + std::to_string(n) + " frames dropped");
-    close_grace_ = kCloseGrace;
-    arm_deadline(kCloseGrace);
-  }
-
-  void begin_close() {
-    close_started_ = true;
-    arm_deadline(close_grace_);
-    ws_.async_close(close_reason_, [self = shared_from_this()](beast::error_code) { self->cut(); });
-  }
-
-  void arm_deadline(std::chrono::nanoseconds grace) {
-    deadline_.expires_after(grace);
-    deadline_.async_wait([self = shared_from_this()](beast::error_code ec) {
-      if (!ec) self->cut();
-    });
-  }
-
-  void cut() {
-    beast::error_code ignored;
-    beast::get_lowest_layer(ws_).socket().close(ignored);
-    deadline_.cancel();
+  static Payload too_slow_notice(std::uint64_t n) {
+    return status(2, "too slow: " + std::to_string(n) + " messages dropped; closing", "dropped");
   }
 
   FoxgloveHub& hub_;
-  websocket::stream<beast::tcp_stream> ws_;
   Request request_;
-  LiveQueue queue_;
   beast::flat_buffer inbox_;
-  net::steady_timer deadline_;
   std::unordered_map<std::uint32_t, Channel> subscriptions_;  // subscription id -> channel
-  websocket::close_reason close_reason_;
-  std::chrono::nanoseconds close_grace_ = kCloseGrace;
-  bool accepted_ = false, closing_ = false, close_started_ = false;
 };
 
 FoxgloveHub::FoxgloveHub(const HttpOptions& options, HttpCounters& counters, bool with_3d)

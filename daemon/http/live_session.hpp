@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 
+#include "daemon/http/queued_websocket.hpp"
 #include "daemon/http/server_core.hpp"
 
 namespace refmap::daemon::http {
@@ -20,15 +21,14 @@ struct LiveRequest {
 // Empty when `query` is understood, else why not (answered 400 before the upgrade).
 std::string parse_live_query(std::string_view query, LiveRequest& out);
 
-class LiveSession final : public Connection {
+class LiveSession final : public Connection, public QueuedWebSocket<LiveSession> {
  public:
   LiveSession(ApiServer::Impl& server, beast::tcp_stream&& stream, AddressSlot&& slot,
               LiveRequest wants);
   ~LiveSession() override;
 
   void start(Request request);
-  void push(FrameKind kind, const LiveQueue::Frame& frame);
-  void shutdown() override;
+  void shutdown() override { close_for_stop(); }
 
   const LiveRequest wants;
   // Per-client pacing of map and scan frames.
@@ -51,26 +51,19 @@ class LiveSession final : public Connection {
   MapHeld map_received() const { return map_received_; }
 
  private:
+  friend class QueuedWebSocket<LiveSession>;
+  std::shared_ptr<LiveSession> shared_session() { return self<LiveSession>(); }
+  LiveQueue::Frame dropped_notice(std::uint64_t n);
+  LiveQueue::Frame too_slow_notice(std::uint64_t n) { return dropped_notice(n); }
+  void on_sending(FrameKind kind);
+
   void on_accept(beast::error_code ec);
   void read();
-  void send_next();
-  void on_write(beast::error_code ec);
-  static LiveQueue::Frame dropped_frame(std::uint64_t n);
-  void close_slow();
-  void begin_close(const beast::websocket::close_reason& reason, std::chrono::nanoseconds grace);
-  void arm_deadline(std::chrono::nanoseconds grace);
-  void cut();
 
   AddressSlot slot_;
-  beast::websocket::stream<beast::tcp_stream> ws_;
   Request request_;
-  LiveQueue queue_;
   beast::flat_buffer inbox_;
-  net::steady_timer deadline_;
-  beast::websocket::close_reason close_reason_;
-  std::chrono::nanoseconds close_grace_ = kCloseGrace;
   MapHeld map_queued_, map_received_;
-  bool accepted_ = false, closing_ = false, close_started_ = false;
 };
 
 }  // namespace refmap::daemon::http
