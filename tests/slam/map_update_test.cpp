@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "segment_trace.hpp"
 #include "slam/occupancy_export.hpp"
 #include "slam/raycast.hpp"
 #include "slam/reflection.hpp"
@@ -20,31 +21,9 @@ namespace {
 
 // A scene of straight segments, ray-traced here independently of slam/reflection: walls stop a
 // beam; a mirror reflects it (one bounce); glass lets it through.
-struct Segment {
-  Eigen::Vector2f a, b;
-};
-
-struct Hit {
-  float t;
-  int index;
-};
-
-std::optional<Hit> trace(const std::vector<Segment>& segs, const Eigen::Vector2f& o,
-                         const Eigen::Vector2f& d, int skip = -1) {
-  std::optional<Hit> best;
-  for (int i = 0; i < static_cast<int>(segs.size()); ++i) {
-    if (i == skip) continue;
-    const Eigen::Vector2f e = segs[i].b - segs[i].a;
-    const float den = d.x() * e.y() - d.y() * e.x();
-    if (std::abs(den) < 1e-9f) continue;
-    const Eigen::Vector2f w = segs[i].a - o;
-    const float t = (w.x() * e.y() - w.y() * e.x()) / den;
-    const float s = (w.x() * d.y() - w.y() * d.x()) / den;
-    if (t <= 1e-4f || s < 0.0f || s > 1.0f) continue;
-    if (!best || t < best->t) best = Hit{t, i};
-  }
-  return best;
-}
+using testing::Hit;
+using testing::Segment;
+using testing::trace;
 
 float distance_to_segment(const Eigen::Vector2f& p, const Segment& s) {
   const Eigen::Vector2f e = s.b - s.a;

@@ -17,37 +17,15 @@
 
 #include "slam/map_delta.hpp"
 #include "slam/map_update.hpp"
+#include "segment_trace.hpp"
 #include "slam/occupancy_export.hpp"
 
 namespace refmap::slam {
 namespace {
 
-struct Segment {
-  Eigen::Vector2f a, b;
-  bool mirror = false;
-};
-
-struct Hit {
-  float t;
-  int index;
-};
-
-std::optional<Hit> trace(const std::vector<Segment>& segs, const Eigen::Vector2f& o,
-                         const Eigen::Vector2f& d, int skip) {
-  std::optional<Hit> best;
-  for (int i = 0; i < static_cast<int>(segs.size()); ++i) {
-    if (i == skip) continue;
-    const Eigen::Vector2f e = segs[i].b - segs[i].a;
-    const float den = d.x() * e.y() - d.y() * e.x();
-    if (std::abs(den) < 1e-9f) continue;
-    const Eigen::Vector2f w = segs[i].a - o;
-    const float t = (w.x() * e.y() - w.y() * e.x()) / den;
-    const float s = (w.x() * d.y() - w.y() * d.x()) / den;
-    if (t <= 1e-4f || s < 0.0f || s > 1.0f) continue;
-    if (!best || t < best->t) best = Hit{t, i};
-  }
-  return best;
-}
+using testing::Hit;
+using testing::Segment;
+using testing::trace;
 
 constexpr float kDeg = std::numbers::pi_v<float> / 180.0f;
 constexpr float kIncrement = 0.25f * kDeg;
