@@ -23,23 +23,10 @@ Eigen::Vector2f beam_direction(const MaskedScan& scan, int beam) {
   return {std::cos(angle), std::sin(angle)};
 }
 
-void copy_header(const LaserScan& scan, MaskedScan& out) {
-  out.sequence = scan.sequence;
-  out.host_time_ns = scan.host_time_ns;
-  out.sensor_time_ms = scan.sensor_time_ms;
-  out.beam_time_increment_s = scan.beam_time_increment_s;
-  out.angle_min_rad = scan.angle_min_rad;
-  out.angle_increment_rad = scan.angle_increment_rad;
-  out.beam_count = std::clamp(scan.beam_count, 0, kMaxBeams);
-  std::fill(out.echo_count.begin() + out.beam_count, out.echo_count.end(), 0);  // reused buffer
-  out.object_count = 0;
-  out.point_count = 0;
-  out.held_back_count = 0;
-}
 
 // Step 1 (Algorithm 9 line 2): per beam the echoes inside [d_min, d_max], nearest first.
 void receive_scan(const LaserScan& scan, float range_min_m, float range_max_m, MaskedScan& out) {
-  copy_header(scan, out);
+  copy_scan_header(scan, out);
   for (int b = 0; b < out.beam_count; ++b) {
     const auto beam = static_cast<std::size_t>(b);
     const int reported = std::min<int>(scan.echo_count[beam], kMaxEchoesPerBeam);
@@ -218,6 +205,20 @@ void collect_points(MaskedScan& scan) {
 
 }  // namespace
 
+void copy_scan_header(const LaserScan& scan, MaskedScan& out) {
+  out.sequence = scan.sequence;
+  out.host_time_ns = scan.host_time_ns;
+  out.sensor_time_ms = scan.sensor_time_ms;
+  out.beam_time_increment_s = scan.beam_time_increment_s;
+  out.angle_min_rad = scan.angle_min_rad;
+  out.angle_increment_rad = scan.angle_increment_rad;
+  out.beam_count = std::clamp(scan.beam_count, 0, kMaxBeams);
+  std::fill(out.echo_count.begin() + out.beam_count, out.echo_count.end(), 0);  // reused buffer
+  out.object_count = 0;
+  out.point_count = 0;
+  out.held_back_count = 0;
+}
+
 Prefilter2D::Prefilter2D(const PrefilterOptions& options)
     : options_(options), extractor_(options.line_extraction()) {}
 
@@ -244,7 +245,7 @@ void Prefilter2D::filter(const LaserScan& scan, MaskedScan& out) {
 }
 
 void mask_unfiltered(const LaserScan& scan, float range_min_m, float range_max_m, MaskedScan& out) {
-  copy_header(scan, out);
+  copy_scan_header(scan, out);
   for (int b = 0; b < out.beam_count; ++b) {
     const auto beam = static_cast<std::size_t>(b);
     const EchoReturn& first = scan.echoes[beam][0];

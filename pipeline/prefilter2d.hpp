@@ -16,6 +16,10 @@
 
 namespace refmap::pipeline {
 
+// A masked scan's header from its laser scan (beam count capped at kMaxBeams), with no echo,
+// point or object yet: `out` is a reused buffer.
+void copy_scan_header(const LaserScan& scan, MaskedScan& out);
+
 // One instance per stage thread: it owns the scratch buffers of findLine() (no locks).
 class Prefilter2D {
  public:

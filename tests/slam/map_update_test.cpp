@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "occupancy_probe.hpp"
 #include "segment_trace.hpp"
 #include "slam/occupancy_export.hpp"
 #include "slam/raycast.hpp"
@@ -22,6 +23,7 @@ namespace {
 // A scene of straight segments, ray-traced here independently of slam/reflection: walls stop a
 // beam; a mirror reflects it (one bounce); glass lets it through.
 using testing::Hit;
+using testing::occupied_in_box;
 using testing::Segment;
 using testing::trace;
 
@@ -127,18 +129,6 @@ float coverage(const OccupancyGrid& occ, const Eigen::Vector2f& a, const Eigen::
     covered += any ? 1 : 0;
   }
   return steps > 0 ? static_cast<float>(covered) / static_cast<float>(steps) : 0.0f;
-}
-
-int occupied_in_box(const OccupancyGrid& occ, Eigen::Vector2f lo, Eigen::Vector2f hi) {
-  int count = 0;
-  for (int y = 0; y < occ.height; ++y) {
-    for (int x = 0; x < occ.width; ++x) {
-      if (occ.at(x, y) != Occupancy::kOccupied) continue;
-      const Eigen::Vector2f w = occ.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * occ.resolution;
-      if ((w.array() >= lo.array()).all() && (w.array() <= hi.array()).all()) ++count;
-    }
-  }
-  return count;
 }
 
 const float kDeg = std::numbers::pi_v<float> / 180.0f;

@@ -17,6 +17,7 @@
 
 #include "slam/map_delta.hpp"
 #include "slam/map_update.hpp"
+#include "occupancy_probe.hpp"
 #include "segment_trace.hpp"
 #include "slam/occupancy_export.hpp"
 
@@ -24,6 +25,7 @@ namespace refmap::slam {
 namespace {
 
 using testing::Hit;
+using testing::occupied_in_box;
 using testing::Segment;
 using testing::trace;
 
@@ -126,18 +128,6 @@ const TsdCell* cell_at(const TsdGrid& g, float x, float y) {
   const Eigen::Vector2f c = g.to_grid({x, y});
   const TsdCell* t = g.cell(floor_to_int(c.x()), floor_to_int(c.y()));
   return t != nullptr && t->weight > 0.0f ? t : nullptr;
-}
-
-int occupied_in_box(const OccupancyGrid& occ, Eigen::Vector2f lo, Eigen::Vector2f hi) {
-  int count = 0;
-  for (int y = 0; y < occ.height; ++y) {
-    for (int x = 0; x < occ.width; ++x) {
-      if (occ.at(x, y) != Occupancy::kOccupied) continue;
-      const Eigen::Vector2f w = occ.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * occ.resolution;
-      if ((w.array() >= lo.array()).all() && (w.array() <= hi.array()).all()) ++count;
-    }
-  }
-  return count;
 }
 
 // Rows (one per cell along y) with an occupied cell within 5 cm of W's east face (x = 6.2).

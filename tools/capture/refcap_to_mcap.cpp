@@ -8,6 +8,7 @@
 #include "daemon/http/mcap_recorder.hpp"
 #include "drivers/scip/replay_source.hpp"
 #include "pipeline/masked_scan.hpp"
+#include "pipeline/prefilter2d.hpp"
 #include "pipeline/scan_conversion.hpp"
 #include "version/build_info.hpp"
 
@@ -20,14 +21,8 @@ namespace fg = daemon::http::foxglove;
 // Every echo the sensor reported (error codes are no echo), unfiltered: what refmapd's scan
 // channels show of a scan, without the Pre-Filter's labels.
 void mask_every_echo(const pipeline::LaserScan& scan, pipeline::MaskedScan& out) {
-  out.sequence = scan.sequence;
-  out.host_time_ns = scan.host_time_ns;
-  out.sensor_time_ms = scan.sensor_time_ms;
-  out.beam_time_increment_s = scan.beam_time_increment_s;
-  out.angle_min_rad = scan.angle_min_rad;
-  out.angle_increment_rad = scan.angle_increment_rad;
-  out.beam_count = scan.beam_count;
-  for (int b = 0; b < scan.beam_count; ++b) {
+  pipeline::copy_scan_header(scan, out);
+  for (int b = 0; b < out.beam_count; ++b) {
     const auto beam = static_cast<std::size_t>(b);
     out.echo_count[beam] = scan.echo_count[beam];
     for (std::uint8_t k = 0; k < scan.echo_count[beam]; ++k) {
