@@ -6,6 +6,9 @@
 # starts (refmapd, refmap-sim, ...): halt_on_error, -fno-sanitize-recover, and every report is
 # also written under DIR/sanitizer-reports, which must stay empty. Any failing test fails it.
 # Usage: scripts/sanitize.sh [tsan|asan|fuzz]... (default: all three, in that order).
+# With tsan before asan, the ASan tree is built under `nice -n 19` while the TSan suite runs:
+# that suite mostly waits on sockets and child processes (its HTTP tests: 80 s of wall time for
+# 14 s of CPU), so the build takes the idle CPU and the tests keep theirs.
 # REFMAP_JOBS (default 2) sets the build and test parallelism; REFMAP_FUZZ_SECONDS (default 45)
 # each fuzz target's time; REFMAP_BUILD_DIR (default build) the normal build the fuzz targets
 # come from (./test.sh builds them).
@@ -25,25 +28,32 @@ fi
 # build_and_test DIR FLAGS: configure, build the suite, run ctest. What the suite does not run
 # is left out (benchmarks; the fuzz targets, which carry their own sanitizers and are run below
 # from the normal build). -O1 instead of RelWithDebInfo's -O2: the builds dominate the cost and
-# -O1 keeps the sanitizers' stacks exact. Warnings are the normal build's job (-Werror there):
+# -O1 keeps the sanitizers' stacks exact. -g1 (line tables and functions, no variables) gives
+# the reports their file:line and costs about 30 % less compile time than -g (live_session.cpp
+# under TSan: 22.5 s against 31.8 s of CPU, a 15 MB object against 37 MB). Warnings are the normal build's job (-Werror there):
 # GCC 12 at -O1 with instrumentation warns falsely inside Boost.Asio's headers
 # (-Wmismatched-new-delete on its coroutine frames), so these trees do not add -Werror.
 # Timeouts are five times the normal ones (REFMAP_TEST_TIMEOUT_SCALE): nothing is excluded.
 # ctest hands the factor to every test (tests/support/timeout_scale.hpp); it is also exported
 # here, for a test binary not relinked since the tree was configured with another factor.
 timeout_scale=5
-build_and_test() {
+configure_and_build() {
   local dir=$1 flags=$2
   cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREFMAP_WERROR=OFF \
     -DREFMAP_BUILD_BENCH=OFF -DREFMAP_BUILD_FUZZ=OFF -DREFMAP_TEST_TIMEOUT_SCALE=$timeout_scale "${launcher[@]}" \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g -DNDEBUG" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
     -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
     -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags"
-  local t0 t1 status=0
+  local t0
   t0=$(date +%s)
   cmake --build "$dir" -j"$jobs"
+  echo "sanitize.sh: $dir built in $(($(date +%s) - t0)) s"
+}
+
+# run_suite DIR: ctest in DIR, then any sanitizer report in $reports fails it.
+run_suite() {
+  local dir=$1 t1 status=0
   t1=$(date +%s)
-  echo "sanitize.sh: $dir built in $((t1 - t0)) s"
   (cd "$dir" && REFMAP_TEST_TIMEOUT_SCALE=$timeout_scale ctest --output-on-failure -j"$jobs") || status=$?
   echo "sanitize.sh: $dir suite ran in $(($(date +%s) - t1)) s (ctest status $status)"
   if compgen -G "$reports/*" >/dev/null; then
@@ -54,7 +64,7 @@ build_and_test() {
   return "$status"
 }
 
-# reports_dir DIR: an empty folder for the sanitizers' log_path. The options are exported before
+# reports_dir DIR: an empty folder for the sanitizers' log_path. The options are set before
 # the build: gtest_discover_tests runs every test binary at build time.
 reports_dir() {
   reports=$PWD/$1/sanitizer-reports
@@ -62,35 +72,79 @@ reports_dir() {
   mkdir -p "$reports"
 }
 
+tsan_flags="-fsanitize=thread -Wno-tsan"
+asan_flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+use_tsan() {
+  reports_dir build-tsan
+  # scripts/tsan.supp: documented false positives of third-party code (each with its reason).
+  export TSAN_OPTIONS="halt_on_error=1 abort_on_error=1 second_deadlock_stack=1 log_path=$reports/tsan suppressions=$PWD/scripts/tsan.supp"
+}
+use_asan() {
+  reports_dir build-asan
+  export ASAN_OPTIONS="halt_on_error=1 abort_on_error=1 detect_leaks=1 strict_string_checks=1 log_path=$reports/asan"
+  export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 log_path=$reports/ubsan"
+}
+
+asan_build_pid=""
+asan_build_log=$PWD/build-asan.log
+wants_asan=false
+for step in "${steps[@]}"; do [ "$step" = asan ] && wants_asan=true; done
+
+# A failing step fails the run at the end; the later steps still run, so one run reports all.
+failed_steps=()
+step_failed() { failed_steps+=("$step"); }
+
 for step in "${steps[@]}"; do
   start=$(date +%s)
   case $step in
     tsan)
-      reports_dir build-tsan
-      # scripts/tsan.supp: documented false positives in libstdc++ only (each with its reason).
-      export TSAN_OPTIONS="halt_on_error=1 abort_on_error=1 second_deadlock_stack=1 log_path=$reports/tsan suppressions=$PWD/scripts/tsan.supp"
+      use_tsan
       # -Wno-tsan: GCC warns on every use of Boost.Asio's std_fenced_block that TSan does not
       # model std::atomic_thread_fence; refmap's own code uses no fence.
-      build_and_test build-tsan "-fsanitize=thread -Wno-tsan"
+      configure_and_build build-tsan "$tsan_flags"
+      if $wants_asan; then
+        echo "sanitize.sh: building build-asan (nice 19, log $asan_build_log) while the TSan suite runs"
+        # The subshell lowers its own priority; the compilers it starts inherit it.
+        (use_asan && renice -n 19 -p "$BASHPID" >/dev/null && configure_and_build build-asan "$asan_flags") \
+          >"$asan_build_log" 2>&1 &
+        asan_build_pid=$!
+      fi
+      run_suite build-tsan || step_failed
       ;;
     asan)
-      reports_dir build-asan
-      export ASAN_OPTIONS="halt_on_error=1 abort_on_error=1 detect_leaks=1 strict_string_checks=1 log_path=$reports/asan"
-      export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 log_path=$reports/ubsan"
-      build_and_test build-asan "-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+      if [ -n "$asan_build_pid" ]; then
+        if ! wait "$asan_build_pid"; then
+          tail -50 "$asan_build_log" >&2
+          echo "sanitize.sh: build-asan failed (log $asan_build_log)" >&2
+          exit 1
+        fi
+        tail -1 "$asan_build_log"
+        reports=$PWD/build-asan/sanitizer-reports  # kept: it holds what discovery reported
+        export ASAN_OPTIONS="halt_on_error=1 abort_on_error=1 detect_leaks=1 strict_string_checks=1 log_path=$reports/asan"
+        export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 log_path=$reports/ubsan"
+      else
+        use_asan
+        configure_and_build build-asan "$asan_flags"
+      fi
+      run_suite build-asan || step_failed
       ;;
     fuzz)
       # The fuzz targets carry libFuzzer + ASan + UBSan themselves (tools/fuzz/CMakeLists.txt);
       # each runs for fuzz_seconds from its seeds and the real captures.
       build=${REFMAP_BUILD_DIR:-build}
       cmake --build "$build" -j"$jobs" --target scip_parser_fuzz ubh_parser_fuzz
-      tools/fuzz/run_fuzz.sh "$build/bin/scip_parser_fuzz" ../shared tools/fuzz/seeds -1 '*.raw' "$fuzz_seconds"
-      tools/fuzz/run_fuzz.sh "$build/bin/ubh_parser_fuzz" ../shared tools/fuzz/seeds_ubh -1 '*.ubh' "$fuzz_seconds"
+      tools/fuzz/run_fuzz.sh "$build/bin/scip_parser_fuzz" ../shared tools/fuzz/seeds -1 '*.raw' "$fuzz_seconds" || step_failed
+      tools/fuzz/run_fuzz.sh "$build/bin/ubh_parser_fuzz" ../shared tools/fuzz/seeds_ubh -1 '*.ubh' "$fuzz_seconds" || step_failed
       ;;
     *)
       echo "sanitize.sh: unknown step '$step' (tsan, asan, fuzz)" >&2
       exit 2
       ;;
   esac
-  echo "sanitize.sh: $step passed in $(($(date +%s) - start)) s"
+  echo "sanitize.sh: $step ended in $(($(date +%s) - start)) s"
 done
+if [ ${#failed_steps[@]} -gt 0 ]; then
+  echo "sanitize.sh: failed: ${failed_steps[*]}" >&2
+  exit 1
+fi
+echo "sanitize.sh: passed (${steps[*]})"

@@ -165,7 +165,10 @@ TEST_F(PostFilterE2e, ObjectsDoNotDependOnWhenTriggersArrive) {
                      dir_ / "plain.log");
   ASSERT_EQ(plain.wait(scaled(120s)).value_or(-1), 0) << plain.log();
 
-  // Paced at 12x (about 5 s for the 64 s capture), a trigger every 0.3 s until it ends.
+  // Paced at 12x (about 5 s for the 64 s capture), a trigger every 0.3 s until it ends. The
+  // period is scaled with the build: a replay is lossless, so each run holds the pipeline up,
+  // and a sanitizer build's runs (0.6 s each under TSan) taken back to back would advance the
+  // replay by a few scans per run (700 runs, no end within the test's time).
   const unsigned short port = free_tcp_port();
   ChildProcess triggered({kBin + "/refmapd", "--replay", capture.string(), "--paced", "--speed", "12", "--http",
                           "127.0.0.1:" + std::to_string(port), "--output-dir", (dir_ / "triggered").string()},
@@ -174,7 +177,7 @@ TEST_F(PostFilterE2e, ObjectsDoNotDependOnWhenTriggersArrive) {
   const auto deadline = std::chrono::steady_clock::now() + scaled(120s);
   while (triggered.running() && std::chrono::steady_clock::now() < deadline) {
     if (http_request(port, "POST", "/api/v1/postfilter").status == 202) ++accepted;
-    std::this_thread::sleep_for(300ms);
+    std::this_thread::sleep_for(scaled(300ms));
   }
   ASSERT_EQ(triggered.wait(scaled(30s)).value_or(-1), 0) << triggered.log();
 

@@ -41,6 +41,7 @@
 #include "drivers/scip/encoding.hpp"
 #include "drivers/scip/reply.hpp"
 #include "drivers/scip/reply_encoder.hpp"
+#include "tests/support/timeout_scale.hpp"
 
 #include "drivers/scip/client.hpp"
 
@@ -122,7 +123,7 @@ class ScriptedPeer {
   // Waits until `done()` holds (it may call the accessors above), re-checking whenever the
   // peer records something; false on timeout.
   bool wait_for(const std::function<bool()>& done, std::chrono::milliseconds timeout) const {
-    const auto until = std::chrono::steady_clock::now() + timeout;
+    const auto until = std::chrono::steady_clock::now() + scaled(timeout);
     for (;;) {
       std::uint64_t seen;
       {
@@ -130,8 +131,13 @@ class ScriptedPeer {
         seen = generation_;
       }
       if (done()) return true;
-      std::unique_lock lock(mutex_);
-      if (!changed_.wait_until(lock, until, [&] { return generation_ != seen; })) return done();
+      bool changed;
+      {
+        std::unique_lock lock(mutex_);
+        changed = changed_.wait_until(lock, until, [&] { return generation_ != seen; });
+      }
+      // done() takes the lock itself: it is called with the lock released.
+      if (!changed) return done();
     }
   }
 

@@ -5,6 +5,7 @@
 #include <spawn.h>
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -212,8 +213,23 @@ TEST_F(CheckpointStoreTest, KillDuringWritesLeavesAUsableCheckpoint) {
     const std::string first_arg = std::to_string(first);
     std::vector<char*> argv{const_cast<char*>(helper.c_str()), const_cast<char*>(dir_arg.c_str()),
                             const_cast<char*>(first_arg.c_str()), nullptr};
+    // The helper's stdout is a pipe: its first line says it starts writing, and the delay
+    // counts from there.
+    int ready[2];
+    ASSERT_EQ(::pipe(ready), 0);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, ready[1], STDOUT_FILENO);
+    posix_spawn_file_actions_addclose(&actions, ready[0]);
     pid_t pid = 0;
-    ASSERT_EQ(posix_spawn(&pid, helper.c_str(), nullptr, nullptr, argv.data(), environ), 0);
+    const int spawned = posix_spawn(&pid, helper.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(ready[1]);
+    ASSERT_EQ(spawned, 0);
+    char line[8] = {};
+    const ssize_t got = ::read(ready[0], line, 1);
+    ::close(ready[0]);
+    ASSERT_EQ(got, 1) << "the helper ended before it started writing";
     std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
     ASSERT_EQ(::kill(pid, SIGKILL), 0);
     int status = 0;

@@ -1,6 +1,8 @@
 // Test helper: writes checkpoints of generation N, N+1, ... into a directory through
 // CheckpointStore, as fast as it can, until it is killed. Each generation's bytes are
-// generation_bytes(n), so a test can tell exactly which one a file holds.
+// generation_bytes(n), so a test can tell exactly which one a file holds. It writes one line
+// to stdout when it is about to start writing, so that the test's kill times count from there
+// and not from a process start-up that a sanitizer build makes ten times slower.
 //   refmap-checkpoint-torture <directory> <first generation>
 #include <cstdio>
 #include <cstdlib>
@@ -15,6 +17,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   refmap::persistence::CheckpointStore store(argv[1]);
+  std::puts("writing");
+  std::fflush(stdout);
   for (std::uint64_t g = std::strtoull(argv[2], nullptr, 10);; ++g) {
     const auto written = store.write(refmap::persistence::testing::generation_bytes(g));
     if (!written) {

@@ -14,6 +14,8 @@
 #include "tests/daemon/persistence/persistence_support.hpp"
 #include "tests/daemon/persistence/pipeline_runs.hpp"
 
+#include "tests/support/eventually.hpp"
+
 namespace refmap::persistence {
 namespace {
 
@@ -23,12 +25,7 @@ using testing::ScratchDir;
 namespace fs = std::filesystem;
 
 bool eventually(const std::function<bool()>& done, std::chrono::seconds timeout = 60s) {
-  const auto until = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > until) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
+  return refmap::testing::eventually(done, timeout, 5ms);
 }
 
 TEST(CheckpointOptions, Validate) {

@@ -15,6 +15,7 @@
 #include "drivers/scip/capture.hpp"
 #include "drivers/scip/replay_source.hpp"
 #include "tests/daemon/persistence/persistence_support.hpp"
+#include "tests/support/eventually.hpp"
 #include "tests/support/scripted_peer.hpp"
 
 namespace refmap::persistence {
@@ -62,12 +63,7 @@ class CopyingSink : public scip::ScanSink {
 };
 
 bool eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout = 60s) {
-  const auto until = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > until) return false;
-    std::this_thread::sleep_for(1ms);
-  }
-  return true;
+  return refmap::testing::eventually(done, timeout);
 }
 
 // Runs a live session against a scripted peer that closes the first connection after 15

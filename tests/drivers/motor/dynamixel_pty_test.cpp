@@ -24,6 +24,7 @@
 
 #include "drivers/motor/dynamixel_motor.hpp"
 #include "drivers/motor/protocol.hpp"
+#include "tests/support/timeout_scale.hpp"
 #include "tools/sim/motor/pty_motor_server.hpp"
 
 extern char** environ;
@@ -44,7 +45,7 @@ std::int64_t now_ns() {
 }
 
 bool wait_for(const std::function<bool()>& done, std::chrono::milliseconds limit = 15s) {
-  const auto until = Clock::now() + limit;
+  const auto until = Clock::now() + refmap::testing::scaled(limit);
   while (Clock::now() < until) {
     if (done()) return true;
     std::this_thread::sleep_for(5ms);

@@ -15,6 +15,7 @@
 #include "drivers/scip/capture.hpp"
 #include "drivers/scip/client.hpp"
 #include "drivers/scip/replay_source.hpp"
+#include "tests/support/eventually.hpp"
 #include "tests/support/scripted_peer.hpp"
 
 namespace refmap::scip {
@@ -63,12 +64,7 @@ class CopyingSink : public ScanSink {
 };
 
 bool eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout = 10s) {
-  const auto until = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > until) return false;
-    std::this_thread::sleep_for(1ms);
-  }
-  return true;
+  return refmap::testing::eventually(done, timeout);
 }
 
 TEST(CaptureRoundTrip, ReplayOfARecordedSessionGivesTheLiveScans) {

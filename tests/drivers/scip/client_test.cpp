@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/eventually.hpp"
 #include "tests/support/scripted_peer.hpp"
 #include "tests/support/shared_data.hpp"
 
@@ -26,12 +27,7 @@ using refmap::testing::ScriptedPeer;
 
 // Waits for a condition (not a sleep standing in for an assertion): polls until it holds.
 bool eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout = 5s) {
-  const auto until = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > until) return false;
-    std::this_thread::sleep_for(1ms);
-  }
-  return true;
+  return refmap::testing::eventually(done, timeout);
 }
 
 struct ReceivedScan {
@@ -336,7 +332,7 @@ TEST_F(ClientTest, StopSendsQtAndRunReturnsPromptly) {
   ASSERT_TRUE(eventually([&] { return sink.scan_count() >= 3; }));
   const auto t0 = std::chrono::steady_clock::now();
   client.stop();
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, refmap::testing::scaled(1s));
   EXPECT_TRUE(client.returned());
   ASSERT_TRUE(peer.wait_for([&] { return !peer.commands().empty() && peer.commands().back() == "QT"; },
                             2s));
@@ -354,7 +350,7 @@ TEST_F(ClientTest, StopWhileWaitingForAnAbsentScannerReturnsPromptly) {
   ASSERT_TRUE(eventually([&] { return client.counters().connect_failures >= 1; }));
   const auto t0 = std::chrono::steady_clock::now();
   client.stop();
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, refmap::testing::scaled(1s));
 }
 
 TEST_F(ClientTest, DroppedScansAreCountedFromStampGaps) {
