@@ -18,9 +18,14 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/embedded_scene.hpp.in
 
 # refmap_daemon: configuration, wiring of sources, pipeline and outputs; refmapd is a thin front
 # end over it.
+# The Service is service.cpp (the run) with its parts (service_parts.cpp) built by
+# service_build.cpp, read by service_status.cpp / service_metrics.cpp, controlled by
+# service_control.cpp and finished by service_finish.cpp.
 add_library(refmap_daemon STATIC config.cpp config_registry.cpp output_files.cpp run_outputs.cpp stop_signal.cpp
-                                 sim_process.cpp scan_source.cpp service.cpp objects_json.cpp
-                                 progress_report.cpp)
+                                 sim_process.cpp scan_source.cpp objects_json.cpp stats_json.cpp
+                                 progress_report.cpp
+                                 service.cpp service_parts.cpp service_build.cpp service_status.cpp
+                                 service_metrics.cpp service_control.cpp service_finish.cpp)
 target_include_directories(refmap_daemon PUBLIC ${PROJECT_SOURCE_DIR}
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(refmap_daemon PRIVATE

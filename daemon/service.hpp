@@ -23,7 +23,7 @@
 
 namespace refmap::daemon {
 
-class ScanSource;
+struct ServiceParts;  // daemon/service_parts.hpp
 
 // What the command line adds to the configuration.
 struct RunOptions {
@@ -62,7 +62,16 @@ class Service final : public ApiBackend {
   CommandReply command(std::string_view name, const nlohmann::json& body) override;
 
  private:
-  struct Parts;  // everything that exists while running
+  // The server (with http.enabled) and the MCAP recording it feeds (--record-mcap); false when
+  // either cannot start (logged).
+  bool start_server();
+  // The main thread until a stop, the duration or (without --keep-serving) the source's end:
+  // readiness, reloads, the scan rate, the replay's progress. Sets `reason`; the exit code of
+  // a run finished meanwhile (--keep-serving), else 0.
+  int supervise(StopSignal& signals, const pipeline::Pipeline2dOptions& options,
+                std::string& reason);
+  // The end of the run (service_finish.cpp); the exit code.
+  int finish_run(const std::string& reason, const pipeline::Pipeline2dOptions& options);
   void reload();
   void sample_rate();
   std::string status_line() const;
@@ -75,7 +84,7 @@ class Service final : public ApiBackend {
   std::atomic<std::shared_ptr<const Config>> published_;
   RunOptions run_;
   std::chrono::steady_clock::time_point started_;
-  std::unique_ptr<Parts> parts_;
+  std::unique_ptr<ServiceParts> parts_;  // everything that exists while running
   std::atomic<bool> running_{false};
   std::atomic<double> scan_rate_hz_{0.0};
   std::uint64_t rate_scans_ = 0;
