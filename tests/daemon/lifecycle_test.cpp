@@ -14,18 +14,12 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "tests/support/child_process.hpp"
-#include "tests/support/http_get.hpp"
+#include "tests/daemon/refmapd_e2e.hpp"
 #include "tests/support/timeout_scale.hpp"
 
 namespace {
 
-namespace fs = std::filesystem;
-using namespace std::chrono_literals;
-using refmap::testing::ChildProcess;
-using refmap::testing::free_tcp_port;
-using refmap::testing::http_get;
-using refmap::testing::http_request;
+using namespace refmap::testing::refmapd_e2e;
 using refmap::testing::scaled;
 using refmap::testing::timeout_scale;
 

@@ -15,44 +15,14 @@
 #include <numeric>
 #include <thread>
 
-#include "tests/support/child_process.hpp"
-#include "tests/support/http_get.hpp"
+#include "tests/daemon/refmapd_e2e.hpp"
 
 namespace {
 
-namespace fs = std::filesystem;
-using namespace std::chrono_literals;
-using refmap::testing::ChildProcess;
-using refmap::testing::free_tcp_port;
-using refmap::testing::http_get;
-using refmap::testing::http_request;
-using refmap::testing::HttpReply;
+using namespace refmap::testing::refmapd_e2e;
 using ::testing::HasSubstr;
 
-const std::string kBin = REFMAP_BIN_DIR;
 const fs::path kScenes = fs::path(REFMAP_SOURCE_DIR) / "config/scenes";
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Polls `get_status` until `done(status)` holds; the last status JSON (null on timeout).
-template <typename Done>
-nlohmann::json wait_status(unsigned short port, Done done, std::chrono::seconds timeout = 60s) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    const HttpReply r = http_get(port, "/api/v1/status");
-    if (r.status == 200) {
-      const auto j = nlohmann::json::parse(r.body, nullptr, false);
-      if (!j.is_discarded() && done(j)) return j;
-    }
-    std::this_thread::sleep_for(100ms);
-  }
-  return nullptr;
-}
 
 class ServiceTest : public ::testing::Test {
  protected:

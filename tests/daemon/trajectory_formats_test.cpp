@@ -11,19 +11,11 @@
 #include <sstream>
 #include <thread>
 
-#include "tests/support/child_process.hpp"
-#include "tests/support/http_get.hpp"
-#include "tests/support/shared_data.hpp"
+#include "tests/daemon/refmapd_e2e.hpp"
 
 namespace {
 
-namespace fs = std::filesystem;
-using namespace std::chrono_literals;
-using refmap::testing::ChildProcess;
-using refmap::testing::free_tcp_port;
-using refmap::testing::http_get;
-using refmap::testing::HttpReply;
-using refmap::testing::read_file;
+using namespace refmap::testing::refmapd_e2e;
 
 struct TumPose {
   double t, tx, ty, tz, qx, qy, qz, qw;

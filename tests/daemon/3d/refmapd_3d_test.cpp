@@ -16,20 +16,13 @@
 #include <sstream>
 #include <thread>
 
-#include "tests/support/child_process.hpp"
-#include "tests/support/http_get.hpp"
+#include "tests/daemon/refmapd_e2e.hpp"
 
 namespace {
 
-namespace fs = std::filesystem;
-using namespace std::chrono_literals;
-using refmap::testing::ChildProcess;
-using refmap::testing::free_tcp_port;
-using refmap::testing::http_get;
-using refmap::testing::HttpReply;
+using namespace refmap::testing::refmapd_e2e;
 using ::testing::HasSubstr;
 
-const std::string kBin = REFMAP_BIN_DIR;
 const fs::path kScene = fs::path(REFMAP_SOURCE_DIR) / "config/scenes/room-mirror-3d.yaml";
 
 // room-mirror-3d in refmapd's map frame: the map's origin is the scanner's first horizontal pose,
@@ -40,26 +33,8 @@ constexpr double kRoomMax[3] = {3.0, 2.5, 2.6};
 // Mirror 1 (leaning on the door) in the map frame: its centre.
 constexpr double kMirrorCentre[3] = {5.9575 - 3.0, 2.5 - 2.5, 0.2031};
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-template <typename Done>
-nlohmann::json wait_status(unsigned short port, Done done, std::chrono::seconds timeout = 90s) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    HttpReply r = http_get(port, "/api/v1/status");
-    if (r.status == 200) {
-      const auto j = nlohmann::json::parse(r.body, nullptr, false);
-      if (!j.is_discarded() && done(j)) return j;
-    }
-    std::this_thread::sleep_for(100ms);
-  }
-  return nullptr;
-}
+// How long a 3D run may take to reach a status (wait_status): longer than a 2D run's default.
+constexpr std::chrono::seconds kStatusWait3d = 90s;
 
 // Distance of p to the nearest of the room's six faces.
 double distance_to_room_surface(const octomap::point3d& p) {
@@ -172,7 +147,7 @@ TEST_F(Refmapd3dTest, ConstantRateRoomServesAnOctoMapOnTheWallsAndItsClouds) {
   // final maps are served (--keep-serving): the same as the run writes.
   const auto status = wait_status(port, [](const nlohmann::json& s) {
     return s["finished"] == true && s.contains("map3d") && s["map3d"]["final"] == true;
-  });
+  }, kStatusWait3d);
   ASSERT_FALSE(status.is_null()) << refmapd->log();
   EXPECT_EQ(status["rig"]["enabled"], true);
   EXPECT_EQ(status["rig"]["angle_source"], "constant_rate");
@@ -298,7 +273,7 @@ TEST_F(Refmapd3dTest, MotorOverARealPtyTurnsTheRigAndStopsWithTorqueOff) {
   const auto status = wait_status(port, [](const nlohmann::json& s) {
     return s.contains("map3d") && s["map3d"]["version"].get<int>() >= 1 && s.contains("motor") &&
            s["motor"]["state"] == "running";
-  });
+  }, kStatusWait3d);
   ASSERT_FALSE(status.is_null()) << refmapd->log();
   EXPECT_EQ(status["rig"]["angle_source"], "motor");
   EXPECT_EQ(status["motor"]["model_number"], 1020);  // the emulated XM430-W350
@@ -344,7 +319,8 @@ TEST_F(Refmapd3dTest, ThreeDOffAndNotYetAreRefusedWithAReason) {
   auto off = start_refmapd({"--scanner", "127.0.0.1:" + std::to_string(sim_port), "--stop-on-disconnect",
                             "--keep-serving", "--http", "127.0.0.1:" + std::to_string(port)},
                            "off.log");
-  const auto status = wait_status(port, [](const nlohmann::json& s) { return !s["map"].is_null(); });
+  const auto status =
+      wait_status(port, [](const nlohmann::json& s) { return !s["map"].is_null(); }, kStatusWait3d);
   ASSERT_FALSE(status.is_null()) << off->log();
   EXPECT_EQ(status["rig"]["enabled"], false);
   EXPECT_FALSE(status.contains("map3d"));
@@ -366,7 +342,8 @@ TEST_F(Refmapd3dTest, ThreeDOffAndNotYetAreRefusedWithAReason) {
                                 "127.0.0.1:" + std::to_string(port2), "--set", "rig.enabled=true", "--set",
                                 "rig.angle_source=constant_rate"},
                                "waiting.log");
-  const auto up = wait_status(port2, [](const nlohmann::json& s) { return s.contains("map3d"); });
+  const auto up =
+      wait_status(port2, [](const nlohmann::json& s) { return s.contains("map3d"); }, kStatusWait3d);
   ASSERT_FALSE(up.is_null()) << waiting->log();
   EXPECT_EQ(up["map3d"]["version"], 0);
   for (const std::string target : {"/api/v1/map3d.bt", "/api/v1/cloud.pcd"}) {
