@@ -3,7 +3,8 @@
 # map3d.bt and 3D objects against a refmap-sim3d-truth file, scored by map3d_score).
 find_package(ZLIB REQUIRED)
 add_library(refmap_eval_lib STATIC carmen.cpp carmen_eval.cpp alignment.cpp map_metrics.cpp
-            truth_reader.cpp scene_eval.cpp object_eval.cpp scene3d_eval.cpp plot.cpp)
+            truth_reader.cpp scene_eval.cpp object_eval.cpp scene3d_eval.cpp plot.cpp
+            segment_distance.cpp)
 target_include_directories(refmap_eval_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_eval_lib PUBLIC refmap_slam refmap_eval3d_lib refmap_map3d refmap_image Eigen3::Eigen
                       nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB yaml-cpp)

@@ -10,15 +10,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "tools/eval/segment_distance.hpp"
+
 namespace refmap::eval {
 namespace {
-
-double distance_to_segment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + t * ab - p).norm();
-}
 
 // Reads one whitespace-separated token of a PGM header, skipping '#' comments.
 std::string pgm_token(std::istream& in) {
@@ -94,7 +89,7 @@ MapScores score_map(const OccupancyMap& map, const Rigid2& scene_from_map,
       ++scores.occupied_cells;
       const Eigen::Vector2d p = scene_from_map.apply(map.cell_centre(x, y));
       double nearest = std::numeric_limits<double>::infinity();
-      for (const auto& seg : truth) nearest = std::min(nearest, distance_to_segment(p, seg.a, seg.b));
+      for (const auto& seg : truth) nearest = std::min(nearest, point_segment_distance(p, seg.a, seg.b));
       if (nearest > tolerance) ++scores.phantom_cells;
     }
   }

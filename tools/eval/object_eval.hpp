@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tools/eval/segment_distance.hpp"  // point_segment_distance
 #include "tools/eval/truth_reader.hpp"
 
 namespace refmap::eval {
@@ -39,9 +40,5 @@ nlohmann::json evaluate_objects(const Truth& truth, const std::vector<FoundObjec
 // the surface (the error along it is not seen). nullopt for no points.
 std::optional<double> backprojection_error_median(const Truth& truth,
                                                   const std::vector<Eigen::Vector2d>& points);
-
-// Distance from p to the segment a-b.
-double point_segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
-                              const Eigen::Vector2d& b);
 
 }  // namespace refmap::eval

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "daemon/image/bitmap_font.hpp"
+#include "tools/eval/segment_distance.hpp"
 
 namespace refmap::eval {
 
@@ -14,17 +15,9 @@ namespace {
 using image::Rgb;
 namespace colour = plot_colour;
 
-double distance_to_segment(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
-                           const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + t * ab - p).norm();
-}
-
 bool near_truth(const Eigen::Vector2d& p, std::span<const TruthSegment> surfaces, double tol) {
   return std::any_of(surfaces.begin(), surfaces.end(), [&](const TruthSegment& s) {
-    return distance_to_segment(p, s.a, s.b) <= tol;
+    return point_segment_distance(p, s.a, s.b) <= tol;
   });
 }
 
