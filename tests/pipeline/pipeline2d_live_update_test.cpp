@@ -34,6 +34,11 @@ class Feeder {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
   }
+  // Feeds up to scan `to` and waits until the SLAM stage processed them.
+  void feed_processed(std::size_t to) {
+    feed(to);
+    wait_processed(to);
+  }
 
  private:
   Pipeline2d& pipe_;
@@ -61,24 +66,43 @@ std::shared_ptr<const MapCopy> copy_while_feeding(Pipeline2d& pipe, Feeder& feed
                                                   std::size_t& fed) {
   auto copy = std::async(std::launch::async, [&] { return pipe.copy_map(); });
   while (copy.wait_for(std::chrono::milliseconds(2)) != std::future_status::ready) {
-    feeder.feed(++fed);
-    feeder.wait_processed(fed);
+    feeder.feed_processed(++fed);
   }
   return copy.get();
 }
 
-TEST(Pipeline2dLiveUpdate, ADeltaIsWrittenABudgetOfCellsPerScanAndReportedBack) {
-  const auto scans = office_scans(240);
+// Backpressure: no scan is dropped, so the counts below are exact.
+Pipeline2dOptions lossless_options() {
   Pipeline2dOptions options;
   options.overload = OverloadPolicy::Backpressure;
+  return options;
+}
+
+// The first 40 scans processed, then the map copied while more scans flow; `fed`: the scans fed
+// so far.
+std::shared_ptr<const MapCopy> copy_after_40_scans(Pipeline2d& pipe, Feeder& feeder,
+                                                   std::size_t& fed) {
+  fed = 40;
+  feeder.feed_processed(fed);
+  return copy_while_feeding(pipe, feeder, fed);
+}
+
+MapEdit apply_delta(std::shared_ptr<MapEdit::DeltaUpdate> delta) {
+  MapEdit edit;
+  edit.kind = MapEdit::Kind::ApplyDelta;
+  edit.delta = std::move(delta);
+  return edit;
+}
+
+TEST(Pipeline2dLiveUpdate, ADeltaIsWrittenABudgetOfCellsPerScanAndReportedBack) {
+  const auto scans = office_scans(240);
+  Pipeline2dOptions options = lossless_options();
   constexpr std::size_t kBudget = 500;
   options.update_cells_per_scan = kBudget;
   Pipeline2d pipe(options);
   Feeder feeder(pipe, scans);
-  std::size_t fed = 40;
-  feeder.feed(fed);
-  feeder.wait_processed(fed);
-  const std::shared_ptr<const MapCopy> copy = copy_while_feeding(pipe, feeder, fed);
+  std::size_t fed = 0;
+  const std::shared_ptr<const MapCopy> copy = copy_after_40_scans(pipe, feeder, fed);
   ASSERT_TRUE(copy);
   EXPECT_GE(copy->revision, 40u);  // the map after scan 40 or a later one
   EXPECT_LE(copy->revision, fed);
@@ -87,12 +111,8 @@ TEST(Pipeline2dLiveUpdate, ADeltaIsWrittenABudgetOfCellsPerScanAndReportedBack) 
   const std::size_t slices = (n + kBudget - 1) / kBudget;
   ASSERT_GT(n, 10 * kBudget);
   ASSERT_LT(fed + slices + 10, scans.size());  // the delta is done while scans flow
-  MapEdit edit;
-  edit.kind = MapEdit::Kind::ApplyDelta;
-  edit.delta = delta;
-  ASSERT_TRUE(pipe.submit_edit(edit));
-  feeder.feed(scans.size());
-  feeder.wait_processed(scans.size());
+  ASSERT_TRUE(pipe.submit_edit(apply_delta(delta)));
+  feeder.feed_processed(scans.size());
   const LiveUpdateStats u = pipe.stats().live_updates;
   EXPECT_EQ(u.map_copies, 1u);
   EXPECT_EQ(u.updates_applied, 1u);
@@ -113,27 +133,18 @@ TEST(Pipeline2dLiveUpdate, ADeltaIsWrittenABudgetOfCellsPerScanAndReportedBack) 
 
 TEST(Pipeline2dLiveUpdate, ADeltaComputedBeforeAResetIsDroppedWhole) {
   const auto scans = office_scans(120);
-  Pipeline2dOptions options;
-  options.overload = OverloadPolicy::Backpressure;
-  Pipeline2d pipe(options);
+  Pipeline2d pipe(lossless_options());
   Feeder feeder(pipe, scans);
-  std::size_t fed = 40;
-  feeder.feed(fed);
-  feeder.wait_processed(fed);
-  const std::shared_ptr<const MapCopy> copy = copy_while_feeding(pipe, feeder, fed);
+  std::size_t fed = 0;
+  const std::shared_ptr<const MapCopy> copy = copy_after_40_scans(pipe, feeder, fed);
   ASSERT_TRUE(copy);
   MapEdit reset;
   reset.kind = MapEdit::Kind::Reset;
   ASSERT_TRUE(pipe.submit_command(reset));
-  feeder.feed(++fed);
-  feeder.wait_processed(fed);
+  feeder.feed_processed(++fed);
   ASSERT_EQ(pipe.stats().map_resets, 1u);
-  MapEdit edit;
-  edit.kind = MapEdit::Kind::ApplyDelta;
-  edit.delta = erase_delta(*copy, 3);
-  ASSERT_TRUE(pipe.submit_edit(edit));
-  feeder.feed(scans.size());
-  feeder.wait_processed(scans.size());
+  ASSERT_TRUE(pipe.submit_edit(apply_delta(erase_delta(*copy, 3))));
+  feeder.feed_processed(scans.size());
   const LiveUpdateStats u = pipe.stats().live_updates;
   EXPECT_EQ(u.updates_dropped, 1u);
   EXPECT_EQ(u.updates_applied, 0u);
