@@ -16,15 +16,14 @@
 #include <vector>
 
 #include "slam/tsd_slam2d.hpp"
+#include "tools/bench/wall_scene.hpp"
 
 namespace {
 
+using refmap::bench::percentile;
+using refmap::bench::Wall;
 using refmap::slam::BeamGeometry;
 using refmap::slam::Pose2;
-
-struct Wall {
-  Eigen::Vector2d a, b;
-};
 
 constexpr double kPitch = 20.0, kCorridor = 3.0;
 
@@ -89,25 +88,7 @@ std::vector<Eigen::Vector2f> scan(const std::vector<Wall>& walls, const Pose2& p
     }
     near.push_back(&w);
   }
-  std::vector<Eigen::Vector2f> pts;
-  for (int i = 0; i < beams.count; ++i) {
-    const double a = beams.angle(i), wa = pose.yaw + a;
-    const Eigen::Vector2d o(pose.x, pose.y), d(std::cos(wa), std::sin(wa));
-    double best = std::numeric_limits<double>::infinity();
-    for (const Wall* w : near) {
-      const Eigen::Vector2d e = w->b - w->a, ao = w->a - o;
-      const double den = d.x() * e.y() - d.y() * e.x();
-      if (std::abs(den) < 1e-12) continue;
-      const double t = (ao.x() * e.y() - ao.y() * e.x()) / den;
-      const double s = (ao.x() * d.y() - ao.y() * d.x()) / den;
-      if (t > 1e-9 && s >= 0.0 && s <= 1.0) best = std::min(best, t);
-    }
-    if (best < beams.max_range) {
-      pts.emplace_back(static_cast<float>(best * std::cos(a)),
-                       static_cast<float>(best * std::sin(a)));
-    }
-  }
-  return pts;
+  return refmap::bench::trace_scan(near, pose, beams);
 }
 
 // This thread's CPU time (us): on a shared machine wall time per scan measures the neighbours.
@@ -115,12 +96,6 @@ double thread_cpu_us() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return static_cast<double>(t.tv_sec) * 1e6 + static_cast<double>(t.tv_nsec) * 1e-3;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
 void BM_MapGrowth(benchmark::State& state) {
