@@ -50,11 +50,12 @@ configure_and_build() {
   echo "sanitize.sh: $dir built in $(($(date +%s) - t0)) s"
 }
 
-# run_suite DIR: ctest in DIR, then any sanitizer report in $reports fails it.
+# run_suite DIR [CTEST ARGS]: ctest in DIR, then any sanitizer report in $reports fails it.
 run_suite() {
   local dir=$1 t1 status=0
+  shift
   t1=$(date +%s)
-  (cd "$dir" && REFMAP_TEST_TIMEOUT_SCALE=$timeout_scale ctest --output-on-failure -j"$jobs") || status=$?
+  (cd "$dir" && REFMAP_TEST_TIMEOUT_SCALE=$timeout_scale ctest --output-on-failure -j"$jobs" "$@") || status=$?
   echo "sanitize.sh: $dir suite ran in $(($(date +%s) - t1)) s (ctest status $status)"
   if compgen -G "$reports/*" >/dev/null; then
     echo "sanitize.sh: sanitizer reports in $reports:" >&2
@@ -73,6 +74,7 @@ reports_dir() {
 }
 
 tsan_flags="-fsanitize=thread -Wno-tsan"
+tsan_single_threaded='^Carmen\.IntelLabRelativeMotionErrors$'
 asan_flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 use_tsan() {
   reports_dir build-tsan
@@ -109,7 +111,12 @@ for step in "${steps[@]}"; do
           >"$asan_build_log" 2>&1 &
         asan_build_pid=$!
       fi
-      run_suite build-tsan || step_failed
+      # The one test left out of the TSan tree (and only of it): Carmen.IntelLabRelativeMotionErrors
+      # runs the 2D SLAM over the whole Intel log on the test's own thread, with no other
+      # thread, so ThreadSanitizer has nothing to check in it; it takes 18 s in the normal tree
+      # and more than its 600 s under TSan. It runs in the normal and the ASan + UBSan trees.
+      echo "sanitize.sh: left out of the TSan suite (single-threaded): $tsan_single_threaded"
+      run_suite build-tsan -E "$tsan_single_threaded" || step_failed
       ;;
     asan)
       if [ -n "$asan_build_pid" ]; then

@@ -119,7 +119,7 @@ TEST(Lifecycle, ResetsDuringPostFilterUpdatesAndReloadsDuringRequests) {
   EXPECT_GT(last["postfilter"]["runs"].get<int>(), 0);
   EXPECT_GT(last["checkpoint"]["written"].get<int>(), 0);
   refmapd.signal(SIGTERM);
-  EXPECT_EQ(refmapd.wait(scaled(60s)).value_or(-1), 0) << refmapd.log();
+  EXPECT_EQ(refmapd.wait(60s).value_or(-1), 0) << refmapd.log();
   fs::remove_all(dir);
 }
 

@@ -84,14 +84,14 @@ class PostFilterE2e : public ::testing::Test {
                           "--stop-on-disconnect", "--overload", "wait", "--http", "off", "--output-dir",
                           out.string()},
                          dir_ / (scene + "-refmapd.log"));
-    const auto code = refmapd.wait(scaled(120s));
+    const auto code = refmapd.wait(120s);
     EXPECT_EQ(code.value_or(-1), 0) << refmapd.log();
-    EXPECT_EQ(sim->wait(scaled(30s)).value_or(-1), 0) << sim->log();
+    EXPECT_EQ(sim->wait(30s).value_or(-1), 0) << sim->log();
     if (code.value_or(-1) != 0) return nullptr;
     const fs::path eval_log = dir_ / (scene + "-eval.json");
     ChildProcess eval({kBin + "/refmap-eval", "--truth", truth.string(), "--run", out.string(), "--json"},
                       eval_log);
-    EXPECT_EQ(eval.wait(scaled(120s)).value_or(-1), 0) << eval.log();
+    EXPECT_EQ(eval.wait(120s).value_or(-1), 0) << eval.log();
     const json j = read_json(eval_log);
     EXPECT_FALSE(j.is_discarded()) << eval.log();
     return j.is_discarded() ? json(nullptr) : j;
@@ -156,14 +156,14 @@ TEST_F(PostFilterE2e, ObjectsDoNotDependOnWhenTriggersArrive) {
     ChildProcess cap({kBin + "/refmap-capture", "--scanner", "127.0.0.1:" + std::to_string(sim_port),
                       "--stop-on-disconnect", "--output", capture.string()},
                      dir_ / "capture.log");
-    ASSERT_EQ(cap.wait(scaled(120s)).value_or(-1), 0) << cap.log();
-    ASSERT_EQ(sim->wait(scaled(30s)).value_or(-1), 0) << sim->log();
+    ASSERT_EQ(cap.wait(120s).value_or(-1), 0) << cap.log();
+    ASSERT_EQ(sim->wait(30s).value_or(-1), 0) << sim->log();
   }
 
   ChildProcess plain({kBin + "/refmapd", "--replay", capture.string(), "--http", "off", "--output-dir",
                       (dir_ / "plain").string()},
                      dir_ / "plain.log");
-  ASSERT_EQ(plain.wait(scaled(120s)).value_or(-1), 0) << plain.log();
+  ASSERT_EQ(plain.wait(120s).value_or(-1), 0) << plain.log();
 
   // Paced at 12x (about 5 s for the 64 s capture), a trigger every 0.3 s until it ends. The
   // period is scaled with the build: a replay is lossless, so each run holds the pipeline up,
@@ -179,7 +179,7 @@ TEST_F(PostFilterE2e, ObjectsDoNotDependOnWhenTriggersArrive) {
     if (http_request(port, "POST", "/api/v1/postfilter").status == 202) ++accepted;
     std::this_thread::sleep_for(scaled(300ms));
   }
-  ASSERT_EQ(triggered.wait(scaled(30s)).value_or(-1), 0) << triggered.log();
+  ASSERT_EQ(triggered.wait(30s).value_or(-1), 0) << triggered.log();
 
   const json a = read_json(dir_ / "plain/objects.json");
   const json b = read_json(dir_ / "triggered/objects.json");

@@ -12,6 +12,7 @@
 #include "tests/support/child_process.hpp"
 #include "tests/support/http_get.hpp"
 #include "tests/support/shared_data.hpp"
+#include "tests/support/timeout_scale.hpp"
 
 namespace refmap::testing::refmapd_e2e {
 
@@ -23,14 +24,16 @@ using refmap::testing::http_get;
 using refmap::testing::http_request;
 using refmap::testing::HttpReply;
 using refmap::testing::read_file;
+using refmap::testing::scaled_speed;
 
 // Where the build puts refmapd, refmap-sim and refmap-capture.
 inline const std::string kBin = REFMAP_BIN_DIR;
 
-// Polls GET /api/v1/status until `done(status)` holds; the last status JSON (null on timeout).
+// Polls GET /api/v1/status until `done(status)` holds; the status JSON (null on timeout). The
+// timeout follows the build's REFMAP_TEST_TIMEOUT_SCALE.
 template <typename Done>
 nlohmann::json wait_status(unsigned short port, Done done, std::chrono::seconds timeout = 60s) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const auto deadline = std::chrono::steady_clock::now() + refmap::testing::scaled(timeout);
   while (std::chrono::steady_clock::now() < deadline) {
     const HttpReply r = http_get(port, "/api/v1/status");
     if (r.status == 200) {

@@ -62,7 +62,7 @@ class ServiceTest : public ::testing::Test {
 
 TEST_F(ServiceTest, SimModeServesAGrowingMapAndStopsCleanlyOnSigterm) {
   const unsigned short port = free_tcp_port();
-  auto refmapd = start_refmapd({"--mode", "sim", "--speed", "2", "--http", "127.0.0.1:" + std::to_string(port),
+  auto refmapd = start_refmapd({"--mode", "sim", "--speed", scaled_speed(2), "--http", "127.0.0.1:" + std::to_string(port),
                                 "--output-dir", (dir_ / "out").string()},
                                "refmapd.log");
   const auto first = wait_status(port, [](const nlohmann::json& s) { return !s["map"].is_null(); });
@@ -269,7 +269,7 @@ double percentile(std::vector<double> v, double q) {
 TEST_F(ServiceTest, LoadOf50MapPullersAnd10LiveFollowersLeavesTheMapUnchanged) {
   // A capture of refmap-sim's corridor at 4x: the same input for both runs.
   unsigned short sim_port = 0;
-  auto sim = start_sim({"--speed", "4", "--quiet"}, sim_port);
+  auto sim = start_sim({"--speed", scaled_speed(4), "--quiet"}, sim_port);
   ASSERT_NE(sim_port, 0);
   const fs::path capture = dir_ / "corridor.rfcap";
   {
@@ -379,7 +379,7 @@ TEST_F(ServiceTest, CheckpointsOnShutdownAndResumesFromThemAndSetsDamagedOnesAsi
   const std::string http = "127.0.0.1:" + std::to_string(port);
   std::uint64_t scans_before = 0;
   {
-    auto first = start_refmapd({"--mode", "sim", "--speed", "4", "--http", http, "--state-dir", state.string()},
+    auto first = start_refmapd({"--mode", "sim", "--speed", scaled_speed(4), "--http", http, "--state-dir", state.string()},
                                "first.log");
     const auto s = wait_status(port, [](const nlohmann::json& j) {
       return !j["map"].is_null() && j["map"]["version"].get<int>() >= 3;
@@ -395,7 +395,7 @@ TEST_F(ServiceTest, CheckpointsOnShutdownAndResumesFromThemAndSetsDamagedOnesAsi
   }
   ASSERT_TRUE(fs::exists(state / "checkpoint.rfmc"));
   {
-    auto second = start_refmapd({"--mode", "sim", "--speed", "4", "--http", http, "--state-dir", state.string(),
+    auto second = start_refmapd({"--mode", "sim", "--speed", scaled_speed(4), "--http", http, "--state-dir", state.string(),
                                  "--set", "checkpoint.resume=true"},
                                 "second.log");
     ASSERT_TRUE(second->wait_for_log("resuming from", 30s)) << second->log();
@@ -429,7 +429,7 @@ namespace {
 
 TEST_F(ServiceTest, RecordsTheLiveSessionAsACaptureThatReplaysToTheSameScanCount) {
   const fs::path state = dir_ / "state";
-  auto live = start_refmapd({"--mode", "sim", "--speed", "2", "--http", "off", "--state-dir", state.string(),
+  auto live = start_refmapd({"--mode", "sim", "--speed", scaled_speed(2), "--http", "off", "--state-dir", state.string(),
                              "--set", "record=true", "--duration", "4", "--output-dir", (dir_ / "live").string()},
                             "live.log");
   ASSERT_EQ(live->wait(60s).value_or(-1), 0) << live->log();
@@ -454,7 +454,7 @@ namespace {
 
 TEST_F(ServiceTest, PostFilterFindsTheOfficeMirrorAndServesIt) {
   unsigned short sim_port = 0;
-  auto sim = start_sim({"--speed", "4", "--once", "--quiet"}, sim_port, "office-mirror");
+  auto sim = start_sim({"--speed", scaled_speed(4), "--once", "--quiet"}, sim_port, "office-mirror");
   ASSERT_NE(sim_port, 0);
   const unsigned short port = free_tcp_port();
   auto refmapd = start_refmapd({"--scanner", "127.0.0.1:" + std::to_string(sim_port), "--stop-on-disconnect",

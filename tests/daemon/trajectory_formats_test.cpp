@@ -74,7 +74,7 @@ class TrajectoryFormatsTest : public ::testing::Test {
 TEST_F(TrajectoryFormatsTest, TumFileAndEndpointCarryTheJsonPosesAndMapYamlHasPlainDecimals) {
   const unsigned short port = free_tcp_port();
   ChildProcess refmapd(
-      {std::string(REFMAP_BIN_DIR) + "/refmapd", "--mode", "sim", "--speed", "2", "--http",
+      {std::string(REFMAP_BIN_DIR) + "/refmapd", "--mode", "sim", "--speed", scaled_speed(2), "--http",
        "127.0.0.1:" + std::to_string(port), "--output-dir", (dir_ / "out").string()},
       dir_ / "refmapd.log");
   // Until the robot has turned (poses with yaw != 0) and moved.

@@ -20,6 +20,8 @@
 
 #include <fcntl.h>
 
+#include "tests/support/timeout_scale.hpp"
+
 namespace refmap::testing {
 
 class ChildProcess {
@@ -79,8 +81,9 @@ class ChildProcess {
     return true;
   }
   // The exit code (128 + signal when killed), or nullopt if still running after `timeout`.
+  // Timeouts here follow the build's REFMAP_TEST_TIMEOUT_SCALE (timeout_scale.hpp).
   std::optional<int> wait(std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    const auto deadline = std::chrono::steady_clock::now() + scaled(timeout);
     while (running()) {
       if (std::chrono::steady_clock::now() > deadline) return std::nullopt;
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -95,7 +98,7 @@ class ChildProcess {
   }
   // Waits until the log contains `text`; false on timeout or exit.
   bool wait_for_log(const std::string& text, std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    const auto deadline = std::chrono::steady_clock::now() + scaled(timeout);
     while (std::chrono::steady_clock::now() < deadline) {
       if (log().find(text) != std::string::npos) return true;
       if (!running()) return log().find(text) != std::string::npos;

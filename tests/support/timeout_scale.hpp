@@ -32,4 +32,9 @@ std::chrono::milliseconds scaled(std::chrono::duration<Rep, Period> d) {
       std::chrono::duration<double, std::milli>(d) * timeout_scale());
 }
 
+// A live simulation's --speed for this build: `speed` divided by the factor, so that a slow
+// build keeps up with the scans as a normal one does (dropping scans under overload would
+// change what a live test sees, not only how long it waits).
+inline std::string scaled_speed(double speed) { return std::to_string(speed / timeout_scale()); }
+
 }  // namespace refmap::testing

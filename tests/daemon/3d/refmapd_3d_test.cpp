@@ -265,7 +265,7 @@ TEST_F(Refmapd3dTest, MotorOverARealPtyTurnsTheRigAndStopsWithTorqueOff) {
   // Mode sim: refmapd starts refmap-sim with --motor-pty and drives its emulated servo. The 2 s
   // bus watchdog keeps a starved emulator thread on a loaded machine from stopping the rig
   // (docs/motor.md, "Emulator").
-  auto refmapd = start_refmapd({"--mode", "sim", "--scene", kScene.string(), "--speed", "1", "--state-dir",
+  auto refmapd = start_refmapd({"--mode", "sim", "--scene", kScene.string(), "--speed", scaled_speed(1), "--state-dir",
                                 (dir_ / "state").string(), "--http", "127.0.0.1:" + std::to_string(port),
                                 "--output-dir", (dir_ / "out").string(), "--set", "rig.enabled=true", "--set",
                                 "motor.bus_watchdog_ms=2000"});
