@@ -15,7 +15,7 @@ target_link_libraries(refmap_slam PUBLIC Eigen3::Eigen)
 refmap_strict(refmap_slam)
 
 # Issue 6: reflection geometry and the map update from classified objects.
-foreach(source reflection.cpp map_update.cpp mirror_shadow.cpp mirror_region_shadow.cpp)
+foreach(source reflection.cpp map_update.cpp sight_line.cpp mirror_shadow.cpp mirror_region_shadow.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
     target_sources(refmap_slam PRIVATE ${source})
   endif()

@@ -5,8 +5,6 @@
 #include <cstdint>
 #include <optional>
 
-#include "slam/reflection.hpp"
-
 namespace refmap::slam {
 
 namespace {
@@ -90,7 +88,10 @@ ShadowEraseCount erase_mirror_shadow(TsdGrid& grid, const Eigen::Vector2f& a,
   const float band = grid.truncation();  // the grid wrote this much behind a phantom surface
   const float step = 0.5f * cell;
 
-  // 1. The rays that went through the mirror, from where they crossed it.
+  // 1. The rays that went through the mirror, from where they crossed its line.
+  SightCrossingOptions crossing_options;
+  crossing_options.segment_margin_m = options.segment_margin_m;
+  crossing_options.beam_increment = options.beam_increment;
   std::vector<ShadowRay> rays;
   Eigen::Vector2f lo(std::numeric_limits<float>::max(), std::numeric_limits<float>::max());
   Eigen::Vector2f hi = -lo;
@@ -98,9 +99,9 @@ ShadowEraseCount erase_mirror_shadow(TsdGrid& grid, const Eigen::Vector2f& a,
     const Eigen::Vector2f d = s.to - s.from;
     const float length = d.norm();
     if (!(length > 0.0f) || !s.from.allFinite() || !s.to.allFinite()) continue;
-    const auto crossing = beam_crossing(s.from, d, a, b, length, options.segment_margin_m);
-    if (!crossing || !(crossing->range < length)) continue;  // ends in front of the mirror
-    const ShadowRay r{s.from, d / length, crossing->range, length + band, length, s.end_radius_m};
+    const auto crossing = sight_line_through(s, a, b, crossing_options);
+    if (!crossing) continue;
+    const ShadowRay r{s.from, d / length, *crossing, length + band, length, s.end_radius_m};
     const float w = half_width(r, r.t1, cell, options.beam_increment);
     for (const float t : {r.t0, r.t1}) {
       const Eigen::Vector2f p = r.origin + t * r.dir;
@@ -152,10 +153,11 @@ ShadowEraseCount erase_mirror_shadow(TsdGrid& grid, const Eigen::Vector2f& a,
       if (!part) continue;
       for (float t = part->first; t <= part->second; t += step) mark(s.from + t * u, kDirectFree);
     }
-    // A surface known within its cell (the hits lie in it), and one grid cell around: the
-    // other side of its zero crossing, which makes it an occupied cell. No more: a phantom band
-    // just behind a real wall is no part of it.
-    const float reach = 0.5f * direct->surface_cell_m + cell;
+    // A surface lies around its hits' centroid, within half a history cell: the grid cells that
+    // box touches hold both sides of its zero crossing. No more: the phantom band a beam
+    // through the mirror wrote just behind a real wall is no part of it (office-mirror: 5 to
+    // 10 cm behind the east wall, inside the wall's history cell dilated by a grid cell).
+    const float reach = 0.5f * direct->surface_cell_m;
     for (const Eigen::Vector2f& c : direct->surfaces) {
       if ((c.array() < box_lo.array() - reach).any() || (c.array() > box_hi.array() + reach).any())
         continue;

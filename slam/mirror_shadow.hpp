@@ -17,23 +17,15 @@
 #include <span>
 #include <vector>
 
+#include "slam/sight_line.hpp"
 #include "slam/tsd_grid.hpp"
 
 namespace refmap::slam {
 
-// One measured beam as a sight line, world frame (m).
-struct SightLine {
-  Eigen::Vector2f from{0.0f, 0.0f};  // sensor origin
-  Eigen::Vector2f to{0.0f, 0.0f};    // the reported point
-  // Half the side of the cell the reported point is known within (m; 0: exact). The beam is
-  // then a cone from the origin to that cell.
-  float end_radius_m = 0.0f;
-};
-
 // What beams saw without crossing any known reflective object.
 struct DirectEvidence {
-  // Surface cells (square, side surface_cell_m, centre given) hit directly from at least two
-  // distinct viewpoints.
+  // Surfaces hit directly from at least two distinct viewpoints: the centroid of the hits of
+  // one history cell (side surface_cell_m). The surface lies within half that side of it.
   std::vector<Eigen::Vector2f> surfaces;
   float surface_cell_m = 0.05f;
   // The direct beams (their free space is everything in front of the reported point).
@@ -41,8 +33,7 @@ struct DirectEvidence {
 };
 
 struct ShadowOptions {
-  float segment_margin_m =
-      0.02f;  // a sight line counts as crossing the mirror this far beyond its ends
+  float segment_margin_m = 0.02f;         // the mirror's ends are known within this (m)
   float beam_increment = 0.00436332313f;  // rad: the beam's footprint grows with range by this
 };
 
@@ -56,8 +47,9 @@ struct ShadowEraseCount {
 };
 
 // Erases the mirror a-b's shadow from `grid` under the rules above. `through` may hold any
-// sight lines: only those that cross the segment (lengthened by the margin) before their end
-// are used. `direct` may be null (no protection).
+// sight lines: only those that went through the segment (sight_line_through(): ending behind
+// its line, passing within their beam's width of it, its ends known within the margin) are
+// used. `direct` may be null (no protection).
 ShadowEraseCount erase_mirror_shadow(TsdGrid& grid, const Eigen::Vector2f& a,
                                      const Eigen::Vector2f& b, std::span<const SightLine> through,
                                      const DirectEvidence* direct,

@@ -68,6 +68,7 @@ RunEvidence run_evidence(const PostFilter2d& filter, std::span<const ReflectiveO
   e.options.segment_margin_m = options.segment_margin_m;
   e.options.plane_epsilon_m = filter.options().plane_epsilon_m;
   e.options.cell_m = filter.options().valid_cell_m;
+  e.options.beam_increment = kBeamIncrement;
   e.cells = filter.history().valid_cell_views();
   e.direct = direct_evidence(e.cells, objects, e.options);
   return e;

@@ -2,21 +2,22 @@
 
 #include <algorithm>
 
-#include "slam/reflection.hpp"
+#include "slam/sight_line.hpp"
 
 namespace refmap::pipeline::postfilter {
 
 namespace {
 
-// The sight line from -> to crossed the object before reaching it (more than epsilon before
-// its end: a point on the object's line is a hit on it, not a beam through it).
-bool crosses(const Eigen::Vector2f& from, const Eigen::Vector2f& to, const ReflectiveObject& o,
+// The sight line from -> to went through the object (slam/sight_line.hpp: its end more than
+// epsilon behind the object's line, a point on it being a hit on it, and passing within its
+// beam's width of the object).
+bool crosses(const slam::SightLine& s, const ReflectiveObject& o,
              const ShadowEvidenceOptions& options) {
-  const Eigen::Vector2f d = to - from;
-  const float length = d.norm();
-  if (!(length > options.plane_epsilon_m)) return false;
-  const auto c = slam::beam_crossing(from, d, o.a, o.b, length, options.segment_margin_m);
-  return c && c->range < length - options.plane_epsilon_m;
+  slam::SightCrossingOptions crossing;
+  crossing.segment_margin_m = options.segment_margin_m;
+  crossing.beam_increment = options.beam_increment;
+  crossing.behind_m = options.plane_epsilon_m;
+  return slam::sight_line_through(s, o.a, o.b, crossing).has_value();
 }
 
 }  // namespace
@@ -34,18 +35,15 @@ std::shared_ptr<const slam::DirectEvidence> direct_evidence(
     int direct = 0;
     for (int k = 0; k < cell.view_count; ++k) {
       const Eigen::Vector2f& v = cell.views[static_cast<std::size_t>(k)];
-      const bool clean = std::none_of(
-          decided.begin(), decided.end(),
-          [&](const ReflectiveObject* o) { return crosses(v, cell.centroid, *o, options); });
+      const slam::SightLine line{v, cell.centroid, 0.5f * options.cell_m};
+      const bool clean =
+          std::none_of(decided.begin(), decided.end(),
+                       [&](const ReflectiveObject* o) { return crosses(line, *o, options); });
       if (!clean) continue;
       ++direct;
-      out->free.push_back({v, cell.centroid, 0.5f * options.cell_m});
+      out->free.push_back(line);
     }
-    if (direct >= 2) {
-      const Eigen::Vector2f centre =
-          ((cell.centroid / options.cell_m).array().floor() + 0.5f).matrix() * options.cell_m;
-      out->surfaces.push_back(centre);
-    }
+    if (direct >= 2) out->surfaces.push_back(cell.centroid);
   }
   return out;
 }
@@ -57,8 +55,8 @@ std::vector<slam::SightLine> through_sight_lines(std::span<const ValidCellViews>
   for (const ValidCellViews& cell : cells) {
     for (int k = 0; k < cell.view_count; ++k) {
       const Eigen::Vector2f& v = cell.views[static_cast<std::size_t>(k)];
-      if (crosses(v, cell.centroid, mirror, options))
-        out.push_back({v, cell.centroid, 0.5f * options.cell_m});
+      const slam::SightLine line{v, cell.centroid, 0.5f * options.cell_m};
+      if (crosses(line, mirror, options)) out.push_back(line);
     }
   }
   return out;

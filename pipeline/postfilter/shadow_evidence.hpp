@@ -19,11 +19,12 @@
 namespace refmap::pipeline::postfilter {
 
 struct ShadowEvidenceOptions {
-  float segment_margin_m = 0.02f;  // a sight line crosses an object this far beyond its ends
+  float segment_margin_m = 0.02f;  // an object's ends are known within this (m)
   // A reported point within this of an object's line (along the sight line) is on it, not
   // behind: the Post-Filter's plane_epsilon_m.
   float plane_epsilon_m = 0.05f;
   float cell_m = 0.05f;  // the history grid's cell (PostFilterOptions::valid_cell_m)
+  float beam_increment = 0.00436332313f;  // rad: the scans' angular step (the beam's width)
 };
 
 // What the history's sight lines saw without crossing any of `objects` (the decided ones

@@ -48,9 +48,9 @@ TEST(ShadowEvidence, DirectSightLinesFromTwoViewpointsMakeASurfaceLinesThroughTh
   const std::vector<ReflectiveObject> objects{mirror};
   const ShadowEvidenceOptions options;
   const auto direct = direct_evidence(cells, objects, options);
-  ASSERT_EQ(direct->surfaces.size(), 1U);  // the wall's cell, not the phantom's
-  EXPECT_NEAR(direct->surfaces[0].x(), 3.025f, 1e-5f);
-  EXPECT_NEAR(direct->surfaces[0].y(), 0.025f, 1e-5f);
+  ASSERT_EQ(direct->surfaces.size(), 1U);  // the wall's cell, not the phantom's: its hits
+  EXPECT_NEAR(direct->surfaces[0].x(), 3.01f, 1e-5f);
+  EXPECT_NEAR(direct->surfaces[0].y(), 0.01f, 1e-5f);
   EXPECT_EQ(direct->free.size(), 2U);
   const std::vector<slam::SightLine> through = through_sight_lines(cells, mirror, options);
   ASSERT_EQ(through.size(), 1U);
