@@ -19,6 +19,15 @@ std::int64_t cell_key(const Eigen::Vector2f& p, float cell_m) {
   return (ix << 32) ^ (iy & 0xFFFFFFFFLL);
 }
 
+// One of ValidCellViews::kMaxViews equal sectors of bearing from a cell's point to a viewpoint.
+int view_sector(const Eigen::Vector2f& point, const Eigen::Vector2f& viewpoint) {
+  constexpr float kTwoPi = 6.28318530718f;
+  const Eigen::Vector2f d = viewpoint - point;
+  const float unit = (std::atan2(d.y(), d.x()) + 0.5f * kTwoPi) / kTwoPi;  // [0, 1]
+  return std::min(static_cast<int>(unit * ValidCellViews::kMaxViews),
+                  ValidCellViews::kMaxViews - 1);
+}
+
 }  // namespace
 
 void ScanHistory::add_valid(const Eigen::Vector2f& world, const Eigen::Vector2f& origin) {
@@ -26,14 +35,32 @@ void ScanHistory::add_valid(const Eigen::Vector2f& world, const Eigen::Vector2f&
   cell.sum_x_um += std::llround(static_cast<double>(world.x()) * 1e6);
   cell.sum_y_um += std::llround(static_cast<double>(world.y()) * 1e6);
   ++cell.count;
-  if (cell.view_count == ValidCellViews::kMaxViews) return;
   const float baseline = options_.valid_cell_m;
   for (int k = 0; k < cell.view_count; ++k) {
     const auto& v = cell.views[static_cast<std::size_t>(k)];
     const float dx = v[0] - origin.x(), dy = v[1] - origin.y();
     if (dx * dx + dy * dy < baseline * baseline) return;  // the same viewpoint
   }
-  cell.views[cell.view_count++] = {origin.x(), origin.y()};
+  if (cell.view_count < ValidCellViews::kMaxViews) {
+    cell.views[cell.view_count++] = {origin.x(), origin.y()};
+    return;
+  }
+  // Full: a view from a direction none of the kept ones came from replaces the latest view of
+  // the most crowded direction. The first views of a cell often all came from one side (a wall
+  // seen along a corridor); a later beam from elsewhere may be the one that crossed a mirror,
+  // whose shadow is drawn from these sight lines (corridor-glass: the cabinet behind its mirror).
+  std::array<int, ValidCellViews::kMaxViews> in_sector{};
+  std::array<int, ValidCellViews::kMaxViews> latest{};
+  for (int k = 0; k < cell.view_count; ++k) {
+    const auto& v = cell.views[static_cast<std::size_t>(k)];
+    const int sector = view_sector(world, {v[0], v[1]});
+    ++in_sector[static_cast<std::size_t>(sector)];
+    latest[static_cast<std::size_t>(sector)] = k;
+  }
+  if (in_sector[static_cast<std::size_t>(view_sector(world, origin))] > 0) return;
+  const auto crowded = std::max_element(in_sector.begin(), in_sector.end());
+  const int slot = latest[static_cast<std::size_t>(crowded - in_sector.begin())];
+  cell.views[static_cast<std::size_t>(slot)] = {origin.x(), origin.y()};
 }
 
 bool ScanHistory::add(const MaskedScan& scan, const slam::Pose2& world_from_sensor,
@@ -159,8 +186,9 @@ void ScanHistory::compact() {
   while (summarised < full_.size() && over()) {
     const FullScan& f = full_[summarised];
     point_count_ -= f.points.size();
-    const auto s = std::lower_bound(summaries_.begin(), summaries_.end(), f.sequence,
-                                    [](const ScanSummary& x, std::uint64_t q) { return x.sequence < q; });
+    const auto s =
+        std::lower_bound(summaries_.begin(), summaries_.end(), f.sequence,
+                         [](const ScanSummary& x, std::uint64_t q) { return x.sequence < q; });
     if (s != summaries_.end() && s->sequence == f.sequence) s->full = false;
     ++summarised;
   }
@@ -190,12 +218,14 @@ std::vector<ValidCellViews> ScanHistory::valid_cell_views() const {
   std::vector<std::pair<std::int64_t, const Cell*>> keyed;
   keyed.reserve(cells_.size());
   for (const auto& [key, cell] : cells_) keyed.emplace_back(key, &cell);
-  std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::sort(keyed.begin(), keyed.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<ValidCellViews> out(keyed.size());
   for (std::size_t i = 0; i < keyed.size(); ++i) {
     const Cell& c = *keyed[i].second;
     const double n = static_cast<double>(c.count);
-    out[i].centroid = Eigen::Vector2f(static_cast<float>(c.sum_x_um / n * 1e-6), static_cast<float>(c.sum_y_um / n * 1e-6));
+    out[i].centroid = Eigen::Vector2f(static_cast<float>(c.sum_x_um / n * 1e-6),
+                                      static_cast<float>(c.sum_y_um / n * 1e-6));
     out[i].view_count = c.view_count;
     for (int k = 0; k < c.view_count; ++k) {
       const auto& v = c.views[static_cast<std::size_t>(k)];
@@ -215,7 +245,9 @@ HistoryMemory ScanHistory::memory() const {
   m.full_bytes = full_.capacity() * sizeof(FullScan) + point_count_ * sizeof(HistoryPoint);
   // An unordered_map node holds key, value and a next pointer; plus one bucket pointer each.
   m.grid_bytes = cells_.size() * (sizeof(std::int64_t) + sizeof(Cell) + 2 * sizeof(void*));
-  m.budget_bytes = options_.history_max_mb > 0.0 ? static_cast<std::size_t>(options_.history_max_mb * 1024.0 * 1024.0) : 0;
+  m.budget_bytes = options_.history_max_mb > 0.0
+                       ? static_cast<std::size_t>(options_.history_max_mb * 1024.0 * 1024.0)
+                       : 0;
   m.compactions = compactions_;
   m.decimated_scans = decimated_;
   m.summarised_scans = summarised_;

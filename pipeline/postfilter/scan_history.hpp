@@ -93,7 +93,10 @@ class ScanHistory {
   // The same cells with their viewpoints, in cell order. A cell keeps the first
   // ValidCellViews::kMaxViews scan positions (in the order added) at least valid_cell_m from
   // each other: poses closer than the grid's own resolution see a cell along the same beam
-  // within its cell, one viewpoint (a robot standing still is one).
+  // within its cell, one viewpoint (a robot standing still is one). Once full, a position from
+  // a direction (one of kMaxViews equal sectors of bearing) none of the kept ones lies in
+  // replaces one of the most crowded direction: a later beam from elsewhere may be one that
+  // crossed a mirror.
   std::vector<ValidCellViews> valid_cell_views() const;
 
   HistoryMemory memory() const;
