@@ -80,5 +80,30 @@ TEST(ShadowEvidence, ACellKeepsAtMostEightViewpoints) {
   EXPECT_NEAR(cells[0].views[7].y(), 0.7f, 1e-5f);  // the first eight, in the order added
 }
 
+TEST(ShadowEvidence, AFullCellTakesAViewpointFromANewDirection) {
+  // Eight viewpoints west of the cell (bearings 180 +- 13 degrees: one sector of 45), then one
+  // from the south-east (bearing -45 degrees) and one more from the west.
+  ScanHistory history;
+  std::uint64_t sequence = 1;
+  const auto add = [&](const slam::Pose2& pose) {
+    history.add(*one_point(sequence++, pose, {3.01f, 0.01f}), pose);
+  };
+  for (int k = 0; k < 8; ++k) add({0.0, 0.1 * k, 0.0});
+  add({5.0, -2.0, 0.0});
+  add({0.0, -0.5, 0.0});
+  const std::vector<ValidCellViews> cells = history.valid_cell_views();
+  ASSERT_EQ(cells.size(), 1U);
+  ASSERT_EQ(cells[0].view_count, ValidCellViews::kMaxViews);
+  int east = 0, west = 0;
+  for (int k = 0; k < cells[0].view_count; ++k) {
+    const Eigen::Vector2f& v = cells[0].views[static_cast<std::size_t>(k)];
+    east += v.x() > 4.0f ? 1 : 0;
+    west += v.x() < 1.0f ? 1 : 0;
+    EXPECT_FALSE(v.x() < 1.0f && v.y() < -0.4f) << "a view from a direction already held";
+  }
+  EXPECT_EQ(east, 1);
+  EXPECT_EQ(west, 7);
+}
+
 }  // namespace
 }  // namespace refmap::pipeline::postfilter
