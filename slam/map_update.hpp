@@ -65,8 +65,8 @@ enum class MirrorShadow : std::uint8_t {
 };
 
 struct MapUpdateOptions {
-  // kRegion by default until the rays shadow stops raising the phantom fraction where mirrors are
-  // found short or not at all (docs/eval.md, "The rays shadow"; issue 15).
+  // kRegion by default until the rays shadow has no more phantoms than it on every bundled scene
+  // (drive-by does not yet: docs/eval.md, "The rays shadow narrowed..."; issue 15).
   MirrorShadow mirror_shadow = MirrorShadow::kRegion;
   // A beam counts as passing through the object this far beyond the fitted end points (m,
   // >= 0): the fitted ends come from the extreme inliers, the real edge may be a little beyond.
