@@ -75,7 +75,13 @@ reports_dir() {
 
 tsan_flags="-fsanitize=thread -Wno-tsan"
 tsan_single_threaded='^Carmen\.IntelLabRelativeMotionErrors$'
-asan_flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+# EIGEN_MALLOC_ALREADY_ALIGNED=1: Eigen turns its "glibc's malloc is aligned" rule off under
+# __SANITIZE_ADDRESS__ and then frees with handmade_aligned_free(), which reads a header its own
+# malloc wrote; Debian's PCL libraries are not built with ASan, so a vector PCL allocated with
+# plain malloc (libpcl_segmentation's SAC coefficients) and freed in refmap's code read 8 bytes
+# before the block (12 reports in the 3D tests, Dec 24). Both sides then take the glibc path,
+# as in the normal build (x86-64 malloc and ASan's are 16-byte aligned, Eigen's default here).
+asan_flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
 use_tsan() {
   reports_dir build-tsan
   # scripts/tsan.supp: documented false positives of third-party code (each with its reason).

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <boost/beast/websocket.hpp>
 #include <cmath>
 #include <filesystem>
@@ -260,15 +261,22 @@ TEST_F(Refmapd3dTest, ConstantRateRoomServesAnOctoMapOnTheWallsAndItsClouds) {
   EXPECT_TRUE(mirror_found) << objects["objects3d"].dump();
 }
 
+// A map3d request waits for the next sweep's encoding (http.map3d_wait_s, 10 s by default). A
+// sweep of a simulation slowed by scaled_speed() takes the factor longer, so the wait follows it
+// (within the key's range), or a sanitizer build gets the documented 503 "try again".
+std::string map3d_wait_for_a_sweep() {
+  return "http.map3d_wait_s=" + std::to_string(std::min(60.0, 10.0 * refmap::testing::timeout_scale()));
+}
+
 TEST_F(Refmapd3dTest, MotorOverARealPtyTurnsTheRigAndStopsWithTorqueOff) {
   const unsigned short port = free_tcp_port();
   // Mode sim: refmapd starts refmap-sim with --motor-pty and drives its emulated servo. The 2 s
   // bus watchdog keeps a starved emulator thread on a loaded machine from stopping the rig
   // (docs/motor.md, "Emulator").
-  auto refmapd = start_refmapd({"--mode", "sim", "--scene", kScene.string(), "--speed", scaled_speed(1), "--state-dir",
+  auto refmapd = start_refmapd({"--mode", "sim", "--scene", kScene.string(), "--speed", "1", "--state-dir",
                                 (dir_ / "state").string(), "--http", "127.0.0.1:" + std::to_string(port),
                                 "--output-dir", (dir_ / "out").string(), "--set", "rig.enabled=true", "--set",
-                                "motor.bus_watchdog_ms=2000"});
+                                "motor.bus_watchdog_ms=2000", "--set", map3d_wait_for_a_sweep()});
   // Half a turn at 10 rpm is 3 s: the first sweep is mapped a few seconds after the rig starts.
   const auto status = wait_status(port, [](const nlohmann::json& s) {
     return s.contains("map3d") && s["map3d"]["version"].get<int>() >= 1 && s.contains("motor") &&
