@@ -33,6 +33,11 @@ fi
 # under TSan: 22.5 s against 31.8 s of CPU, a 15 MB object against 37 MB). Warnings are the normal build's job (-Werror there):
 # GCC 12 at -O1 with instrumentation warns falsely inside Boost.Asio's headers
 # (-Wmismatched-new-delete on its coroutine frames), so these trees do not add -Werror.
+# Unity builds (CMAKE_UNITY_BUILD, batches of 8 files of a target): the test files of a target
+# instantiate the same Boost.Beast, Asio and GoogleTest templates, and each file pays for them
+# again; four HTTP test files compile under TSan in 28 s of CPU as one unit against 95 s apart.
+# The normal tree (./test.sh, -Werror) builds every file on its own, so a file that only
+# compiles next to another still fails there.
 # Timeouts are five times the normal ones (REFMAP_TEST_TIMEOUT_SCALE): nothing is excluded.
 # ctest hands the factor to every test (tests/support/timeout_scale.hpp); it is also exported
 # here, for a test binary not relinked since the tree was configured with another factor.
@@ -41,6 +46,7 @@ configure_and_build() {
   local dir=$1 flags=$2
   cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREFMAP_WERROR=OFF \
     -DREFMAP_BUILD_BENCH=OFF -DREFMAP_BUILD_FUZZ=OFF -DREFMAP_TEST_TIMEOUT_SCALE=$timeout_scale "${launcher[@]}" \
+    -DCMAKE_UNITY_BUILD=ON \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
     -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
     -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags"

@@ -6,7 +6,6 @@
 namespace refmap::scip {
 namespace {
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
 constexpr std::int64_t kScanPeriodNs = 25 * kNsPerMs;  // 2400 rpm: gap between loop passes
 
 }  // namespace

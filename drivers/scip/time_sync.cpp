@@ -6,7 +6,6 @@
 namespace refmap::scip {
 namespace {
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
 constexpr std::uint64_t kHalfModulus = kStampModulus / 2;
 
 std::int64_t to_ns(std::uint64_t ms) { return static_cast<std::int64_t>(ms) * kNsPerMs; }

@@ -16,6 +16,7 @@ namespace refmap::scip {
 
 inline constexpr std::uint32_t kStampBits = 24;
 inline constexpr std::uint64_t kStampModulus = std::uint64_t{1} << kStampBits;  // ms
+inline constexpr std::int64_t kNsPerMs = 1'000'000;  // sensor stamps (ms) to host clock (ns)
 
 // Unwraps the 24-bit millisecond stamp (wraps every 16777.216 s). Each stamp is taken as the
 // nearest one, modulo 2^24, to the previous stamp, or to a hint where a hint is given.

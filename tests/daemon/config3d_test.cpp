@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "daemon/config.hpp"
+#include "tests/daemon/config_error.hpp"
 
 namespace refmap::daemon {
 namespace {
@@ -11,14 +12,7 @@ namespace {
 using ::testing::HasSubstr;
 using PostFilter3dOptionsDefaults = pipeline::postfilter3d::PostFilter3dOptions;
 
-std::string parse_error(const std::string& yaml) {
-  try {
-    parse_config(yaml, "test.yaml");
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
+using refmap::testing::parse_error;
 
 TEST(Config3dTest, ThreeDIsOffByDefaultAndItsDefaultsAreTheStructs) {
   const Config c;

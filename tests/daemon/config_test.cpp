@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/daemon/config_error.hpp"
+
 namespace refmap::daemon {
 namespace {
 
@@ -30,15 +32,7 @@ std::string read_text(const std::filesystem::path& path) {
   return text.str();
 }
 
-// The message of the ConfigError that parsing `yaml` throws ("" if none).
-std::string parse_error(const std::string& yaml) {
-  try {
-    parse_config(yaml, "test.yaml");
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
+using refmap::testing::parse_error;
 
 void collect_leaves(const YAML::Node& map, const std::string& prefix,
                     std::vector<std::string>& out) {

@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "tests/daemon/refmapd_e2e.hpp"
 #include "tests/support/child_process.hpp"
 #include "tests/support/http_get.hpp"
 #include "tests/support/timeout_scale.hpp"
@@ -31,8 +32,8 @@ using refmap::testing::free_tcp_port;
 using refmap::testing::http_request;
 using refmap::testing::scaled;
 
-const std::string kBin = REFMAP_BIN_DIR;
-const fs::path kScenes = fs::path(REFMAP_SOURCE_DIR) / "config/scenes";
+using refmap::testing::refmapd_e2e::kBin;
+using refmap::testing::refmapd_e2e::kScenes;
 
 json read_json(const fs::path& p) {
   std::ifstream in(p);

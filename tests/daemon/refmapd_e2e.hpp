@@ -28,6 +28,8 @@ using refmap::testing::scaled_speed;
 
 // Where the build puts refmapd, refmap-sim and refmap-capture.
 inline const std::string kBin = REFMAP_BIN_DIR;
+// The bundled scenes.
+inline const fs::path kScenes = fs::path(REFMAP_SOURCE_DIR) / "config/scenes";
 
 // Polls GET /api/v1/status until `done(status)` holds; the status JSON (null on timeout). The
 // timeout follows the build's REFMAP_TEST_TIMEOUT_SCALE.

@@ -22,8 +22,6 @@ namespace {
 using namespace refmap::testing::refmapd_e2e;
 using ::testing::HasSubstr;
 
-const fs::path kScenes = fs::path(REFMAP_SOURCE_DIR) / "config/scenes";
-
 class ServiceTest : public ::testing::Test {
  protected:
   void SetUp() override {

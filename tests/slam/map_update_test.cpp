@@ -131,7 +131,7 @@ float coverage(const OccupancyGrid& occ, const Eigen::Vector2f& a, const Eigen::
   return steps > 0 ? static_cast<float>(covered) / static_cast<float>(steps) : 0.0f;
 }
 
-const float kDeg = std::numbers::pi_v<float> / 180.0f;
+using testing::kDeg;
 // 160 degrees about the heading at 0.25 degree steps: what lies behind the poses is unseen.
 const BeamGeometry kForward{-80.0f * kDeg, 0.25f * kDeg, 641, 30.0f};
 

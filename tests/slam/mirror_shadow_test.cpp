@@ -29,7 +29,7 @@ using testing::occupied_in_box;
 using testing::Segment;
 using testing::trace;
 
-constexpr float kDeg = std::numbers::pi_v<float> / 180.0f;
+using testing::kDeg;
 constexpr float kIncrement = 0.25f * kDeg;
 constexpr float kHistoryCell = 0.05f;  // the Post-Filter's valid-point grid
 

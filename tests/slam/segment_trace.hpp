@@ -4,10 +4,13 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <numbers>
 #include <optional>
 #include <vector>
 
 namespace refmap::slam::testing {
+
+inline constexpr float kDeg = std::numbers::pi_v<float> / 180.0f;
 
 struct Segment {
   Eigen::Vector2f a, b;

@@ -11,7 +11,9 @@
 
 namespace refmap::testing {
 
-inline bool eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout,
+// The default deadline is long: it only bounds how long a failing test waits.
+inline bool eventually(const std::function<bool()>& done,
+                       std::chrono::milliseconds timeout = std::chrono::seconds(60),
                        std::chrono::milliseconds poll = std::chrono::milliseconds(1)) {
   const auto until = std::chrono::steady_clock::now() + scaled(timeout);
   while (!done()) {

@@ -24,9 +24,7 @@ using testing::feed;
 using testing::ScratchDir;
 namespace fs = std::filesystem;
 
-bool eventually(const std::function<bool()>& done, std::chrono::seconds timeout = 60s) {
-  return refmap::testing::eventually(done, timeout, 5ms);
-}
+using refmap::testing::eventually;
 
 TEST(CheckpointOptions, Validate) {
   EXPECT_EQ((CheckpointOptions{.directory = "/var/lib/refmap"}).validate(), "");

@@ -62,9 +62,7 @@ class CopyingSink : public scip::ScanSink {
   std::vector<scip::DeviceInfo> devices_;
 };
 
-bool eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout = 60s) {
-  return refmap::testing::eventually(done, timeout);
-}
+using refmap::testing::eventually;
 
 // Runs a live session against a scripted peer that closes the first connection after 15
 // scans, until the client has `scans` scans; returns what it decoded.

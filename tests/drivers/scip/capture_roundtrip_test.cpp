@@ -63,9 +63,7 @@ class CopyingSink : public ScanSink {
   std::vector<DeviceInfo> devices_;
 };
 
-bool eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout = 10s) {
-  return refmap::testing::eventually(done, timeout);
-}
+using refmap::testing::eventually;
 
 TEST(CaptureRoundTrip, ReplayOfARecordedSessionGivesTheLiveScans) {
   spdlog::set_level(spdlog::level::err);

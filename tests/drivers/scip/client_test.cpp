@@ -26,9 +26,7 @@ using refmap::testing::PeerOptions;
 using refmap::testing::ScriptedPeer;
 
 // Waits for a condition (not a sleep standing in for an assertion): polls until it holds.
-bool eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout = 5s) {
-  return refmap::testing::eventually(done, timeout);
-}
+using refmap::testing::eventually;
 
 struct ReceivedScan {
   int index;     // the peer's scan index (step 0's range - 1000)

@@ -16,6 +16,7 @@
 #include "drivers/ubh/ubh_file.hpp"
 #include "drivers/ubh/ubh_to_scip.hpp"
 #include "tests/support/child_process.hpp"
+#include "tests/drivers/ubh/real_recording.hpp"
 #include "tests/support/shared_data.hpp"
 
 namespace refmap::ubh {
@@ -25,9 +26,8 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using refmap::testing::ChildProcess;
 
-constexpr const char* kRecording = "captures/utm-30lx-ew-me-52scans.ubh";
-
-std::filesystem::path recording_path() { return refmap::testing::shared_path(kRecording); }
+using testing::kRecording;
+using testing::recording_path;
 const std::string kBin = REFMAP_BIN_DIR;
 
 struct Collected : scip::ScanSink {

@@ -8,14 +8,14 @@
 #include <string>
 
 #include "drivers/ubh/ubh_file.hpp"
+#include "tests/drivers/ubh/real_recording.hpp"
 #include "tests/support/shared_data.hpp"
 
 namespace refmap::ubh {
 namespace {
 
-constexpr const char* kRecording = "captures/utm-30lx-ew-me-52scans.ubh";
-
-std::filesystem::path recording_path() { return refmap::testing::shared_path(kRecording); }
+using testing::kRecording;
+using testing::recording_path;
 
 // A header with a 4-step range (steps 10..13), as UrgBenri writes it.
 std::string header() {

@@ -4,19 +4,14 @@
 #include <numbers>
 
 #include "pipeline/postfilter/history_geometry.hpp"
+#include "tests/pipeline/postfilter/segment_through.hpp"
 
 namespace refmap::pipeline::postfilter {
 namespace {
 
 constexpr float kPi = std::numbers::pi_v<float>;
 
-LineSegment segment(Eigen::Vector2f a, Eigen::Vector2f b) {
-  LineSegment s;
-  s.first = a;
-  s.last = b;
-  s.line = *line_through(a, b);
-  return s;
-}
+using testing::segment;
 
 TEST(ReflectAcross, MirrorsAcrossAnAxisAndADiagonal) {
   // y = 2: (3, 5) -> (3, -1).

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pipeline/splitmix64.hpp"
+#include "tests/pipeline/postfilter/segment_through.hpp"
 
 namespace refmap::pipeline::postfilter {
 namespace {
@@ -109,13 +110,7 @@ TEST(FitObjects, DeterministicForEqualInput) {
   }
 }
 
-LineSegment segment(Eigen::Vector2f a, Eigen::Vector2f b) {
-  LineSegment s;
-  s.first = a;
-  s.last = b;
-  s.line = *line_through(a, b);
-  return s;
-}
+using testing::segment;
 
 TEST(SameObject, CollinearOverlappingOrCloseButNotParallelOrFar) {
   const PostFilterOptions options;  // 5 deg, 5 cm, 15 cm

@@ -9,11 +9,12 @@
 #include <tuple>
 
 #include "slam/map3d/occupancy_map3d.hpp"
+#include "tests/slam/map3d/voxel_grid.hpp"
 
 namespace refmap::slam3d {
 namespace {
 
-constexpr double kVoxel = 0.025;
+using testing::kVoxel;
 // The centre of the voxel holding p (voxel bounds are multiples of 2.5 cm).
 Eigen::Vector3d centre_of(double x, double y, double z) {
   auto c = [](double v) { return (std::floor(v / kVoxel) + 0.5) * kVoxel; };

@@ -16,11 +16,12 @@
 #include <tuple>
 
 #include "slam/map3d/occupancy_map3d.hpp"
+#include "tests/slam/map3d/voxel_grid.hpp"
 
 namespace refmap::slam3d {
 namespace {
 
-constexpr double kVoxel = 0.025;
+using testing::kVoxel;
 Eigen::Vector3d centre_of_voxel(int i, int j, int k) { return {(i + 0.5) * kVoxel, (j + 0.5) * kVoxel, (k + 0.5) * kVoxel}; }
 
 Map3dOptions with(Map3dInsertion insertion) {

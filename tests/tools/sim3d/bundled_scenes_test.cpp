@@ -8,14 +8,13 @@
 #include <set>
 #include <string>
 
+#include "tests/tools/sim3d/sim3d_test_util.hpp"
 #include "tools/sim/world3d/raytracer3d.hpp"
 
 namespace refmap::sim3d {
 namespace {
 
-Scene3d bundled(const std::string& name) {
-  return load_scene3d(std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes" / name);
-}
+using testing::bundled;
 
 // Counts of (label, object id) over the first sweep.
 struct SweepCounts {

@@ -221,9 +221,7 @@ TEST(Raytracer3d, NothingInRangeReportsNoObject) {
   EXPECT_EQ(b.error, kErrorNoObject);
 }
 
-Scene3d bundled(const char* name) {
-  return load_scene3d(std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes" / name);
-}
+using testing::bundled;
 
 std::vector<scip::StepEchoes> steps_of(const RenderedScan3& scan) {
   std::vector<scip::StepEchoes> steps(scan.beams.size());

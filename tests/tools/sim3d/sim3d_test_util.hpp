@@ -1,6 +1,7 @@
 // Tiny synthetic 3D worlds for the 3D simulator tests.
 #pragma once
 
+#include <filesystem>
 #include <string>
 #include <utility>
 #include <vector>
@@ -9,6 +10,11 @@
 #include "tools/sim/world3d/scene3d.hpp"
 
 namespace refmap::sim3d::testing {
+
+// A scene of config/scenes (REFMAP_SOURCE_DIR: the test targets' source tree).
+inline Scene3d bundled(const std::string& name) {
+  return load_scene3d(std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes" / name);
+}
 
 // Noise off, the standard scanner, one material of each kind, the robot standing at the origin
 // facing +x, the rig axis `height` above the floor.

@@ -19,9 +19,7 @@ namespace {
 
 using nlohmann::json;
 
-Scene3d bundled(const std::string& name) {
-  return load_scene3d(std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes" / name);
-}
+using testing::bundled;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;
