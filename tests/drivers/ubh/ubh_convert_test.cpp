@@ -15,8 +15,8 @@
 #include "drivers/scip/replay_source.hpp"
 #include "drivers/ubh/ubh_file.hpp"
 #include "drivers/ubh/ubh_to_scip.hpp"
-#include "tests/support/child_process.hpp"
 #include "tests/drivers/ubh/real_recording.hpp"
+#include "tests/support/child_process.hpp"
 #include "tests/support/shared_data.hpp"
 
 namespace refmap::ubh {
