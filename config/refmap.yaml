@@ -73,6 +73,8 @@ slam2d:                        # TSD-SLAM, thesis section 4.4 (appendix A.7.3)
   min_correspondences: 20      # refmap
   coarse_window_translation_m: 1.5  # refmap: correlative search window around the prediction, each axis
   coarse_window_rotation_rad: 0.785 # refmap: 45 deg
+  coarse_search_max_range_m: 15.0   # refmap: the coarse and wide searches ignore longer points
+  coarse_search_range_weight: false # refmap: weight their points by range (distant corridor ends count for their length)
   wide_search: true            # refmap: a wide correlative search when the local registration is rejected, and while lost
   wide_search_translation_m: 2.0  # refmap: its half-width at one scan interval since the last accepted scan ...
   wide_search_rotation_rad: 1.5708  # refmap: ... 90 deg; both grow with the intervals since then ...

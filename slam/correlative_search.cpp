@@ -83,9 +83,11 @@ float CorrelativeSearch::score(int level, const Node& n) const {
   const auto first =
       cells_.begin() + static_cast<std::ptrdiff_t>(n.rotation) * points_per_rotation_;
   float sum = 0.0f;
-  for (auto it = first; it != first + points_per_rotation_; ++it) {
+  const float* w = weights_.data();
+  for (auto it = first; it != first + points_per_rotation_; ++it, ++w) {
     const int x = it->x() + n.x, y = it->y() + n.y;
-    if (x >= 0 && y >= 0 && x < nx_ && y < ny_) sum += f[static_cast<std::size_t>(y * nx_ + x)];
+    if (x >= 0 && y >= 0 && x < nx_ && y < ny_)
+      sum += *w * f[static_cast<std::size_t>(y * nx_ + x)];
   }
   return sum - prior(level, n);
 }
@@ -175,6 +177,20 @@ SearchCandidate CorrelativeSearch::search(const TsdGrid& grid,
     }
   }
   points_per_rotation_ = static_cast<int>(cells_.size()) / (2 * nr + 1);
+  weights_.assign(static_cast<std::size_t>(points_per_rotation_), 1.0f);
+  if (options_.range_weight && points_per_rotation_ > 0) {
+    std::size_t used = 0, i = 0;
+    double sum = 0.0;
+    for (const auto& p : points) {
+      if (p.squaredNorm() > max_r2 || used++ % stride != 0) continue;
+      weights_[i++] = p.norm();
+      sum += p.norm();
+    }
+    const float mean = static_cast<float>(sum / static_cast<double>(points_per_rotation_));
+    if (mean > 0.0f) {
+      for (float& v : weights_) v /= mean;
+    }
+  }
 
   std::vector<Node> nodes;
   const int width = 1 << top;

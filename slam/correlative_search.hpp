@@ -38,6 +38,10 @@ struct CorrelativeSearchOptions {
   // symmetric room) the one nearer the prediction wins.
   float prior_translation = 0.03f;  // 1 / m^2
   float prior_rotation = 0.12f;     // 1 / rad^2
+  // Weight every point's score by its range over the used points' mean range (the surface
+  // length its beam spans, as IcpOptions::range_weight): a distant corridor end seen by a few
+  // beams counts for its length, not for its few points. The mean score stays in [0, 1].
+  bool range_weight = false;
 };
 
 struct SearchCandidate {
@@ -79,6 +83,7 @@ class CorrelativeSearch {
   int rotations_ = 0;  // rotation indices 0 .. 2 * rotations_, the prediction's at rotations_
   float res_ = 0.05f;  // m: match cell of the current search
   std::vector<Eigen::Array2i> cells_;  // per rotation, the points' cells at offset 0
+  std::vector<float> weights_;         // per used point (the same for every rotation), mean 1
 };
 
 }  // namespace refmap::slam

@@ -17,6 +17,17 @@ slam::TsdSlam2dOptions carmen_slam_options() {
   return o;
 }
 
+float carmen_no_return_range(const CarmenLog& log) {
+  float largest = 0.0f;
+  for (const auto& scan : log.scans) {
+    for (const float r : scan.ranges) {
+      if (std::isfinite(r)) largest = std::max(largest, r);
+    }
+  }
+  if (!(largest > 0.0f)) return kCarmenNoReturnRange;
+  return std::min(kCarmenNoReturnRange, largest * (1.0f - kCarmenSaturationBand));
+}
+
 ErrorStats error_stats(std::vector<double> values) {
   ErrorStats s;
   if (values.empty()) return s;

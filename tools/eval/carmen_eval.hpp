@@ -57,6 +57,14 @@ slam::TsdSlam2dOptions carmen_slam_options();
 // CARMEN's FLASER ranges at or beyond this (m) are "no return".
 inline constexpr float kCarmenNoReturnRange = 80.0f;
 
+// The log's "no return" range: a SICK LMS writes a beam without an echo as its saturation value,
+// the largest reading of the log (81.91 m at 8191 mm full scale; some logs were capped at 50 or
+// 51.1 m when they were converted). Readings within kCarmenSaturationBand of the largest one are
+// that value as the log stored it (51.05 and 51.1 in one log, 81.87 to 81.91 in another: the
+// conversions round differently), so they are no returns too. At most kCarmenNoReturnRange.
+inline constexpr float kCarmenSaturationBand = 0.01f;  // fraction of the largest reading
+float carmen_no_return_range(const CarmenLog& log);
+
 // Ranges >= no_return_range (m) are "no return" and dropped. The beam layout is the log's
 // (flaser_geometry of its beam count and field of view).
 // `after_scan`, if given, is called with the number of scans mapped so far after each one (the

@@ -34,6 +34,7 @@ struct CarmenArgs {
   std::string file;
   std::size_t max_scans = 0;
   bool wide_search = true;
+  bool detect_no_return = true;
   refmap::slam::TsdSlam2dOptions slam = refmap::eval::carmen_slam_options();
 };
 
@@ -69,6 +70,14 @@ po::options_description carmen_options(CarmenArgs& a) {
       "coarse search: motion prior, 1/m^2")(
       "weak-ratio", po::value(&slam.registration.icp.weak_ratio),
       "ICP: eigenvalue ratio below which a direction is held at the prediction, 0..1 (0: off)")(
+      "max-range", po::value(&slam.max_range),
+      "m: longer scan points are ignored (slam2d.max_range_m)")(
+      "search-max-range", po::value(&slam.registration.search.max_range),
+      "m: the coarse and wide searches ignore longer points")(
+      "search-range-weight", po::value(&slam.registration.search.range_weight),
+      "coarse and wide searches: weight each point by its range, 1 or 0")(
+      "detect-no-return", po::value(&a.detect_no_return),
+      "1: the log's largest reading (less 1 %) and longer are no returns; 0: 80 m")(
       "prior-rotation", po::value(&slam.registration.search.prior_rotation),
       "coarse search: motion prior, 1/rad^2");
   return opts;
@@ -107,10 +116,12 @@ int run_carmen(const std::vector<std::string>& args) {
   refmap::daemon::progress::TerminalProgress progress("carmen",
                                                       refmap::daemon::progress::ProgressUnit::Scans,
                                                       static_cast<double>(log.scans.size()));
-  const auto r = refmap::eval::evaluate_carmen(log, a.slam, refmap::eval::kCarmenNoReturnRange,
-                                               [&progress](std::size_t done) {
-                                                 progress.update({static_cast<double>(done), done});
-                                               });
+  const float no_return = a.detect_no_return ? refmap::eval::carmen_no_return_range(log)
+                                             : refmap::eval::kCarmenNoReturnRange;
+  const auto r =
+      refmap::eval::evaluate_carmen(log, a.slam, no_return, [&progress](std::size_t done) {
+        progress.update({static_cast<double>(done), done});
+      });
   progress.finish({static_cast<double>(log.scans.size()), log.scans.size()});
   if (vm.count("per-scan") != 0U) {
     for (std::size_t i = 0; i < r.per_scan.size(); ++i) {
@@ -265,8 +276,8 @@ int run_truth(const std::vector<std::string>& args) {
   const refmap::eval::Truth truth = refmap::eval::read_truth(truth_file);
   const refmap::eval::RunEvalOptions options{vm.count("unmapped") != 0U};
   refmap::eval::RunArtifacts artifacts;
-  nlohmann::json result = refmap::eval::evaluate_run(truth, run_dir, options,
-                                                     plot_file.empty() ? nullptr : &artifacts);
+  nlohmann::json result =
+      refmap::eval::evaluate_run(truth, run_dir, options, plot_file.empty() ? nullptr : &artifacts);
   if (!plot_file.empty() && !write_plot(plot_file, artifacts)) return 1;
   if (!baseline_dir.empty())
     result["baseline"] = refmap::eval::evaluate_run(truth, baseline_dir, options);

@@ -104,6 +104,27 @@ TEST(Carmen, ErrorStats) {
   EXPECT_DOUBLE_EQ(s.max, 10.0);
 }
 
+// No returns: the saturation value is the log's largest reading (aces was converted with a 50 m
+// cap and also holds real echoes at 49.91 m and below; the full-scale SICK writes 81.91 m).
+TEST(Carmen, NoReturnRangeIsTheLogsSaturationValue) {
+  CarmenLog capped;
+  capped.scans.push_back({});
+  capped.scans.back().ranges = {1.0f, 12.5f, 48.0f, 50.0f, 50.0f};
+  EXPECT_NEAR(carmen_no_return_range(capped), 49.5f, 1e-4);  // 48 m stays an echo, 50 m does not
+  CarmenLog full_scale;
+  full_scale.scans.push_back({});
+  full_scale.scans.back().ranges = {2.0f, 81.91f};
+  EXPECT_FLOAT_EQ(carmen_no_return_range(full_scale), kCarmenNoReturnRange);
+  EXPECT_FLOAT_EQ(carmen_no_return_range(CarmenLog{}), kCarmenNoReturnRange);
+}
+
+TEST(Carmen, RealLogsNoReturnValues) {
+  REFMAP_REQUIRE_SHARED("datasets/aces-corrected.log.gz");
+  const CarmenLog aces =
+      read_carmen_file(::refmap::testing::shared_path("datasets/aces-corrected.log.gz"));
+  EXPECT_NEAR(carmen_no_return_range(aces), 0.99f * 50.0f, 1e-3);  // its readings stop at 50 m
+}
+
 // The real logs of the collection: 361 beams with the field of view stated (csail), 360 beams
 // (freiburg-101), both at the 0.5 deg the logs' PARAM lines give as the resolution.
 TEST(Carmen, RealLogsLayout) {
