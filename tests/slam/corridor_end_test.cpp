@@ -16,8 +16,8 @@
 namespace refmap::slam {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
-constexpr double kHalfBeam = 0.5 * kDeg;
+constexpr double kOneDegree = std::numbers::pi / 180.0;
+constexpr double kHalfBeam = 0.5 * kOneDegree;
 
 // A 2.4 m wide corridor (y in [-1.2, 1.2]) from x = -2 m to its end wall at x = 38 m.
 std::vector<testing::Wall> long_corridor() {
@@ -31,8 +31,8 @@ std::vector<testing::Wall> long_corridor() {
 BeamGeometry sick() {
   BeamGeometry b;
   b.count = 181;
-  b.angle_min = static_cast<float>(-90.0 * kDeg);
-  b.angle_increment = static_cast<float>(kDeg);
+  b.angle_min = static_cast<float>(-90.0 * kOneDegree);
+  b.angle_increment = static_cast<float>(kOneDegree);
   b.max_range = 80.0f;
   return b;
 }
@@ -71,7 +71,7 @@ TEST(CorridorEnd, RangeWeightedSearchFindsTheMotionFromTheDistantEndWall) {
   ASSERT_TRUE(o.found.found);
   EXPECT_NEAR(o.found.pose.x, 1.62, 0.05);  // one match cell
   EXPECT_NEAR(o.found.pose.y, 0.0, 0.05);
-  EXPECT_NEAR(o.found.pose.yaw, kHalfBeam, 0.5 * kDeg);
+  EXPECT_NEAR(o.found.pose.yaw, kHalfBeam, 0.5 * kOneDegree);
 }
 
 // Why the weighting is needed: 3 of 181 points on the end wall add at most 3 / 181 = 0.017 to
