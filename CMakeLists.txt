@@ -15,6 +15,9 @@ option(REFMAP_BUILD_BENCH "Build the benchmarks in tools/bench" ON)
 option(REFMAP_BUILD_FUZZ "Build the libFuzzer targets in tools/fuzz (needs clang)" ON)
 # Sanitizer builds run every test several times slower (scripts/sanitize.sh sets 5).
 set(REFMAP_TEST_TIMEOUT_SCALE 1 CACHE STRING "Factor on every test's timeout")
+# Compile options of the test executables only, after the global flags (scripts/sanitize.sh:
+# -fno-sanitize=undefined, so UBSan instruments the product and not the test code).
+set(REFMAP_TEST_COMPILE_OPTIONS "" CACHE STRING "Extra compile options of the test executables")
 
 # Every executable lands in build/bin so scripts and tests find them in one place.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -7,6 +7,12 @@ function(refmap_strict target)
   endif()
 endfunction()
 
+# refmap_test_target(target): what every test executable gets on top of refmap_strict.
+function(refmap_test_target target)
+  refmap_strict(${target})
+  target_compile_options(${target} PRIVATE ${REFMAP_TEST_COMPILE_OPTIONS})
+endfunction()
+
 # refmap_executable(name SOURCES ... LIBS ...): a thin front end over the libraries.
 function(refmap_executable name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})

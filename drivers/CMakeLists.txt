@@ -15,6 +15,8 @@ refmap_strict(refmap_scip_codec)
 add_library(refmap_drivers STATIC
   scip/time_sync.cpp
   scip/client.cpp
+  scip/client_link.cpp
+  scip/client_replies.cpp
   scip/capture.cpp
   scip/replay_source.cpp)
 target_link_libraries(refmap_drivers PUBLIC refmap_scip_codec Boost::headers Threads::Threads

@@ -5,10 +5,15 @@
 # time. Any sanitizer report fails the run, from a test binary or from any process a test
 # starts (refmapd, refmap-sim, ...): halt_on_error, -fno-sanitize-recover, and every report is
 # also written under DIR/sanitizer-reports, which must stay empty. Any failing test fails it.
-# Usage: scripts/sanitize.sh [tsan|asan|fuzz]... (default: all three, in that order).
+# Usage: scripts/sanitize.sh [--build-only] [tsan|asan|fuzz]... (default: all three, in order).
 # With tsan before asan, the ASan tree is built under `nice -n 19` while the TSan suite runs:
 # that suite mostly waits on sockets and child processes (its HTTP tests: 80 s of wall time for
 # 14 s of CPU), so the build takes the idle CPU and the tests keep theirs.
+# --build-only configures and builds the trees and stops (each finished tree gets a stamp,
+# DIR/.sanitize-built). .ci/run starts `nice -n 19 scripts/sanitize.sh --build-only tsan asan`
+# before ./test.sh, so the trees build in the CPU that the normal build and suite leave idle,
+# and names in REFMAP_SANITIZE_BUILDER the file the builder writes "done" or "failed" to when
+# it ends: the suites then wait for their tree's stamp instead of building it.
 # REFMAP_JOBS (default 2) sets the build and test parallelism; REFMAP_FUZZ_SECONDS (default 45)
 # each fuzz target's time; REFMAP_BUILD_DIR (default build) the normal build the fuzz targets
 # come from (./test.sh builds them).
@@ -16,6 +21,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=${REFMAP_JOBS:-2}
 fuzz_seconds=${REFMAP_FUZZ_SECONDS:-45}
+build_only=false
+if [ "${1:-}" = --build-only ]; then
+  build_only=true
+  shift
+fi
+builder=${REFMAP_SANITIZE_BUILDER:-}
 steps=("$@")
 [ ${#steps[@]} -eq 0 ] && steps=(tsan asan fuzz)
 
@@ -43,8 +54,9 @@ fi
 # here, for a test binary not relinked since the tree was configured with another factor.
 timeout_scale=5
 configure_and_build() {
-  local dir=$1 flags=$2
+  local dir=$1 flags=$2 test_options=${3:-}
   cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREFMAP_WERROR=OFF \
+    -DREFMAP_TEST_COMPILE_OPTIONS="$test_options" \
     -DREFMAP_BUILD_BENCH=OFF -DREFMAP_BUILD_FUZZ=OFF -DREFMAP_TEST_TIMEOUT_SCALE=$timeout_scale "${launcher[@]}" \
     -DCMAKE_UNITY_BUILD=ON \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
@@ -52,8 +64,25 @@ configure_and_build() {
     -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags"
   local t0
   t0=$(date +%s)
+  rm -f "$dir/.sanitize-built"
   cmake --build "$dir" -j"$jobs"
+  touch "$dir/.sanitize-built"
   echo "sanitize.sh: $dir built in $(($(date +%s) - t0)) s"
+}
+
+# tree_ready DIR: waits for the builder's stamp on DIR. The builder writes "done" or "failed"
+# to the file REFMAP_SANITIZE_BUILDER names when it ends; ending without the stamp fails the run.
+tree_ready() {
+  local dir=$1 t0
+  t0=$(date +%s)
+  until [ -e "$dir/.sanitize-built" ]; do
+    if [ -s "$builder" ] && [ ! -e "$dir/.sanitize-built" ]; then
+      echo "sanitize.sh: the builder ended ($(cat "$builder")) without building $dir" >&2
+      exit 1
+    fi
+    sleep 5
+  done
+  echo "sanitize.sh: $dir ready (waited $(($(date +%s) - t0)) s for the builder)"
 }
 
 # run_suite DIR [CTEST ARGS]: ctest in DIR, then any sanitizer report in $reports fails it.
@@ -71,11 +100,12 @@ run_suite() {
   return "$status"
 }
 
-# reports_dir DIR: an empty folder for the sanitizers' log_path. The options are set before
-# the build: gtest_discover_tests runs every test binary at build time.
+# reports_dir DIR [keep]: the folder for the sanitizers' log_path, emptied unless "keep" (a tree
+# built by the builder: its reports from discovery count). The options are set before the
+# build: gtest_discover_tests runs every test binary at build time.
 reports_dir() {
   reports=$PWD/$1/sanitizer-reports
-  rm -rf "$reports"
+  [ "${2:-}" = keep ] || rm -rf "$reports"
   mkdir -p "$reports"
 }
 
@@ -88,13 +118,18 @@ tsan_single_threaded='^Carmen\.IntelLabRelativeMotionErrors$'
 # before the block (12 reports in the 3D tests, Dec 24). Both sides then take the glibc path,
 # as in the normal build (x86-64 malloc and ASan's are 16-byte aligned, Eigen's default here).
 asan_flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
+# UBSan instruments the product (libraries and binaries, which the tests drive and start), not
+# the test files: those are half the tree's objects and instantiate Boost.Beast, Asio and
+# GoogleTest, where UBSan doubled the compile (api_server_test.cpp: 81.7 s of CPU with it,
+# 37.9 s with ASan alone). ASan stays on everywhere.
+asan_test_options="-fno-sanitize=undefined"
 use_tsan() {
-  reports_dir build-tsan
+  reports_dir build-tsan "${1:-}"
   # scripts/tsan.supp: documented false positives of third-party code (each with its reason).
   export TSAN_OPTIONS="halt_on_error=1 abort_on_error=1 second_deadlock_stack=1 log_path=$reports/tsan suppressions=$PWD/scripts/tsan.supp"
 }
 use_asan() {
-  reports_dir build-asan
+  reports_dir build-asan "${1:-}"
   export ASAN_OPTIONS="halt_on_error=1 abort_on_error=1 detect_leaks=1 strict_string_checks=1 log_path=$reports/asan"
   export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 log_path=$reports/ubsan"
 }
@@ -104,6 +139,22 @@ asan_build_log=$PWD/build-asan.log
 wants_asan=false
 for step in "${steps[@]}"; do [ "$step" = asan ] && wants_asan=true; done
 
+if $build_only; then
+  for step in "${steps[@]}"; do
+    case $step in
+      tsan) use_tsan && configure_and_build build-tsan "$tsan_flags" ;;
+      asan) use_asan && configure_and_build build-asan "$asan_flags" "$asan_test_options" ;;
+      fuzz) ;;  # built by ./test.sh in the normal tree
+      *)
+        echo "sanitize.sh: unknown step '$step' (tsan, asan, fuzz)" >&2
+        exit 2
+        ;;
+    esac
+  done
+  echo "sanitize.sh: built (${steps[*]})"
+  exit 0
+fi
+
 # A failing step fails the run at the end; the later steps still run, so one run reports all.
 failed_steps=()
 step_failed() { failed_steps+=("$step"); }
@@ -112,15 +163,20 @@ for step in "${steps[@]}"; do
   start=$(date +%s)
   case $step in
     tsan)
-      use_tsan
       # -Wno-tsan: GCC warns on every use of Boost.Asio's std_fenced_block that TSan does not
       # model std::atomic_thread_fence; refmap's own code uses no fence.
-      configure_and_build build-tsan "$tsan_flags"
-      if $wants_asan; then
+      if [ -n "$builder" ]; then
+        use_tsan keep
+        tree_ready build-tsan
+      else
+        use_tsan
+        configure_and_build build-tsan "$tsan_flags"
+      fi
+      if $wants_asan && [ -z "$builder" ]; then
         echo "sanitize.sh: building build-asan (nice 19, log $asan_build_log) while the TSan suite runs"
         # The subshell lowers its own priority; the compilers it starts inherit it.
-        (use_asan && renice -n 19 -p "$BASHPID" >/dev/null && configure_and_build build-asan "$asan_flags") \
-          >"$asan_build_log" 2>&1 &
+        (use_asan && renice -n 19 -p "$BASHPID" >/dev/null &&
+          configure_and_build build-asan "$asan_flags" "$asan_test_options") >"$asan_build_log" 2>&1 &
         asan_build_pid=$!
       fi
       # The one test left out of the TSan tree (and only of it): Carmen.IntelLabRelativeMotionErrors
@@ -138,12 +194,13 @@ for step in "${steps[@]}"; do
           exit 1
         fi
         tail -1 "$asan_build_log"
-        reports=$PWD/build-asan/sanitizer-reports  # kept: it holds what discovery reported
-        export ASAN_OPTIONS="halt_on_error=1 abort_on_error=1 detect_leaks=1 strict_string_checks=1 log_path=$reports/asan"
-        export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 log_path=$reports/ubsan"
+        use_asan keep
+      elif [ -n "$builder" ]; then
+        use_asan keep
+        tree_ready build-asan
       else
         use_asan
-        configure_and_build build-asan "$asan_flags"
+        configure_and_build build-asan "$asan_flags" "$asan_test_options"
       fi
       run_suite build-asan || step_failed
       ;;

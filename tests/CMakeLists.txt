@@ -22,7 +22,7 @@ function(refmap_test_suite name)
   target_compile_definitions(${name} PRIVATE REFMAP_SHARED_DIR="${REFMAP_SHARED_DIR}"
                              REFMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              REFMAP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
-  refmap_strict(${name})
+  refmap_test_target(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${REFMAP_DISCOVERY_TIMEOUT}
                        PROPERTIES TIMEOUT ${REFMAP_TEST_TIMEOUT} ENVIRONMENT ${REFMAP_TEST_ENVIRONMENT})
 endfunction()

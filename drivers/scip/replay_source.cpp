@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <utility>
 
+#include "drivers/scip/command.hpp"
+
 namespace refmap::scip {
 namespace {
 
@@ -31,6 +33,7 @@ void ReplaySource::start_session() {
   clock_.begin_session();
   plain_unwrap_.reset();
   tm1_sent_ns_ = -1;
+  quit_sent_ = false;
   sink_.on_link(LinkState::Streaming);
 }
 
@@ -76,6 +79,15 @@ void ReplaySource::on_error(const ParseError& error) {
   observer_->on_error(shifted);
 }
 
+void ReplaySource::note_request(std::string_view request, std::int64_t host_time_ns) {
+  if (request.substr(0, 3) == "TM1") tm1_sent_ns_ = host_time_ns;
+  if (request.substr(0, 2) == "QT") {
+    quit_sent_ = true;
+  } else if (parse_measurement_request(request.substr(0, request.find('\n')))) {
+    quit_sent_ = false;
+  }
+}
+
 void ReplaySource::on_reply(const Reply& reply) {
   ++report_.replies;
   if (!reply.ok()) ++report_.error_status;
@@ -101,6 +113,10 @@ void ReplaySource::on_reply(const Reply& reply) {
 
   const Scan* scan = reply.scan();
   if (!scan || stop_) return;
+  if (quit_sent_) {
+    ++report_.scans_after_quit;
+    return;
+  }
   const std::int64_t first_step_ns =
       std::chrono::duration_cast<std::chrono::nanoseconds>(options_.stamp_to_first_step).count();
   std::uint64_t sensor_ms;
@@ -163,7 +179,7 @@ ReplayReport ReplaySource::run() {
           }
           break;
         case RecordType::HostRequest:
-          if (record->payload.substr(0, 3) == "TM1") tm1_sent_ns_ = record->host_time_ns;
+          note_request(record->payload, record->host_time_ns);
           break;
         case RecordType::SensorBytes:
           record_time_ns_ = record->host_time_ns;

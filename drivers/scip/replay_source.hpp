@@ -45,6 +45,9 @@ struct ReplayReport {
   std::uint64_t sessions = 0;  // SessionStart records
   std::uint64_t replies = 0;   // decoded replies, any status
   std::uint64_t scans = 0;     // scans delivered to the sink
+  // Scans after the host's closing QT: in flight when the live client quit, read and dropped
+  // by it, so not delivered here either.
+  std::uint64_t scans_after_quit = 0;
   std::uint64_t parse_errors = 0;
   std::uint64_t error_status = 0;  // replies with a status other than 00/99
   bool plain_bytes = false;        // the file had no capture magic
@@ -76,6 +79,7 @@ class ReplaySource : private ReplySink {
   void on_reply(const Reply& reply) override;
   void on_error(const ParseError& error) override;
   void start_session();
+  void note_request(std::string_view request, std::int64_t host_time_ns);  // a HostRequest record
   void flush_parser();
   void end_sync_batch();
   bool wait_until_due(std::int64_t host_time_ns);  // false if stopped
@@ -99,6 +103,7 @@ class ReplaySource : private ReplySink {
   bool plain_ = false;
   std::int64_t record_time_ns_ = 0;  // receive time of the record being parsed
   std::int64_t tm1_sent_ns_ = -1;    // send time of the pending TM1 request, -1: none
+  bool quit_sent_ = false;           // the host sent QT and no measurement request since
   static constexpr std::size_t kMaxSyncSamples = 64;
   std::array<SyncSample, kMaxSyncSamples> sync_{};  // the TM1 queries of the current batch
   std::size_t sync_count_ = 0;

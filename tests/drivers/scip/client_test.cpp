@@ -145,8 +145,8 @@ TEST_F(ClientTest, HandshakesSynchronisesAndStreamsScansAsSent) {
                                                    "NE0000108001000"};
   ASSERT_GE(commands.size(), expected_start.size());
   EXPECT_EQ(std::vector<std::string>(commands.begin(), commands.begin() + 12), expected_start);
-  // QT is on the wire when stop() returns; the peer records it when it reads it.
-  EXPECT_TRUE(peer.wait_for([&] { return peer.commands().back() == "QT"; }, 2s));
+  // stop() returns once the sensor has answered QT, so the peer has read it by then.
+  EXPECT_EQ(commands.back(), "QT");
 
   const DeviceInfo device = sink.device();
   EXPECT_EQ(device.version.protocol, "SCIP 2.0");
@@ -332,8 +332,8 @@ TEST_F(ClientTest, StopSendsQtAndRunReturnsPromptly) {
   client.stop();
   EXPECT_LT(std::chrono::steady_clock::now() - t0, refmap::testing::scaled(1s));
   EXPECT_TRUE(client.returned());
-  ASSERT_TRUE(peer.wait_for([&] { return !peer.commands().empty() && peer.commands().back() == "QT"; },
-                            2s));
+  ASSERT_FALSE(peer.commands().empty());
+  EXPECT_EQ(peer.commands().back(), "QT");
   EXPECT_EQ(client.counters().link, LinkState::Stopped);
 }
 
@@ -451,7 +451,7 @@ namespace {
 // refmap-capture end to end: records a scripted peer for a fixed duration.
 TEST_F(ClientTest, CaptureToolRecordsAPeerForADuration) {
   const std::filesystem::path tool = std::filesystem::path(REFMAP_BIN_DIR) / "refmap-capture";
-  if (!std::filesystem::exists(tool)) GTEST_SKIP() << tool << " not built";
+  ASSERT_TRUE(std::filesystem::exists(tool)) << tool << " not built (a dependency of this suite)";
   ScriptedPeer peer;
   const auto out = std::filesystem::temp_directory_path() /
                    ("refmap-capture-test-" + std::to_string(peer.port()) + ".cap");
@@ -462,7 +462,13 @@ TEST_F(ClientTest, CaptureToolRecordsAPeerForADuration) {
   std::filesystem::remove(out);
   EXPECT_EQ(bytes.substr(0, 9), "REFMAPCAP");
   EXPECT_NE(bytes.find("NE0000108001000\n99"), std::string::npos) << "scans recorded";
-  EXPECT_TRUE(peer.wait_for([&] { return peer.commands().back() == "QT"; }, 2s));
+  // The tool ends the session as a sensor expects: it exits after the reply to its QT, which
+  // the recording holds (a closing socket with unread scans would reset the link instead).
+  EXPECT_EQ(peer.commands().back(), "QT");
+  const std::size_t last_scan = bytes.rfind("NE0000108001000\n99");
+  const std::size_t quit_reply = bytes.rfind("QT\n00P\n\n");
+  ASSERT_NE(quit_reply, std::string::npos);
+  EXPECT_GT(quit_reply, last_scan) << "the reply to the closing QT is recorded after the scans";
 }
 
 }  // namespace

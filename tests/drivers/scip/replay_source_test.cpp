@@ -383,6 +383,31 @@ TEST_F(ReplaySourceTest, SessionsAreIndependent) {
   EXPECT_EQ(sink.scans[1].host_time_ns, 11 * kMs);
 }
 
+// The client quits with QT and reads the scans still in flight until QT's reply, dropping them
+// (drivers/scip/client_link.cpp): a replay drops them too, and the next request streams again.
+TEST_F(ReplaySourceTest, ScansAfterTheHostsQuitAreNotDelivered) {
+  const auto p = file("quit.refcap");
+  {
+    CaptureWriter w(p);
+    w.on_connected(1 * kMs);
+    w.on_bytes(Direction::ToSensor, 2 * kMs, "NE0000001901000\n");
+    w.on_bytes(Direction::FromSensor, 3 * kMs, scan_reply(100) + scan_reply(125));
+    w.on_bytes(Direction::ToSensor, 4 * kMs, "QT\n");
+    std::string quit_reply;
+    append_status_reply(quit_reply, "QT", "00");
+    w.on_bytes(Direction::FromSensor, 5 * kMs, scan_reply(150) + scan_reply(175) + quit_reply);
+    w.on_bytes(Direction::ToSensor, 6 * kMs, "NE0000001901000\n");
+    w.on_bytes(Direction::FromSensor, 7 * kMs, scan_reply(200));
+  }
+  CollectingSink sink;
+  const auto report = ReplaySource(p, ReplayOptions{}, sink).run();
+  std::vector<std::uint32_t> stamps;
+  for (const auto& d : sink.scans) stamps.push_back(d.raw_stamp_ms);
+  EXPECT_EQ(stamps, (std::vector<std::uint32_t>{100, 125, 200}));
+  EXPECT_EQ(report.scans_after_quit, 2u);
+  EXPECT_EQ(report.parse_errors, 0u);
+}
+
 TEST_F(ReplaySourceTest, MissingFileIsReportedNotThrown) {
   CollectingSink sink;
   const auto report = ReplaySource(file("nope.refcap"), ReplayOptions{}, sink).run();

@@ -9,6 +9,6 @@ target_link_libraries(refmap_sim_tests PRIVATE refmap_sim refmap_sim_server refm
 target_compile_definitions(refmap_sim_tests PRIVATE REFMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            REFMAP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(refmap_sim_tests refmap-sim)
-refmap_strict(refmap_sim_tests)
+refmap_test_target(refmap_sim_tests)
 gtest_discover_tests(refmap_sim_tests DISCOVERY_TIMEOUT ${REFMAP_DISCOVERY_TIMEOUT}
                      PROPERTIES TIMEOUT ${REFMAP_TEST_TIMEOUT} ENVIRONMENT ${REFMAP_TEST_ENVIRONMENT})
