@@ -167,7 +167,7 @@ loop_closure:                  # the Post-Filter's trigger (appendix A.4; docs/p
 
 map_update:                    # how a classified object edits the map (docs/map-update.md)
   segment_margin_m: 0.02       # a beam passes through the object this far beyond its fitted ends
-  mirror_shadow: region        # mirror: region (its end points' shadow) or rays (the rays through it, never what was seen directly; docs/map-update.md)
+  mirror_shadow: rays          # mirror: rays (the rays through it, never what was seen directly) or region (its end points' shadow, before issue 15; docs/map-update.md)
   erase_margin_m: 0.5          # mirror, region: erase down to the deepest behind point plus this
   max_erase_depth_m: 30        # mirror, region: never deeper (appendix A: max_range 30 m)
   erase_far_mirrored_surfaces: true  # mirror, region: deeper still, erase surfaces whose mirror image is mapped

@@ -65,9 +65,9 @@ enum class MirrorShadow : std::uint8_t {
 };
 
 struct MapUpdateOptions {
-  // kRegion by default until the rays shadow has no more phantoms than it on every bundled scene
-  // (drive-by does not yet: docs/eval.md, "The rays shadow narrowed..."; issue 15).
-  MirrorShadow mirror_shadow = MirrorShadow::kRegion;
+  // kRays: the region erase takes surfaces and free space it has no evidence against (real walls
+  // seen directly, docs/eval.md "The rays shadow the default"; issue 15, "Do no harm").
+  MirrorShadow mirror_shadow = MirrorShadow::kRays;
   // A beam counts as passing through the object this far beyond the fitted end points (m,
   // >= 0): the fitted ends come from the extreme inliers, the real edge may be a little beyond.
   float segment_margin_m = 0.02f;
