@@ -36,7 +36,7 @@ void Client::Impl::on_stop() {
   pause.cancel();
 }
 
-auto Client::Impl::read_chunk(Clock::duration timeout, std::size_t& n) -> awaitable<bool> {
+auto Client::Impl::read_some(Clock::duration timeout, std::size_t& n) -> awaitable<error_code> {
   error_code ec;
   arm(timeout);
   n = co_await socket.async_read_some(asio::buffer(buffer), with_ec(ec));
@@ -46,6 +46,11 @@ auto Client::Impl::read_chunk(Clock::duration timeout, std::size_t& n) -> awaita
     counters.bytes += n;
     if (tap) tap->on_bytes(Direction::FromSensor, chunk_ns, std::string_view(buffer.data(), n));
   }
+  co_return ec;
+}
+
+auto Client::Impl::read_chunk(Clock::duration timeout, std::size_t& n) -> awaitable<bool> {
+  const error_code ec = co_await read_some(timeout, n);
   if (stopping) co_return false;
   if (ec && !timed_out) link_error = ec;
   co_return !ec;
@@ -151,15 +156,9 @@ auto Client::Impl::quit() -> awaitable<void> {
   handshake_base = parser.offset();
   if (!co_await send("QT\n")) co_return;
   for (const auto until = Clock::now() + options.reply_timeout; Clock::now() < until;) {
-    error_code ec;
-    arm(until - Clock::now());
-    const std::size_t n = co_await socket.async_read_some(asio::buffer(buffer), with_ec(ec));
-    disarm();
-    if (n > 0) {
-      counters.bytes += n;
-      if (tap) tap->on_bytes(Direction::FromSensor, now_ns(), std::string_view(buffer.data(), n));
-      feed(std::string_view(buffer.data(), n));
-    }
+    std::size_t n = 0;
+    const error_code ec = co_await read_some(until - Clock::now(), n);
+    feed(std::string_view(buffer.data(), n));
     for (; !pending.empty(); pending.pop_front()) {
       if (pending.front().echo == "QT") co_return;
     }
