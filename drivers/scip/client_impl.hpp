@@ -107,9 +107,10 @@ struct Client::Impl final : ReplySink {
   void disarm();
   void on_stop();
 
-  // ---- I/O; false on error, timeout (timed_out) or stop (client_link.cpp) ----
+  // ---- I/O (client_link.cpp) ----
   // One read with a deadline: the bytes counted and tapped, chunk_ns set; the error as it came.
   auto read_some(Clock::duration timeout, std::size_t& n) -> awaitable<error_code>;
+  // These: false on error, timeout (timed_out) or stop.
   auto read_chunk(Clock::duration timeout, std::size_t& n) -> awaitable<bool>;
   auto send(std::string_view text) -> awaitable<bool>;
   auto wait(Clock::duration d) -> awaitable<bool>;
