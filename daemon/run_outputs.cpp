@@ -56,6 +56,7 @@ nlohmann::json stats_to_json(const pipeline::PipelineStats& s) {
             {"cells_applied", s.live_updates.cells_applied},
             {"cells_conflicted", s.live_updates.cells_conflicted},
             {"slices", s.live_updates.slices},
+            {"surfaces_forced", s.live_updates.surfaces_forced},
             {"slice_latency", latency_to_json(s.live_updates.slice_latency)}}},
           {"map", map_size_to_json(s.map)},
           {"latency",

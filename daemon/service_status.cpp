@@ -58,6 +58,7 @@ nlohmann::json live_updates_json(const pipeline::LiveUpdateStats& u,
           {"cells_conflicted", u.cells_conflicted},
           {"cells_pending", u.cells_pending},
           {"slices", u.slices},
+          {"surfaces_forced", u.surfaces_forced},
           {"slice_latency", latency_to_json(u.slice_latency)}};
 }
 

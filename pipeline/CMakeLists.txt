@@ -9,6 +9,7 @@ add_library(refmap_pipeline STATIC
   scan_conversion.cpp
   pipeline2d.cpp
   pipeline2d_edits.cpp
+  known_objects.cpp
   trajectory_tum.cpp)
 target_include_directories(refmap_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(refmap_pipeline PUBLIC refmap_slam refmap_scip_codec Eigen3::Eigen Boost::headers Threads::Threads)

@@ -125,20 +125,14 @@ void Pipeline2d::run_slam() {
     points_.clear();
     // Beams through a known mirror show a reflection: not mapped. Tested from where the robot
     // will be (the last pose advanced by the last motion: turning at 40 deg/s, the last pose
-    // alone is a degree off) with the mirror lengthened by kKnownMirrorMargin at each end (the
-    // pose is the scan's, its end beams are taken up to 12 ms later).
+    // alone is a degree off).
     const slam::Pose2 last_pose = slam_->pose();
     const slam::Pose2 expected_pose =
         have_previous_pose_ ? last_pose * slam::between(previous_pose_, last_pose) : last_pose;
     std::uint64_t filtered = 0;
     for (const ScanPoint& p : scan->mapping_points()) {
       const Eigen::Vector2f point(p.x_m, p.y_m);
-      bool reflected = false;
-      for (int m = 0; m < known_mirror_count_ && !reflected; ++m) {
-        const slam::ReflectiveObject& mirror = known_mirrors_[static_cast<std::size_t>(m)];
-        reflected = slam::beam_crossing_to(expected_pose, point, mirror.a, mirror.b, kKnownMirrorMargin).has_value();
-      }
-      if (reflected) {
+      if (known_.through_mirror(expected_pose, point)) {
         ++filtered;
       } else {
         points_.push_back(point);
@@ -175,7 +169,10 @@ void Pipeline2d::run_slam() {
     serve_map_copy();
   }
   apply_edits();
-  if (slam_) publish_snapshot();
+  if (slam_) {
+    reassert_surfaces();  // the last scans may have carved through them (known_objects.hpp)
+    publish_snapshot();
+  }
 }
 
 std::size_t Pipeline2d::apply_pending_edits() {
@@ -279,6 +276,7 @@ PipelineStats Pipeline2d::stats() const {
   u.cells_conflicted = cells_conflicted_.load(std::memory_order_relaxed);
   u.cells_pending = cells_pending_.load(std::memory_order_relaxed) + cells_queued_.load(std::memory_order_relaxed);
   u.slices = slices_.load(std::memory_order_relaxed);
+  u.surfaces_forced = surfaces_forced_.load(std::memory_order_relaxed);
   u.slice_latency = slice_latency_.summary();
   s.map.bytes = map_bytes_.load(std::memory_order_relaxed);
   s.map.peak_bytes = map_peak_bytes_.load(std::memory_order_relaxed);

@@ -23,6 +23,7 @@
 #include "drivers/scip/client.hpp"
 #include "pipeline/buffer_pool.hpp"
 #include "pipeline/channel.hpp"
+#include "pipeline/known_objects.hpp"
 #include "pipeline/latency_histogram.hpp"
 #include "pipeline/laser_scan.hpp"
 #include "pipeline/masked_scan.hpp"
@@ -84,6 +85,7 @@ struct MapEdit {
     std::uint64_t epoch = 0;     // MapCopy::epoch
     std::vector<slam::CellChange> changes;
     std::vector<slam::ReflectiveObject> mirrors;  // remembered as known mirrors when it starts
+    std::vector<slam::ForcedSurface> surfaces;    // its objects' surfaces, forced again at its end
     std::size_t objects = 0;                      // object updates it holds
   };
   std::shared_ptr<const DeltaUpdate> delta;
@@ -116,6 +118,7 @@ struct LiveUpdateStats {
   std::uint64_t cells_applied = 0, cells_conflicted = 0;
   std::size_t cells_pending = 0;  // of the delta in progress and those queued behind it
   std::uint64_t slices = 0;       // scans that applied part of a delta
+  std::uint64_t surfaces_forced = 0;  // known surfaces forced again (pipeline/known_objects.hpp)
   LatencySummary slice_latency;   // time per slice
 };
 
@@ -248,13 +251,13 @@ class Pipeline2d : public scip::ScanSink {
   void apply_edits();
   void record_map_size();  // SLAM thread: the map's size into the stats
   void apply_edit(const MapEdit& edit);
+  void reassert_surfaces();
   // SLAM thread: starts a delta, or continues the one in progress, within `budget` cells;
   // returns the cells visited.
   std::size_t start_delta(std::shared_ptr<const MapEdit::DeltaUpdate> delta, std::size_t budget);
   std::size_t continue_delta(std::size_t budget);
   void finish_delta(bool dropped);
   void serve_map_copy();
-  void remember_mirror(const slam::ReflectiveObject& mirror);
   template <typename T>
   std::optional<T*> take(Channel<T*>& channel, BufferPool<T>& pool);
 
@@ -281,7 +284,8 @@ class Pipeline2d : public scip::ScanSink {
   std::atomic<std::uint64_t> copies_served_{0};  // waited on by copy_map()
   std::atomic<std::shared_ptr<const MapCopy>> map_copy_;
   std::atomic<std::uint64_t> updates_applied_{0}, updates_conflicted_{0}, updates_dropped_{0},
-      cells_applied_{0}, cells_conflicted_{0}, slices_{0}, map_copies_{0};
+      cells_applied_{0}, cells_conflicted_{0}, slices_{0}, map_copies_{0},
+      surfaces_forced_{0};
   std::atomic<std::size_t> cells_pending_{0};
   std::atomic<std::size_t> cells_queued_{0};  // submitted, not started (Post-Filter adds, SLAM takes)
   LatencyHistogram slice_latency_;
@@ -293,10 +297,7 @@ class Pipeline2d : public scip::ScanSink {
   std::uint64_t resumed_scans_ = 0;
   std::uint64_t snapshots_ = 0;
   std::vector<Eigen::Vector2f> points_;
-  static constexpr int kMaxKnownMirrors = 32;
-  std::array<slam::ReflectiveObject, kMaxKnownMirrors> known_mirrors_{};  // SLAM thread
-  int known_mirror_count_ = 0;
-  static constexpr float kKnownMirrorMargin = 0.05f;  // m at each end of a known mirror
+  KnownObjects known_;                                 // SLAM thread
   slam::Pose2 previous_pose_;                          // SLAM thread: the pose before the last
   bool have_previous_pose_ = false;
   TrajectoryLog trajectory_;

@@ -43,17 +43,10 @@ bool Pipeline2d::submit_edit(const MapEdit& edit) {
 }
 bool Pipeline2d::submit_command(const MapEdit& edit) { return commands_.push(edit); }
 
-void Pipeline2d::remember_mirror(const slam::ReflectiveObject& mirror) {
-  // The same mirror refitted replaces its earlier self (ends within 30 cm).
-  for (int m = 0; m < known_mirror_count_; ++m) {
-    auto& known = known_mirrors_[static_cast<std::size_t>(m)];
-    if ((known.a - mirror.a).norm() < 0.3f && (known.b - mirror.b).norm() < 0.3f) {
-      known = mirror;
-      return;
-    }
-  }
-  if (known_mirror_count_ < kMaxKnownMirrors)
-    known_mirrors_[static_cast<std::size_t>(known_mirror_count_++)] = mirror;
+void Pipeline2d::reassert_surfaces() {
+  if (known_.surfaces() == 0) return;
+  surfaces_forced_.fetch_add(known_.reassert(slam_->map()), std::memory_order_relaxed);
+  slam_->invalidate_model();
 }
 
 void Pipeline2d::apply_edits() {
@@ -89,7 +82,7 @@ std::size_t Pipeline2d::start_delta(std::shared_ptr<const MapEdit::DeltaUpdate> 
     finish_delta(/*dropped=*/true);
     return 0;
   }
-  for (const slam::ReflectiveObject& mirror : delta_->mirrors) remember_mirror(mirror);
+  for (const slam::ReflectiveObject& mirror : delta_->mirrors) known_.remember_mirror(mirror);
   return continue_delta(budget);
 }
 
@@ -118,6 +111,10 @@ void Pipeline2d::finish_delta(bool dropped) {
   if (dropped) {
     updates_dropped_.fetch_add(1, std::memory_order_relaxed);
   } else {
+    // SLAM's writes since the copy win over the update's (conflicts), but not over the objects'
+    // surfaces: what crossed their lines then was the reflection or the pane's invisibility.
+    for (const slam::ForcedSurface& surface : delta_->surfaces) known_.remember_surface(surface);
+    reassert_surfaces();
     updates_applied_.fetch_add(1, std::memory_order_relaxed);
     if (delta_outcome_.erase_conflicts > 0)
       updates_conflicted_.fetch_add(1, std::memory_order_relaxed);
@@ -137,18 +134,24 @@ void Pipeline2d::apply_edit(const MapEdit& edit) {
     refused_before_reset_ += slam_->map().refused_cells();
     slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
     have_previous_pose_ = false;
+    known_.clear();  // in the old map's frame
     resets_.fetch_add(1, std::memory_order_relaxed);
     ++epoch_;
     if (delta_) finish_delta(/*dropped=*/true);  // it belongs to the old map
   } else if (edit.kind == MapEdit::Kind::ApplyObject) {
     if (edit.update) {
       const MapEdit::ObjectUpdate& u = *edit.update;
-      slam::apply_object_update(slam_->map(), u.object, u.observations, u.options, u.evidence());
-      if (u.object.kind == slam::ObjectKind::kMirror) remember_mirror(u.object);
+      const slam::MapUpdateReport report = slam::apply_object_update(
+          slam_->map(), u.object, u.observations, u.options, u.evidence());
+      if (u.object.kind == slam::ObjectKind::kMirror) known_.remember_mirror(u.object);
+      if (report.error.empty()) known_.remember_surface(report.surface);
+      // A mirror's true points are pushed along the reflected beams, which may cross another
+      // object's line (a beam that met two mirrors): every known surface goes in again last.
+      reassert_surfaces();
       object_updates_.fetch_add(1, std::memory_order_relaxed);
     }
   } else if (edit.kind == MapEdit::Kind::KnownMirror) {
-    remember_mirror({edit.a, edit.b, slam::ObjectKind::kMirror});
+    known_.remember_mirror({edit.a, edit.b, slam::ObjectKind::kMirror});
     edits_applied_.fetch_add(1, std::memory_order_relaxed);
     return;  // the map is unchanged
   } else if (edit.kind == MapEdit::Kind::ApplyDelta) {

@@ -86,6 +86,7 @@ tree_ready() {
 }
 
 # run_suite DIR [CTEST ARGS]: ctest in DIR, then any sanitizer report in $reports fails it.
+# A failure also leaves a short summary in DIR/failure-summary.txt, printed again at the end.
 run_suite() {
   local dir=$1 t1 status=0
   shift
@@ -97,7 +98,34 @@ run_suite() {
     cat "$reports"/* >&2
     status=1
   fi
+  rm -f "$dir/failure-summary.txt"
+  [ "$status" -eq 0 ] || failure_summary "$dir" >"$dir/failure-summary.txt"
   return "$status"
+}
+
+# failure_summary DIR: what failed in DIR's last suite, short enough for the tail of a CI log
+# (the full output is further up): each failed test with the end of its output, and the head
+# of each sanitizer report.
+failure_summary() {
+  local dir=$1 name report
+  echo "=== $dir: failed tests ==="
+  if [ -s "$dir/Testing/Temporary/LastTestsFailed.log" ]; then
+    while IFS=: read -r _ name; do
+      echo "--- $name (end of its output)"
+      awk -v name="$name" '$0 ~ "Testing: " name "$" { inside = 1; n = 0; next }
+        inside && /^<end of output>/ { inside = 0 }
+        inside { lines[n++ % 25] = $0 }
+        END { for (i = (n > 25 ? n - 25 : 0); i < n; i++) print lines[i % 25] }' \
+        "$dir/Testing/Temporary/LastTest.log"
+    done <"$dir/Testing/Temporary/LastTestsFailed.log"
+  else
+    echo "(none: the failure is a sanitizer report)"
+  fi
+  for report in "$reports"/*; do
+    [ -e "$report" ] || continue
+    echo "--- report $(basename "$report") (head)"
+    head -40 "$report"
+  done
 }
 
 # reports_dir DIR [keep]: the folder for the sanitizers' log_path, emptied unless "keep" (a tree
@@ -220,6 +248,9 @@ for step in "${steps[@]}"; do
   echo "sanitize.sh: $step ended in $(($(date +%s) - start)) s"
 done
 if [ ${#failed_steps[@]} -gt 0 ]; then
+  for step in "${failed_steps[@]}"; do
+    [ -s "build-$step/failure-summary.txt" ] && cat "build-$step/failure-summary.txt" >&2
+  done
   echo "sanitize.sh: failed: ${failed_steps[*]}" >&2
   exit 1
 fi

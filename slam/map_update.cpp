@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <unordered_map>
 #include <unordered_set>
 
 #include "slam/mirror_region_shadow.hpp"
@@ -52,6 +53,76 @@ std::string MapUpdateOptions::validate() const {
   }
   return {};
 }
+
+namespace {
+
+// A pane's surface rewrites the truncation band on both sides of it (rho, 25 cm), and behind a
+// pane that band is not a shadow: the beams through the pane measured what stands there (a
+// cabinet 10 cm behind the glass). A TSD value is the distance to the nearest surface, so each
+// band cell off the pane's sheet within rho of such beams' end points takes the smaller of the
+// pane's value and the end points' (range to the end - range to the cell) / rho, averaged over
+// the beams through the cell as the grid fuses them: the end points' crossing comes back, the
+// sheet (s in [-core, 0] from the front face) is not touched. End points within the range
+// noise of the sheet are left out.
+void restore_behind_glass(TsdGrid& grid, const ForcedSurface& pane,
+                          std::span<const ObjectObservation> observations, float margin) {
+  const Eigen::Vector2f u = (pane.b - pane.a).normalized();
+  Eigen::Vector2f n(-u.y(), u.x());
+  if (n.dot(pane.side_normal) < 0.0f) n = -n;  // towards the front face, as force_surface
+  const float cell = grid.cell_size();
+  const float rho = grid.truncation();
+  const float core = pane.options.core_cells * cell;
+  const float noise = grid.options().noise;
+  const float length = (pane.b - pane.a).norm();
+  struct Sum {
+    float value = 0.0f;
+    int beams = 0;
+  };
+  std::unordered_map<std::uint64_t, Sum> sums;
+  const auto key = [](int ix, int iy) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(ix)) << 32) |
+           static_cast<std::uint32_t>(iy);
+  };
+  for (const ObjectObservation& obs : observations) {
+    const Eigen::Vector2f origin = obs.world_from_sensor * Eigen::Vector2f::Zero();
+    for (const Eigen::Vector2f& p : obs.behind) {
+      if (!beam_crossing_to(obs.world_from_sensor, p, pane.a, pane.b, margin)) continue;
+      const Eigen::Vector2f end = obs.world_from_sensor * p;
+      // Within the range noise (appendix A) of the sheet an end point is the pane's own echo:
+      // a crossing there would be the double wall the band is written against.
+      const float s_end = n.dot(end - pane.a);
+      const bool from_front = n.dot(origin - pane.a) > 0.0f;
+      if (from_front ? s_end > -core - noise : s_end < noise) continue;
+      const float range = (end - origin).norm();
+      const Eigen::Vector2f dir = (end - origin) / range;
+      std::uint64_t last = ~0ull;
+      for (float t = range - rho; t <= range + rho; t += 0.5f * cell) {
+        const Eigen::Vector2f c = origin + t * dir;
+        const float s = n.dot(c - pane.a), along = u.dot(c - pane.a);
+        const bool in_band = std::abs(s) <= rho && (s > 0.0f || s < -core);  // off the sheet
+        if (!in_band || along < 0.0f || along > length) continue;
+        const Eigen::Vector2f g = grid.to_grid(c);
+        const int ix = static_cast<int>(std::floor(g.x())),
+                  iy = static_cast<int>(std::floor(g.y()));
+        if (key(ix, iy) == last) continue;  // once per beam and cell
+        last = key(ix, iy);
+        const Eigen::Vector2f centre = grid.cell_centre(ix, iy);
+        Sum& sum = sums[last];
+        sum.value += std::clamp((range - dir.dot(centre - origin)) / rho, -1.0f, 1.0f);
+        ++sum.beams;
+      }
+    }
+  }
+  for (const auto& [k, sum] : sums) {
+    const int ix = static_cast<int>(static_cast<std::uint32_t>(k >> 32));
+    const int iy = static_cast<int>(static_cast<std::uint32_t>(k & 0xffffffffu));
+    TsdCell* c = grid.mutable_cell(ix, iy);
+    if (c == nullptr || c->weight <= 0.0f) continue;
+    c->tsd = std::min(c->tsd, sum.value / static_cast<float>(sum.beams));
+  }
+}
+
+}  // namespace
 
 MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& object,
                                     std::span<const ObjectObservation> observations,
@@ -143,7 +214,10 @@ MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& objec
     }
   }
   // 4. The surface, last (see the header).
+  report.surface = {a, b, front, options.surface};
   force_surface(grid, a, b, front, options.surface);
+  if (object.kind == ObjectKind::kGlass)
+    restore_behind_glass(grid, report.surface, observations, margin);
   return report;
 }
 

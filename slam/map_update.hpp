@@ -108,6 +108,7 @@ struct MapUpdateReport {
   float erase_depth_m = 0.0f;        // mirror, region: depth of the erased region behind the line
   std::size_t far_cells_erased = 0;  // mirror, region: of cells_erased, mirrored surfaces beyond it
   ShadowEraseCount shadow;           // mirror, rays: what the shadow held and what was kept
+  ForcedSurface surface;             // the object's surface as forced in (step 4)
   std::string error;                 // non-empty: the grid was left unchanged
 };
 

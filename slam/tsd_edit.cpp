@@ -44,6 +44,16 @@ bool inside_polygon(std::span<const Eigen::Vector2f> poly, const Eigen::Vector2f
 
 void force_surface(TsdGrid& grid, const Eigen::Vector2f& a, const Eigen::Vector2f& b,
                    const Eigen::Vector2f& side_normal, const ForceSurfaceOptions& options) {
+  std::vector<Eigen::Vector2i> remnants;
+  force_surface(grid, ForcedSurface{a, b, side_normal, options}, remnants);
+}
+
+void force_surface(TsdGrid& grid, const ForcedSurface& surface,
+                   std::vector<Eigen::Vector2i>& remnants) {
+  const Eigen::Vector2f& a = surface.a;
+  const Eigen::Vector2f& b = surface.b;
+  const Eigen::Vector2f& side_normal = surface.side_normal;
+  const ForceSurfaceOptions& options = surface.options;
   const Eigen::Vector2f ab = b - a;
   const float length = ab.norm();
   if (length < 1e-6f) return;
@@ -59,8 +69,11 @@ void force_surface(TsdGrid& grid, const Eigen::Vector2f& a, const Eigen::Vector2
 
   // Pass 1: behind the band (s in [-2 rho, -rho)), negative cells whose normal line is still
   // negative at the band's edge belong to an old crossing inside the band: clear them.
-  std::vector<Eigen::Vector2i> remnants;
-  for (int iy = r.y0; iy <= r.y1; ++iy) {
+  remnants.clear();
+  const float front_m = options.front_cells > 0.0f ? options.front_cells * cell : rho;
+  const float back_m = options.back_cells > 0.0f ? options.back_cells * cell : rho;
+  const bool whole_back = options.back_cells <= 0.0f;
+  for (int iy = r.y0; iy <= r.y1 && whole_back; ++iy) {
     for (int ix = r.x0; ix <= r.x1; ++ix) {
       const Eigen::Vector2f c = grid.cell_centre(ix, iy);
       const float along = u.dot(c - a);
@@ -83,6 +96,7 @@ void force_surface(TsdGrid& grid, const Eigen::Vector2f& a, const Eigen::Vector2
       const float along = u.dot(c - a);
       const float s = n.dot(c - a);
       if (along < 0.0f || along > length || std::abs(s) > rho) continue;
+      if (s > front_m || s < -core - back_m) continue;
       float tsd = s / rho;                     // front face at s = 0
       if (s < -core) tsd = (-s - core) / rho;  // back face at s = -core
       if (s <= 0.0f && s >= -core) tsd = std::min(tsd, -0.5f * cell / rho);  // core < 0

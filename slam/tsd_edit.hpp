@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <span>
+#include <vector>
 
 #include "slam/tsd_grid.hpp"
 
@@ -19,12 +20,29 @@ namespace refmap::slam {
 struct ForceSurfaceOptions {
   float core_cells = 1.5f;  // thickness of the negative core behind the front face, cells
   float weight = -1.0f;     // weight written; < 0: the grid's max_weight (full confidence)
+  // How far from the core cells are written, in front of the front face and behind the back
+  // face (cells); <= 0: the whole truncation band, and behind it the old crossing's remnants are
+  // cleared. A thin side keeps what was measured beyond it: glass, whose beams measured what
+  // stands behind the pane (a sideboard 10 cm behind it), and a surface forced again
+  // (pipeline/known_objects.hpp) over the free space beams carved across it since.
+  float front_cells = 0.0f;
+  float back_cells = 0.0f;
 };
 
 // Surface on segment a -> b (world, m), front face on the side `side_normal` points to (the
 // side it was seen from). Cells beyond the ends of the segment are left alone.
 void force_surface(TsdGrid& grid, const Eigen::Vector2f& a, const Eigen::Vector2f& b,
                    const Eigen::Vector2f& side_normal, const ForceSurfaceOptions& options = {});
+
+// A surface an object's map update forced in, kept to be forced again (pipeline/known_objects.hpp).
+struct ForcedSurface {
+  Eigen::Vector2f a{0, 0}, b{0, 0}, side_normal{0, 0};
+  ForceSurfaceOptions options;
+};
+
+// The same; `scratch` holds the cells it clears (reused: no allocation once it is large enough).
+void force_surface(TsdGrid& grid, const ForcedSurface& surface,
+                   std::vector<Eigen::Vector2i>& scratch);
 
 enum class ClearTo { kUnknown, kFree };
 

@@ -82,6 +82,13 @@ void MapUpdater::operator()(const ObjectsSnapshot& snap, const PostFilter2d& fil
     if (o.kind == ObjectKind::kUnknown) continue;
     (o.kind == ObjectKind::kMirror ? mirrors : glass).push_back(&o);
   }
+  // At the end (the SLAM stage finished), after live updates: every mirror again, whole, on the
+  // final map. A live delta left the cells SLAM wrote meanwhile alone, and scans after it added
+  // to the shadow; the lossless run applies its updates only here, once, on the same history.
+  // Mirrors only: a redone mirror brings every pane after it (below), and a pane alone is kept by
+  // its surface forced again (pipeline/known_objects.hpp) without rewriting its whole band
+  // behind it once more (what beams through it measured there).
+  const bool redo_mirrors = pipe_->finished() && deltas_.load(std::memory_order_relaxed) > 0;
   std::vector<Pending> pending;
   // The history's evidence, once per run that updates a mirror (shadow_evidence.hpp).
   std::optional<RunEvidence> evidence;
@@ -98,7 +105,7 @@ void MapUpdater::operator()(const ObjectsSnapshot& snap, const PostFilter2d& fil
   }
   bool mirror_changed = false;
   for (const ReflectiveObject* o : mirrors) {
-    if (changed(*o)) {
+    if (redo_mirrors || changed(*o)) {
       add(*o);
       mirror_changed = true;
     }
@@ -169,10 +176,12 @@ void MapUpdater::submit_live(const std::vector<Pending>& pending) {
   slam::TsdGrid edited = copy->grid;
   InFlight flight;
   for (const Pending& p : pending) {
-    slam::apply_object_update(edited, p.update->object, p.update->observations, p.update->options,
-                              p.update->evidence());
+    const slam::MapUpdateReport report =
+        slam::apply_object_update(edited, p.update->object, p.update->observations,
+                                  p.update->options, p.update->evidence());
     if (p.update->object.kind == slam::ObjectKind::kMirror)
       delta->mirrors.push_back(p.update->object);
+    if (report.error.empty()) delta->surfaces.push_back(report.surface);
     flight.objects.push_back(p.id);
   }
   delta->objects = pending.size();

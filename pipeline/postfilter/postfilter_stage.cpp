@@ -70,9 +70,17 @@ void PostFilterStage::run_thread() {
       run_chain("loop_closure");
     }
   }
-  if (run_at_end_.load(std::memory_order_acquire) &&
-      (runs_.load() == 0 || stored_.load() != stored_at_last_run_)) {
+  if (!run_at_end_.load(std::memory_order_acquire)) return;
+  if (runs_.load() == 0 || stored_.load() != stored_at_last_run_) {
     run_chain("end");
+  } else if (on_run_) {
+    // Nothing new to classify, but the map is final now: the last run's objects are handed over
+    // again as the end's, so that updates applied live around SLAM's writes are redone whole.
+    ObjectsSnapshot last = *snapshot_.load();
+    last.trigger = "end";
+    progress_.begin("handing the map update over", "objects", last.objects.size());
+    on_run_(last, filter_);
+    progress_.end();
   }
 }
 

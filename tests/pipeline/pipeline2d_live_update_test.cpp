@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <future>
 #include <thread>
 
@@ -156,6 +157,73 @@ TEST(Pipeline2dLiveUpdate, ADeltaComputedBeforeAResetIsDroppedWhole) {
   pipe.finish();
   // After finish nothing waits for a copy.
   EXPECT_EQ(pipe.copy_map(), nullptr);
+}
+
+// A pane 0.8 m ahead of the start, across the robot's view: SLAM's beams go on through it (in
+// the scene there is nothing there), as through glass, or through a mirror before it is known.
+constexpr float kPaneX = 0.8f;
+const Eigen::Vector2f kPaneA{kPaneX, -0.3f}, kPaneB{kPaneX, 0.3f}, kPaneFront{-1.0f, 0.0f};
+
+// Of the cells the pane crosses, the fraction the map shows occupied (or next to one).
+double pane_occupied(const slam::OccupancyGrid& map) {
+  int on = 0, total = 0;
+  for (float y = kPaneA.y(); y <= kPaneB.y(); y += map.resolution) {
+    ++total;
+    const int cx = static_cast<int>(std::floor((kPaneX - map.origin.x()) / map.resolution));
+    const int cy = static_cast<int>(std::floor((y - map.origin.y()) / map.resolution));
+    bool occupied = false;
+    for (int dx = -1; dx <= 1 && !occupied; ++dx) {
+      const int x = cx + dx;
+      if (x < 0 || x >= map.width || cy < 0 || cy >= map.height) continue;
+      occupied = map.at(x, cy) == slam::Occupancy::kOccupied;
+    }
+    on += occupied ? 1 : 0;
+  }
+  return total > 0 ? static_cast<double>(on) / total : 0.0;
+}
+
+// The pane forced into the copy, applied live after 40 scans; then the rest of the scans. With
+// `keep_surface`, the delta names the pane as its object's surface (what MapUpdater does).
+double pane_after_the_run(bool keep_surface) {
+  const auto scans = office_scans(160);
+  Pipeline2d pipe(lossless_options());
+  Feeder feeder(pipe, scans);
+  std::size_t fed = 0;
+  const std::shared_ptr<const MapCopy> copy = copy_after_40_scans(pipe, feeder, fed);
+  EXPECT_TRUE(copy);
+  if (!copy) return -1.0;
+  const Eigen::Vector2f at = copy->grid.to_grid({kPaneX, 0.0f});
+  const slam::TsdCell* before =
+      copy->grid.cell(static_cast<int>(std::floor(at.x())), static_cast<int>(std::floor(at.y())));
+  EXPECT_TRUE(before != nullptr && before->weight > 0.0f && before->tsd > 0.0f)
+      << "the pane is meant to stand in free space the robot sees";
+  slam::TsdGrid edited = copy->grid;
+  const slam::ForcedSurface pane{kPaneA, kPaneB, kPaneFront, {}};
+  std::vector<Eigen::Vector2i> scratch;
+  slam::force_surface(edited, pane, scratch);
+  auto delta = std::make_shared<MapEdit::DeltaUpdate>();
+  delta->id = 1;
+  delta->revision = copy->revision;
+  delta->epoch = copy->epoch;
+  delta->changes = slam::diff(copy->grid, edited);
+  delta->objects = 1;
+  if (keep_surface) delta->surfaces.push_back(pane);
+  EXPECT_TRUE(pipe.submit_edit(apply_delta(delta)));
+  feeder.feed_processed(scans.size());
+  pipe.finish();
+  EXPECT_EQ(pipe.stats().live_updates.updates_applied, 1u);
+  EXPECT_EQ(pipe.stats().live_updates.surfaces_forced > 0, keep_surface);
+  const auto map = pipe.occupancy();
+  EXPECT_TRUE(map);
+  return map ? pane_occupied(*map) : -1.0;
+}
+
+// What a live update's object surface meets: the scans SLAM integrates around and after it cross
+// the pane's line and wear it away (without the surface kept: most of it is gone); the surface
+// forced again when the delta ends and when the stage ends stays whole, as in a lossless run.
+TEST(Pipeline2dLiveUpdate, AnObjectsSurfaceOutlastsTheScansThatCrossItsLine) {
+  EXPECT_LT(pane_after_the_run(/*keep_surface=*/false), 0.5);
+  EXPECT_GE(pane_after_the_run(/*keep_surface=*/true), 0.95);
 }
 
 }  // namespace

@@ -289,6 +289,37 @@ TEST(MapUpdate, GlassInsertsThePaneAndWhatLiesBehindIt) {
   for (const auto& p : model.points) EXPECT_NEAR(p.x(), 5.0f, 0.05f);
 }
 
+TEST(MapUpdate, GlassKeepsWhatStandsJustBehindThePane) {
+  // A cabinet 10 cm behind the facade, within the truncation band (25 cm) behind the pane: what
+  // the beams through the pane measured there is real, and the pane's surface must not take it.
+  const std::vector<Segment> walls{{{0, 0}, {10, 0}}, {{10, 0}, {10, 4}}, {{10, 4}, {0, 4}},
+                                   {{0, 4}, {0, 0}},  {{5.1f, 1}, {5.1f, 3}}};
+  const Segment glass{{5, 0}, {5, 4}};
+  TsdGrid grid;
+  std::mt19937 rng(11);
+  std::vector<ObjectObservation> observations;
+  for (Pose2 pose : poses_facing_plus_x()) {
+    pose.x -= 0.5;
+    const Scan s = render(walls, glass, false, pose, kForward, rng);
+    std::vector<Eigen::Vector2f> mapped;
+    for (const auto& p : s.first) {
+      if ((pose * p).x() < 5.02f) mapped.push_back(p);
+    }
+    grid.push(mapped, pose, kForward.angle_increment);
+    observations.push_back({pose, s.behind, kForward.angle_increment});
+  }
+  const MapUpdateReport report =
+      apply_object_update(grid, {glass.a, glass.b, ObjectKind::kGlass}, observations);
+  ASSERT_TRUE(report.error.empty()) << report.error;
+  const OccupancyGrid after = to_occupancy(grid);
+  EXPECT_GE(coverage(after, {5.0f, 0.1f}, {5.0f, 0.9f}), 0.95f) << "the pane";
+  EXPECT_GE(coverage(after, {5.0f, 1.1f}, {5.0f, 2.9f}), 0.95f) << "the pane before the cabinet";
+  EXPECT_GE(coverage(after, {5.1f, 1.1f}, {5.1f, 2.9f}), 0.9f) << "the cabinet behind it";
+  for (const float y : {1.3f, 2.0f, 2.61f}) {
+    EXPECT_EQ(crossings(grid, {3.0f, y}, {1.0f, 0.0f}, 2.5f), 2) << "pane + cabinet, y " << y;
+  }
+}
+
 TEST(MapUpdate, PointsThatMissTheObjectAreRejected) {
   TsdGrid grid;
   const Pose2 pose{0.0, 0.0, 0.0};
