@@ -234,27 +234,40 @@ TEST(MapUpdate, MirrorErasesThePhantomRoomAndPutsItsPointsBack) {
   }
 }
 
+// A glass facade at x = 5 seen through from x < 5: the grid with what the Pre-Filter maps (the
+// pane where it returns an echo) and the observations with what it holds back behind the pane.
+struct SeenThroughGlass {
+  TsdGrid grid;
+  std::vector<ObjectObservation> observations;
+  std::size_t behind = 0;
+};
+SeenThroughGlass see_through_facade(const std::vector<Segment>& walls, const Segment& glass,
+                                    unsigned seed) {
+  SeenThroughGlass seen;
+  std::mt19937 rng(seed);
+  for (Pose2 pose : poses_facing_plus_x()) {
+    pose.x -= 0.5;
+    const Scan s = render(walls, glass, false, pose, kForward, rng);
+    std::vector<Eigen::Vector2f> mapped;
+    for (const auto& p : s.first) {
+      if ((pose * p).x() < 5.02f) mapped.push_back(p);
+    }
+    seen.grid.push(mapped, pose, kForward.angle_increment);
+    seen.observations.push_back({pose, s.behind, kForward.angle_increment});
+    seen.behind += s.behind.size();
+  }
+  return seen;
+}
+
 TEST(MapUpdate, GlassInsertsThePaneAndWhatLiesBehindIt) {
   // Two rooms, x in [0, 5] and [5, 10], y in [0, 4], parted by a glass facade at x = 5.
   const std::vector<Segment> walls{
       {{0, 0}, {10, 0}}, {{10, 0}, {10, 4}}, {{10, 4}, {0, 4}}, {{0, 4}, {0, 0}}};
   const Segment glass{{5, 0}, {5, 4}};
-  TsdGrid grid;
-  std::mt19937 rng(7);
-  std::vector<ObjectObservation> observations;
-  std::size_t behind = 0;
-  for (Pose2 pose : poses_facing_plus_x()) {
-    pose.x -= 0.5;
-    const Scan s = render(walls, glass, false, pose, kForward, rng);
-    // The Pre-Filter maps the pane where it returns an echo and holds back what lies behind.
-    std::vector<Eigen::Vector2f> mapped;
-    for (const auto& p : s.first) {
-      if ((pose * p).x() < 5.02f) mapped.push_back(p);
-    }
-    grid.push(mapped, pose, kForward.angle_increment);
-    observations.push_back({pose, s.behind, kForward.angle_increment});
-    behind += s.behind.size();
-  }
+  SeenThroughGlass seen = see_through_facade(walls, glass, 7);
+  TsdGrid& grid = seen.grid;
+  const std::vector<ObjectObservation>& observations = seen.observations;
+  const std::size_t behind = seen.behind;
   const OccupancyGrid before = to_occupancy(grid);
   const Eigen::Vector2f far_a(10.0f, 0.3f), far_b(10.0f, 3.7f);
   const float glass_before = coverage(before, {5.0f, 0.1f}, {5.0f, 3.9f});
@@ -295,19 +308,9 @@ TEST(MapUpdate, GlassKeepsWhatStandsJustBehindThePane) {
   const std::vector<Segment> walls{{{0, 0}, {10, 0}}, {{10, 0}, {10, 4}}, {{10, 4}, {0, 4}},
                                    {{0, 4}, {0, 0}},  {{5.1f, 1}, {5.1f, 3}}};
   const Segment glass{{5, 0}, {5, 4}};
-  TsdGrid grid;
-  std::mt19937 rng(11);
-  std::vector<ObjectObservation> observations;
-  for (Pose2 pose : poses_facing_plus_x()) {
-    pose.x -= 0.5;
-    const Scan s = render(walls, glass, false, pose, kForward, rng);
-    std::vector<Eigen::Vector2f> mapped;
-    for (const auto& p : s.first) {
-      if ((pose * p).x() < 5.02f) mapped.push_back(p);
-    }
-    grid.push(mapped, pose, kForward.angle_increment);
-    observations.push_back({pose, s.behind, kForward.angle_increment});
-  }
+  SeenThroughGlass seen = see_through_facade(walls, glass, 11);
+  TsdGrid& grid = seen.grid;
+  const std::vector<ObjectObservation>& observations = seen.observations;
   const MapUpdateReport report =
       apply_object_update(grid, {glass.a, glass.b, ObjectKind::kGlass}, observations);
   ASSERT_TRUE(report.error.empty()) << report.error;
