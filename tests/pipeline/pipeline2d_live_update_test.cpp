@@ -48,11 +48,9 @@ class Feeder {
 };
 
 // The update: the room within 3 m of the start reset to unknown (what a mirror's erase does).
-std::shared_ptr<MapEdit::DeltaUpdate> erase_delta(const MapCopy& copy, std::uint64_t id) {
-  slam::TsdGrid edited = copy.grid;
-  const std::vector<Eigen::Vector2f> box = {
-      {-3.0f, -3.0f}, {3.0f, -3.0f}, {3.0f, 3.0f}, {-3.0f, 3.0f}};
-  slam::clear_region(edited, box);
+// One object's update: the copy edited, as the changes from the copy (what MapUpdater submits).
+std::shared_ptr<MapEdit::DeltaUpdate> delta_of(const MapCopy& copy, const slam::TsdGrid& edited,
+                                               std::uint64_t id) {
   auto delta = std::make_shared<MapEdit::DeltaUpdate>();
   delta->id = id;
   delta->revision = copy.revision;
@@ -60,6 +58,14 @@ std::shared_ptr<MapEdit::DeltaUpdate> erase_delta(const MapCopy& copy, std::uint
   delta->changes = slam::diff(copy.grid, edited);
   delta->objects = 1;
   return delta;
+}
+
+std::shared_ptr<MapEdit::DeltaUpdate> erase_delta(const MapCopy& copy, std::uint64_t id) {
+  slam::TsdGrid edited = copy.grid;
+  const std::vector<Eigen::Vector2f> box = {
+      {-3.0f, -3.0f}, {3.0f, -3.0f}, {3.0f, 3.0f}, {-3.0f, 3.0f}};
+  slam::clear_region(edited, box);
+  return delta_of(copy, edited, id);
 }
 
 // The copy is taken after a scan the SLAM thread processes once it was asked for.
@@ -201,12 +207,7 @@ double pane_after_the_run(bool keep_surface) {
   const slam::ForcedSurface pane{kPaneA, kPaneB, kPaneFront, {}};
   std::vector<Eigen::Vector2i> scratch;
   slam::force_surface(edited, pane, scratch);
-  auto delta = std::make_shared<MapEdit::DeltaUpdate>();
-  delta->id = 1;
-  delta->revision = copy->revision;
-  delta->epoch = copy->epoch;
-  delta->changes = slam::diff(copy->grid, edited);
-  delta->objects = 1;
+  const auto delta = delta_of(*copy, edited, 1);
   if (keep_surface) delta->surfaces.push_back(pane);
   EXPECT_TRUE(pipe.submit_edit(apply_delta(delta)));
   feeder.feed_processed(scans.size());
