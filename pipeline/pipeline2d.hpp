@@ -75,7 +75,9 @@ struct MapEdit {
     // Mirror: the history's sight lines through it and what was seen directly (issue 15).
     std::vector<slam::SightLine> through;
     std::shared_ptr<const slam::DirectEvidence> direct;
-    slam::MirrorEvidence evidence() const { return {through, direct.get()}; }
+    // The run's mirrors other than this object (slam::MirrorEvidence::mirrors).
+    std::vector<slam::MirrorSegment> other_mirrors;
+    slam::MirrorEvidence evidence() const { return {through, direct.get(), other_mirrors}; }
   };
   std::shared_ptr<const ObjectUpdate> update;
   // ApplyDelta: built by the Post-Filter's thread against the copy `revision` of `epoch`.

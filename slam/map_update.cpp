@@ -122,6 +122,97 @@ void restore_behind_glass(TsdGrid& grid, const ForcedSurface& pane,
   }
 }
 
+// A mirror (steps 1-3 of the header): the behind points back-projected, followed through the
+// other mirrors they meet; what was seen through the mirror erased; the true points integrated
+// along their last reflected leg.
+void update_mirror(TsdGrid& grid, const ReflectiveObject& object,
+                   std::span<const ObjectObservation> observations,
+                   std::span<const detail::Viewpoint> views, const MapUpdateOptions& options,
+                   const MirrorEvidence& evidence, MapUpdateReport& report) {
+  const Eigen::Vector2f a = object.a, b = object.b;
+  const float margin = options.segment_margin_m;
+  // 1. Back-project first (only to know the depth); integrate after the erase.
+  struct Ray {
+    Pose2 from_mirror;  // at the last hit point, heading along the reflected beam
+    float range;        // m: last mirror -> true point
+    float increment;    // rad: angular step giving the real footprint at the true point
+  };
+  std::vector<Ray> rays;
+  float deepest = 0.0f;
+  // This mirror first, then the others: a beam between facing mirrors meets this one again.
+  std::vector<MirrorSegment> mirrors{{a, b}};
+  mirrors.insert(mirrors.end(), evidence.mirrors.begin(), evidence.mirrors.end());
+  for (const ObjectObservation& obs : observations) {
+    for (const Eigen::Vector2f& p : obs.behind) {
+      const auto bp = back_project(obs.world_from_sensor, p, a, b, margin);
+      if (!bp || !(bp->range_beyond > 0.0f)) {
+        ++report.points_rejected;
+        continue;
+      }
+      deepest = std::max(deepest, std::abs(signed_distance(bp->true_point, a, b)));
+      // Reflected again by each other mirror it meets: only the last leg ends at a surface.
+      const BeamLeg leg = follow_reflections({bp->mirror_point, bp->direction, bp->range_beyond},
+                                             mirrors, margin, /*leaving=*/0);
+      const double yaw = std::atan2(leg.direction.y(), leg.direction.x());
+      const float total = bp->range_to_mirror + bp->range_beyond;
+      rays.push_back({{leg.origin.x(), leg.origin.y(), yaw},
+                      leg.range,
+                      obs.beam_increment * total / leg.range});
+      report.points_rebounced += leg.bounces > 0 ? 1 : 0;
+    }
+  }
+  // 2. Erase what was seen through the mirror.
+  if (options.mirror_shadow == MirrorShadow::kRays) {
+    report.shadow = erase_rays_shadow(grid, a, b, observations, evidence, options);
+    report.cells_erased = report.shadow.erased + report.shadow.freed;
+  } else {
+    const detail::EraseCount erased = detail::erase_region_shadow(grid, a, b, views, observations,
+                                                                  deepest, !rays.empty(), options);
+    report.erase_depth_m = erased.depth;
+    report.cells_erased = erased.cells;
+    report.far_cells_erased = erased.far_cells;
+  }
+  // 3. The true points, along the reflected beams from the (last) mirror on.
+  for (const Ray& r : rays) {
+    const Eigen::Vector2f end(r.range, 0.0f);
+    grid.push(std::span<const Eigen::Vector2f>(&end, 1), r.from_mirror, r.increment);
+  }
+  report.points_integrated = static_cast<int>(rays.size());
+}
+
+// Glass: the held-back points from their own poses; the beam's free space is real. Light through
+// the pane that then meets a mirror is reflected there: its point is that mirror's phantom, not
+// what stands behind the pane, and is not written.
+void integrate_through_pane(TsdGrid& grid, const ReflectiveObject& pane,
+                            std::span<const ObjectObservation> observations, float margin,
+                            std::span<const MirrorSegment> mirrors, MapUpdateReport& report) {
+  std::vector<Eigen::Vector2f> through;
+  for (const ObjectObservation& obs : observations) {
+    through.clear();
+    for (const Eigen::Vector2f& p : obs.behind) {
+      const auto crossing = beam_crossing_to(obs.world_from_sensor, p, pane.a, pane.b, margin);
+      if (!crossing) {
+        ++report.points_rejected;
+        continue;
+      }
+      const Eigen::Vector2f end = obs.world_from_sensor * p;
+      const Eigen::Vector2f beyond = end - crossing->point;
+      const bool mirrored =
+          std::any_of(mirrors.begin(), mirrors.end(), [&](const MirrorSegment& m) {
+            return beam_crossing(crossing->point, beyond, m.a, m.b, beyond.norm(), margin)
+                .has_value();
+          });
+      if (mirrored) {
+        ++report.points_mirrored_beyond;
+        continue;
+      }
+      through.push_back(p);
+    }
+    grid.push(through, obs.world_from_sensor, obs.beam_increment);
+    report.points_integrated += static_cast<int>(through.size());
+  }
+}
+
 }  // namespace
 
 MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& object,
@@ -157,61 +248,9 @@ MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& objec
   const Eigen::Vector2f front = front_votes >= 0 ? left : Eigen::Vector2f(-left);
 
   if (object.kind == ObjectKind::kMirror) {
-    // 1. Back-project first (only to know the depth); integrate after the erase.
-    struct Ray {
-      Pose2 from_mirror;  // at the hit point, heading along the reflected beam
-      float range;        // m: mirror -> true point
-      float increment;    // rad: angular step giving the real footprint at the true point
-    };
-    std::vector<Ray> rays;
-    float deepest = 0.0f;
-    for (const ObjectObservation& obs : observations) {
-      for (const Eigen::Vector2f& p : obs.behind) {
-        const auto bp = back_project(obs.world_from_sensor, p, a, b, margin);
-        if (!bp || !(bp->range_beyond > 0.0f)) {
-          ++report.points_rejected;
-          continue;
-        }
-        deepest = std::max(deepest, std::abs(signed_distance(bp->true_point, a, b)));
-        const double yaw = std::atan2(bp->direction.y(), bp->direction.x());
-        const float total = bp->range_to_mirror + bp->range_beyond;
-        rays.push_back({{bp->mirror_point.x(), bp->mirror_point.y(), yaw},
-                        bp->range_beyond,
-                        obs.beam_increment * total / bp->range_beyond});
-      }
-    }
-    // 2. Erase what was seen through the mirror.
-    if (options.mirror_shadow == MirrorShadow::kRays) {
-      report.shadow = erase_rays_shadow(grid, a, b, observations, evidence, options);
-      report.cells_erased = report.shadow.erased + report.shadow.freed;
-    } else {
-      const detail::EraseCount erased = detail::erase_region_shadow(
-          grid, a, b, views, observations, deepest, !rays.empty(), options);
-      report.erase_depth_m = erased.depth;
-      report.cells_erased = erased.cells;
-      report.far_cells_erased = erased.far_cells;
-    }
-    // 3. The true points, along the reflected beams from the mirror on.
-    for (const Ray& r : rays) {
-      const Eigen::Vector2f end(r.range, 0.0f);
-      grid.push(std::span<const Eigen::Vector2f>(&end, 1), r.from_mirror, r.increment);
-    }
-    report.points_integrated = static_cast<int>(rays.size());
+    update_mirror(grid, object, observations, views, options, evidence, report);
   } else {
-    // Glass: the held-back points from their own poses; the beam's free space is real.
-    std::vector<Eigen::Vector2f> through;
-    for (const ObjectObservation& obs : observations) {
-      through.clear();
-      for (const Eigen::Vector2f& p : obs.behind) {
-        if (beam_crossing_to(obs.world_from_sensor, p, a, b, margin)) {
-          through.push_back(p);
-        } else {
-          ++report.points_rejected;
-        }
-      }
-      grid.push(through, obs.world_from_sensor, obs.beam_increment);
-      report.points_integrated += static_cast<int>(through.size());
-    }
+    integrate_through_pane(grid, object, observations, margin, evidence.mirrors, report);
   }
   // 4. The surface, last (see the header).
   report.surface = {a, b, front, options.surface};

@@ -29,6 +29,7 @@
 
 #include "slam/mirror_shadow.hpp"
 #include "slam/pose2.hpp"
+#include "slam/reflection.hpp"
 #include "slam/tsd_edit.hpp"
 #include "slam/tsd_grid.hpp"
 
@@ -104,6 +105,8 @@ struct MapUpdateReport {
   int observations_used = 0;         // observations whose pose is off the object's line
   int points_integrated = 0;         // behind points written (mirror: at their true positions)
   int points_rejected = 0;           // behind points whose beam did not pass through the object
+  int points_rebounced = 0;          // mirror: of points_integrated, reflected again by another
+  int points_mirrored_beyond = 0;    // glass: beams that met a mirror past the pane (not written)
   std::size_t cells_erased = 0;      // mirror: known cells reset behind it
   float erase_depth_m = 0.0f;        // mirror, region: depth of the erased region behind the line
   std::size_t far_cells_erased = 0;  // mirror, region: of cells_erased, mirrored surfaces beyond it
@@ -118,6 +121,11 @@ struct MirrorEvidence {
   // ignored), in addition to the observations' behind points.
   std::span<const SightLine> through;
   const DirectEvidence* direct = nullptr;  // null: nothing is protected
+  // The run's mirrors other than this object. A beam reflected by this mirror that meets one of
+  // them is reflected again there before it reaches its true point (facing mirrors,
+  // slam/reflection.hpp follow_reflections); a beam through this pane that meets one shows that
+  // mirror's phantom and is not written.
+  std::span<const MirrorSegment> mirrors;
 };
 
 // Applies the update for one object. The object's front (the face forced in) is the side most

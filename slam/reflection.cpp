@@ -93,4 +93,30 @@ std::optional<BackProjection> back_project(const Pose2& world_from_sensor,
   return bp;
 }
 
+BeamLeg follow_reflections(BeamLeg leg, std::span<const MirrorSegment> mirrors, float margin,
+                           std::ptrdiff_t leaving, int max_bounces) {
+  std::ptrdiff_t left = leaving;  // the mirror the leg starts on
+  while (leg.bounces < max_bounces) {
+    std::optional<SegmentCrossing> first;
+    std::ptrdiff_t met = -1;
+    for (std::size_t i = 0; i < mirrors.size(); ++i) {
+      if (static_cast<std::ptrdiff_t>(i) == left) continue;
+      const auto hit =
+          beam_crossing(leg.origin, leg.direction, mirrors[i].a, mirrors[i].b, leg.range, margin);
+      if (hit && hit->range < leg.range && (!first || hit->range < first->range)) {
+        first = hit;
+        met = static_cast<std::ptrdiff_t>(i);
+      }
+    }
+    if (!first) break;
+    const MirrorSegment& m = mirrors[static_cast<std::size_t>(met)];
+    leg.origin = first->point;
+    leg.direction = reflect_direction(leg.direction, m.a, m.b);
+    leg.range -= first->range;
+    ++leg.bounces;
+    left = met;
+  }
+  return leg;
+}
+
 }  // namespace refmap::slam

@@ -12,8 +12,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <limits>
 #include <optional>
+#include <span>
 
 #include "slam/pose2.hpp"
 
@@ -77,5 +79,29 @@ std::optional<BackProjection> back_project(const Pose2& world_from_sensor,
                                            const Eigen::Vector2f& p_sensor,
                                            const Eigen::Vector2f& a, const Eigen::Vector2f& b,
                                            float margin = 0.0f);
+
+// A mirror's segment a -> b (world frame, m).
+struct MirrorSegment {
+  Eigen::Vector2f a{0.0f, 0.0f};
+  Eigen::Vector2f b{0.0f, 0.0f};
+};
+
+// A stretch of a reflected beam: from `origin` along the unit `direction` for `range` m.
+struct BeamLeg {
+  Eigen::Vector2f origin{0.0f, 0.0f};
+  Eigen::Vector2f direction{1.0f, 0.0f};
+  float range = 0.0f;
+  int bounces = 0;  // mirrors of the list it met on the way (follow_reflections)
+};
+
+// Light bounces between mirrors that face each other: a beam reflected once may meet another
+// mirror and be reflected again (images of images). Follows `leg` through every mirror of
+// `mirrors` (lengthened by `margin` at each end) it meets first, reflecting it there with the
+// range left, and returns the last leg: the one that ends at the true point. `leaving` indexes
+// the mirror the leg starts on (-1: none); the mirror just left is not met again (a plane mirror
+// cannot reflect a beam twice in a row). At most `max_bounces` reflections, a loop guard (the
+// range ends it first in any real room).
+BeamLeg follow_reflections(BeamLeg leg, std::span<const MirrorSegment> mirrors, float margin,
+                           std::ptrdiff_t leaving = -1, int max_bounces = 16);
 
 }  // namespace refmap::slam

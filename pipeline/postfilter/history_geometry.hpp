@@ -26,6 +26,15 @@ inline Eigen::Vector2f reflect_across(const Line2& line, const Eigen::Vector2f& 
   return p - 2.0f * line.signed_distance(p) * line.normal;
 }
 
+// The segment's mirror image across the line (end points reflected, in the same order).
+inline LineSegment mirrored(const LineSegment& s, const Line2& line) {
+  LineSegment out = s;
+  out.first = reflect_across(line, s.first);
+  out.last = reflect_across(line, s.last);
+  if (const auto l = line_through(out.first, out.last)) out.line = *l;
+  return out;
+}
+
 // The segment stretched by margin_m at both ends (the line unchanged).
 inline LineSegment stretched(const LineSegment& s, float margin_m) {
   LineSegment out = s;

@@ -96,9 +96,11 @@ void MapUpdater::operator()(const ObjectsSnapshot& snap, const PostFilter2d& fil
     if (o.kind == ObjectKind::kMirror && !evidence && options_.mirror_shadow == slam::MirrorShadow::kRays) {
       evidence = run_evidence(filter, snap.objects, options_);
     }
-    pending.push_back({o.id, {o.kind, o.a, o.b},
-                       object_update(o, filter, pipe_->trajectory_log(), options_,
-                                     evidence ? &*evidence : nullptr)});
+    auto update = object_update(o, filter, pipe_->trajectory_log(), options_,
+                                evidence ? &*evidence : nullptr);
+    for (const ReflectiveObject* m : mirrors)
+      if (m->id != o.id) update->other_mirrors.push_back({m->a, m->b});
+    pending.push_back({o.id, {o.kind, o.a, o.b}, std::move(update)});
   };
   for (const ReflectiveObject* o : glass) {
     if (changed(*o)) add(*o);

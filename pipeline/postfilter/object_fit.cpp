@@ -54,6 +54,19 @@ bool same_object(const LineSegment& a, const LineSegment& b, const PostFilterOpt
   return gap <= options.corner_gap_m;
 }
 
+bool lies_on(const LineSegment& part, const LineSegment& whole, const PostFilterOptions& options) {
+  const Eigen::Vector2f along = whole.line.direction();
+  const float s0 = along.dot(whole.first), s1 = along.dot(whole.last);
+  const float lo = std::min(s0, s1) - options.corner_gap_m,
+              hi = std::max(s0, s1) + options.corner_gap_m;
+  for (const Eigen::Vector2f& p : {part.first, part.last}) {
+    if (std::abs(whole.line.signed_distance(p)) > options.plane_epsilon_m) return false;
+    const float s = along.dot(p);
+    if (s < lo || s > hi) return false;
+  }
+  return true;
+}
+
 std::vector<FittedObject> fit_objects(std::span<const SurfaceSample> samples,
                                       const PostFilterOptions& options) {
   std::vector<FittedObject> objects;

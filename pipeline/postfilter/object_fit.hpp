@@ -32,6 +32,11 @@ struct FittedObject {
 // corner_gap_m (thres_mirrorcorner).
 bool same_object(const LineSegment& a, const LineSegment& b, const PostFilterOptions& options);
 
+// True when `part` lies on `whole`: both its end points within plane_epsilon_m of whole's line
+// and, along it, within whole stretched by corner_gap_m. A short fit on a long line passes this
+// where same_object's symmetric test fails (its own line tilts off over the other's length).
+bool lies_on(const LineSegment& part, const LineSegment& whole, const PostFilterOptions& options);
+
 // Objects among `samples`, strongest first. Deterministic in (samples in their order, options).
 std::vector<FittedObject> fit_objects(std::span<const SurfaceSample> samples,
                                       const PostFilterOptions& options);

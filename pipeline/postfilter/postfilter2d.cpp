@@ -106,6 +106,42 @@ std::vector<Evidence> relabel_history(std::span<const FullScan> scans,
   return evidence;
 }
 
+// Mirror `c`'s ends moved out to where its reflections were seen (reflection_extent.hpp), the
+// edge points that are no evidence of a reflection left out first.
+LineSegment reflected_extent(std::span<const Candidate> candidates, std::size_t c,
+                             std::vector<BehindPoint>& edge_points, const ScanHistory& history,
+                             const slam::ModelIndex& valid_index, const slam::Pose2& transform,
+                             const PostFilterOptions& options) {
+  const LineSegment& mirror = candidates[c].segment;
+  drop_seen_directly(edge_points, history, stretched(mirror, options.corner_gap_m));
+  std::vector<LineSegment> others;
+  for (std::size_t k = 0; k < candidates.size(); ++k)
+    if (k != c) others.push_back(candidates[k].segment);
+  drop_met_elsewhere(edge_points, others);
+  return extend_by_reflections(
+      mirror, edge_points, valid_index, transform,
+      {options.icp_inlier_m, options.mirror_edge_rank, options.corner_gap_m});
+}
+
+// Facing mirrors show each other: the surface echoes of mirror B seen in mirror A fit a line
+// at B's reflection across A's line, behind A, where nothing stands (its points are phantoms
+// behind A). A fitted line that lies on that reflection (lies_on) is dropped.
+std::vector<bool> mirror_images(std::span<const ReflectiveObject> objects,
+                                const PostFilterOptions& options) {
+  std::vector<bool> image(objects.size(), false);
+  for (std::size_t c = 0; c < objects.size(); ++c) {
+    for (std::size_t a = 0; a < objects.size() && !image[c]; ++a) {
+      if (a == c || objects[a].kind != ObjectKind::kMirror) continue;
+      for (std::size_t b = 0; b < objects.size() && !image[c]; ++b) {
+        if (b == a || b == c || objects[b].kind != ObjectKind::kMirror) continue;
+        image[c] = lies_on(segment_of_object(objects[c]),
+                           mirrored(segment_of_object(objects[b]), objects[a].line), options);
+      }
+    }
+  }
+  return image;
+}
+
 }  // namespace
 
 ReflectiveObject reconcile(const ReflectiveObject& earlier, const ReflectiveObject& fresh,
@@ -233,9 +269,9 @@ const std::vector<ReflectiveObject>& PostFilter2d::run(RunProgress* progress_or_
     o.kind = decision.kind;
     o.confidence = decision.confidence;
     if (o.kind == ObjectKind::kMirror && options_.extend_mirror_ends && candidate.fitted) {
-      const LineSegment extended = extend_by_reflections(
-          candidate.segment, e.edge_points, valid_index, o.votes.backprojection.transform,
-          {options_.icp_inlier_m, options_.mirror_edge_rank, options_.corner_gap_m});
+      const LineSegment extended =
+          reflected_extent(candidates, c, e.edge_points, history_, valid_index,
+                           o.votes.backprojection.transform, options_);
       o.a = extended.first;
       o.b = extended.last;
       o.length_m = extended.length_m();
@@ -258,9 +294,12 @@ const std::vector<ReflectiveObject>& PostFilter2d::run(RunProgress* progress_or_
     evidence = relabel_history(scans, segments, false, options_, stats_, progress);
   progress.end();
 
+  const std::vector<bool> images = mirror_images(fresh, options_);
+  stats_.mirror_images = static_cast<std::size_t>(std::count(images.begin(), images.end(), true));
   std::vector<ReflectiveObject> next;
   std::map<std::uint32_t, std::vector<BehindPoint>> next_behind;
   for (std::size_t c = 0; c < candidates.size(); ++c) {
+    if (images[c]) continue;
     ReflectiveObject o = fresh[c];
     o.surface_points = static_cast<int>(evidence[c].surface.size());
     o.behind_points = static_cast<int>(evidence[c].behind_points.size());

@@ -58,7 +58,8 @@ struct PostFilterRunStats {
   std::size_t history_scans = 0, full_scans = 0;
   std::size_t surface_samples = 0;  // Pre-Filter surface points the fit saw
   std::size_t relabelled_valid = 0, relabelled_surface = 0, relabelled_behind = 0;
-  std::size_t valid_cells = 0;  // target points of the back-projection check
+  std::size_t valid_cells = 0;    // target points of the back-projection check
+  std::size_t mirror_images = 0;  // fitted lines that were a mirror's image in another mirror
 };
 
 class PostFilter2d {

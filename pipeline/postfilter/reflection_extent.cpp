@@ -4,9 +4,47 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <vector>
 
 namespace refmap::pipeline::postfilter {
+
+bool misses(const Eigen::Vector2f& viewpoint, const Eigen::Vector2f& point,
+            const LineSegment& segment) {
+  const auto cross = [](const Eigen::Vector2f& u, const Eigen::Vector2f& v) {
+    return u.x() * v.y() - u.y() * v.x();
+  };
+  const Eigen::Vector2f r = point - viewpoint, s = segment.last - segment.first;
+  const float denominator = cross(r, s);
+  if (std::abs(denominator) < 1e-9f) return true;  // parallel: no single crossing
+  const Eigen::Vector2f q = segment.first - viewpoint;
+  const float t = cross(q, s) / denominator;  // along the sight line
+  const float u = cross(q, r) / denominator;  // along the segment
+  return t < 0.0f || t > 1.0f || u < 0.0f || u > 1.0f;
+}
+
+bool seen_directly_past(const ValidCellViews& cell, const LineSegment& stretched) {
+  int direct = 0;
+  for (int k = 0; k < cell.view_count && direct < 2; ++k)
+    direct += misses(cell.views[static_cast<std::size_t>(k)], cell.centroid, stretched) ? 1 : 0;
+  return direct >= 2;
+}
+
+void drop_seen_directly(std::vector<BehindPoint>& points, const ScanHistory& history,
+                        const LineSegment& stretched) {
+  std::erase_if(points, [&](const BehindPoint& p) {
+    const std::optional<ValidCellViews> cell = history.valid_cell_at(p.world);
+    return cell && seen_directly_past(*cell, stretched);
+  });
+}
+
+void drop_met_elsewhere(std::vector<BehindPoint>& points, std::span<const LineSegment> others) {
+  std::erase_if(points, [&](const BehindPoint& p) {
+    const Eigen::Vector2f origin = p.scan_pose.translation().cast<float>();
+    return std::any_of(others.begin(), others.end(),
+                       [&](const LineSegment& o) { return !misses(origin, p.world, o); });
+  });
+}
 
 LineSegment extend_by_reflections(const LineSegment& mirror, std::span<const BehindPoint> behind,
                                   const slam::ModelIndex& valid_index, const slam::Pose2& transform,

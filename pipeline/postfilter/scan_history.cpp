@@ -214,25 +214,35 @@ std::vector<Eigen::Vector2f> ScanHistory::valid_centroids() const {
   return out;
 }
 
+ValidCellViews ScanHistory::views_of(const Cell& c) {
+  ValidCellViews out;
+  const double n = static_cast<double>(c.count);
+  out.centroid = Eigen::Vector2f(static_cast<float>(c.sum_x_um / n * 1e-6),
+                                 static_cast<float>(c.sum_y_um / n * 1e-6));
+  out.view_count = c.view_count;
+  for (int k = 0; k < c.view_count; ++k) {
+    const auto& v = c.views[static_cast<std::size_t>(k)];
+    out.views[static_cast<std::size_t>(k)] = Eigen::Vector2f(v[0], v[1]);
+  }
+  return out;
+}
+
 std::vector<ValidCellViews> ScanHistory::valid_cell_views() const {
   std::vector<std::pair<std::int64_t, const Cell*>> keyed;
   keyed.reserve(cells_.size());
   for (const auto& [key, cell] : cells_) keyed.emplace_back(key, &cell);
   std::sort(keyed.begin(), keyed.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
-  std::vector<ValidCellViews> out(keyed.size());
-  for (std::size_t i = 0; i < keyed.size(); ++i) {
-    const Cell& c = *keyed[i].second;
-    const double n = static_cast<double>(c.count);
-    out[i].centroid = Eigen::Vector2f(static_cast<float>(c.sum_x_um / n * 1e-6),
-                                      static_cast<float>(c.sum_y_um / n * 1e-6));
-    out[i].view_count = c.view_count;
-    for (int k = 0; k < c.view_count; ++k) {
-      const auto& v = c.views[static_cast<std::size_t>(k)];
-      out[i].views[static_cast<std::size_t>(k)] = Eigen::Vector2f(v[0], v[1]);
-    }
-  }
+  std::vector<ValidCellViews> out;
+  out.reserve(keyed.size());
+  for (const auto& entry : keyed) out.push_back(views_of(*entry.second));
   return out;
+}
+
+std::optional<ValidCellViews> ScanHistory::valid_cell_at(const Eigen::Vector2f& world) const {
+  const auto it = cells_.find(cell_key(world, options_.valid_cell_m));
+  if (it == cells_.end()) return std::nullopt;
+  return views_of(it->second);
 }
 
 HistoryMemory ScanHistory::memory() const {

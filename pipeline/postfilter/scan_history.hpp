@@ -12,6 +12,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <unordered_map>
 #include <vector>
@@ -98,6 +99,8 @@ class ScanHistory {
   // replaces one of the most crowded direction: a later beam from elsewhere may be one that
   // crossed a mirror.
   std::vector<ValidCellViews> valid_cell_views() const;
+  // The valid-point grid's cell that holds `world`, or nullopt when no valid point fell in it.
+  std::optional<ValidCellViews> valid_cell_at(const Eigen::Vector2f& world) const;
 
   HistoryMemory memory() const;
 
@@ -118,6 +121,7 @@ class ScanHistory {
     std::array<std::array<float, 2>, ValidCellViews::kMaxViews> views{};  // world, m
   };
   void add_valid(const Eigen::Vector2f& world, const Eigen::Vector2f& origin);
+  static ValidCellViews views_of(const Cell& cell);
 
   PostFilterOptions options_;
   std::vector<ScanSummary> summaries_;  // sorted by sequence

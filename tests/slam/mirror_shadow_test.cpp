@@ -161,7 +161,7 @@ TEST(MirrorShadow, AWallSeenDirectlyBehindAFreeStandingMirrorStaysThePhantomRoom
 
   TsdGrid without = scene.grid;  // the same update without the direct evidence
   const MapUpdateReport r = apply_object_update(scene.grid, hall.mirror, scene.observations, kRays,
-                                                MirrorEvidence{scene.through, &direct});
+                                                MirrorEvidence{scene.through, &direct, {}});
   ASSERT_TRUE(r.error.empty()) << r.error;
   EXPECT_EQ(r.shadow.through_rays,
             2 * scene.through.size());  // given twice: evidence and behind points
@@ -198,7 +198,7 @@ TEST(MirrorShadow, AWallSeenDirectlyBehindAFreeStandingMirrorStaysThePhantomRoom
 
   // Without the evidence the rays through the mirror take W's middle with them.
   ASSERT_TRUE(apply_object_update(without, hall.mirror, scene.observations, kRays,
-                                  MirrorEvidence{scene.through, nullptr})
+                                  MirrorEvidence{scene.through, nullptr, {}})
                   .error.empty());
   EXPECT_LT(wall_rows(to_occupancy(without), 3.2f, 4.8f), 64 / 2);
 }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 namespace refmap::slam {
 namespace {
@@ -131,6 +132,47 @@ TEST(Reflection, BackProjectionOfAPhantom) {
   // A point whose beam does not reach the mirror, or passes beside it, is no phantom of it.
   EXPECT_FALSE(back_project(pose, {2.0f, 0.0f}, a, b));
   EXPECT_FALSE(back_project(pose, {6.0f, 3.0f}, a, b));
+}
+
+TEST(Reflection, FacingMirrorsReflectABeamAgain) {
+  // Mirrors at y = 0 and y = 2 (x 0..4), facing each other across a 2 m corridor. A beam leaves
+  // the south mirror at (1, 0) heading up and east at 45 degrees with 5 m left: it meets the
+  // north mirror at (3, 2) after 2 sqrt 2, turns down and ends 5 - 2 sqrt 2 further on, at
+  // (3 + r / sqrt 2, 2 - r / sqrt 2), short of the south mirror again.
+  const std::vector<MirrorSegment> mirrors{{{0.0f, 2.0f}, {4.0f, 2.0f}}};
+  const float s2 = std::sqrt(2.0f);
+  const BeamLeg leg =
+      follow_reflections({{1.0f, 0.0f}, {1.0f / s2, 1.0f / s2}, 5.0f}, mirrors, 0.0f);
+  EXPECT_EQ(leg.bounces, 1);
+  expect_near(leg.origin, {3.0f, 2.0f}, 1e-5f);
+  expect_near(leg.direction, {1.0f / s2, -1.0f / s2}, 1e-5f);
+  const float rest = 5.0f - 2.0f * s2;
+  EXPECT_NEAR(leg.range, rest, 1e-5f);
+
+  // With the south mirror it starts on in the list too (index 0) and 7 m left, it comes back
+  // down to (5, 0): beyond the south mirror's end (x <= 4), so it ends at its range.
+  const std::vector<MirrorSegment> both{{{0.0f, 0.0f}, {4.0f, 0.0f}}, mirrors[0]};
+  const BeamLeg past =
+      follow_reflections({{1.0f, 0.0f}, {1.0f / s2, 1.0f / s2}, 7.0f}, both, 0.0f, 0);
+  EXPECT_EQ(past.bounces, 1);
+  EXPECT_NEAR(past.range, 7.0f - 2.0f * s2, 1e-5f);
+  // Mirrors x 0..6, steeper (1 east per 2 up): it bounces north at (2, 2), south at (3, 0), north
+  // again at (4, 2), then ends 1 m along the fourth leg.
+  const std::vector<MirrorSegment> longer{{{0.0f, 0.0f}, {6.0f, 0.0f}},
+                                          {{0.0f, 2.0f}, {6.0f, 2.0f}}};
+  const Eigen::Vector2f steep = Eigen::Vector2f(1.0f, 2.0f).normalized();
+  const float leg_length = std::sqrt(5.0f);
+  const BeamLeg bounced =
+      follow_reflections({{1.0f, 0.0f}, steep, 3.0f * leg_length + 1.0f}, longer, 0.0f, 0);
+  EXPECT_EQ(bounced.bounces, 3);
+  expect_near(bounced.origin, {4.0f, 2.0f}, 1e-4f);
+  expect_near(bounced.direction, {steep.x(), -steep.y()}, 1e-5f);
+  EXPECT_NEAR(bounced.range, 1.0f, 1e-4f);
+  // A beam that meets no mirror is its own last leg; the bounce limit stops a long one.
+  const BeamLeg none = follow_reflections({{1.0f, 1.0f}, {1.0f, 0.0f}, 3.0f}, longer, 0.0f);
+  EXPECT_EQ(none.bounces, 0);
+  EXPECT_NEAR(none.range, 3.0f, 1e-6f);
+  EXPECT_EQ(follow_reflections({{1.0f, 0.0f}, steep, 100.0f}, longer, 0.0f, 0, 2).bounces, 2);
 }
 
 }  // namespace

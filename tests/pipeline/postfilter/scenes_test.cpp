@@ -103,6 +103,22 @@ TEST(PostFilterScenes, OfficeMirrorIsFoundAsAMirrorOfTheRightLength) {
   EXPECT_TRUE(filter.behind_points(mirror.id + 1).empty());
 }
 
+TEST(PostFilterScenes, AFreeStandingMirrorInAHallEndsWhereItsReflectionsEnd) {
+  // Seen from every side, the hall's walls just past the mirror's ends are behind its line
+  // from some poses, and their images across it are the phantoms the Pre-Filter let through:
+  // those walls, seen directly from elsewhere, must not stretch the mirror (30 cm before).
+  SceneHistory scene(sim::load_scene(scene_file("hall-mirror.yaml")));
+  PostFilter2d filter;
+  filter_scene(filter, scene);
+  print("hall-mirror", filter);
+  const Eigen::Vector2f a(6.530f, 4.829f), b(7.470f, 5.171f);  // the scene's mirror
+  ASSERT_EQ(filter.objects().size(), 1u);
+  const ReflectiveObject& mirror = filter.objects().front();
+  EXPECT_EQ(mirror.kind, ObjectKind::kMirror);
+  EXPECT_NEAR(mirror.length_m, (b - a).norm(), 0.02f);
+  EXPECT_LT(end_error(mirror, a, b), 0.03f);
+}
+
 TEST(PostFilterScenes, CorridorGlassFacadeIsGlassAndItsMirrorAMirror) {
   SceneHistory scene(sim::load_scene(scene_file("corridor-glass.yaml")));
   PostFilter2d filter;

@@ -122,5 +122,19 @@ TEST(PostFilterTwoMirrors, TwoMirrorsInOneRoomAreTwoMirrorObjects) {
   }
 }
 
+TEST(PostFilterTwoMirrors, FacingMirrorsAreTwoMirrorsAndTheirImagesNoObjects) {
+  // Across a 2 m corridor each mirror shows the other: its echoes, seen in the first mirror,
+  // fit a line 2 m behind it. That line is the image of a mirror, not an object.
+  SceneHistory scene(sim::load_scene(scene_file("corridor-facing-mirrors.yaml")));
+  const std::vector<TruthMirror> truth = truth_mirrors(scene.scene());
+  PostFilter2d filter;
+  slam::Pose2 pose;
+  for (int k = 0; k < scene.scan_count(); ++k) filter.add(scene.masked(k, pose), pose);
+  filter.run();
+  print("corridor-facing-mirrors", filter.objects());
+  EXPECT_GE(filter.last_run().mirror_images, 1u);
+  expect_two_mirrors(filter, truth);
+}
+
 }  // namespace
 }  // namespace refmap::pipeline::postfilter
