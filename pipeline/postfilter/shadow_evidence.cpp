@@ -29,7 +29,7 @@ std::shared_ptr<const slam::DirectEvidence> direct_evidence(
   out->surface_cell_m = options.cell_m;
   std::vector<const ReflectiveObject*> decided;
   for (const ReflectiveObject& o : objects) {
-    if (o.kind != ObjectKind::kUnknown) decided.push_back(&o);
+    if (o.kind == ObjectKind::kMirror) decided.push_back(&o);
   }
   for (const ValidCellViews& cell : cells) {
     int direct = 0;

@@ -27,8 +27,10 @@ struct ShadowEvidenceOptions {
   float beam_increment = 0.00436332313f;  // rad: the scans' angular step (the beam's width)
 };
 
-// What the history's sight lines saw without crossing any of `objects` (the decided ones
-// count; unknown ones are ignored).
+// What the history's sight lines saw without crossing any of `objects`' mirrors. A pane lets
+// the light through: what a beam through glass measured was seen (drive-by: the backgrounds seen
+// through the glass samples, where the mirror samples' shadows cross them, were erased). Glass
+// and unknown objects are ignored.
 std::shared_ptr<const slam::DirectEvidence> direct_evidence(
     std::span<const ValidCellViews> cells, std::span<const ReflectiveObject> objects,
     const ShadowEvidenceOptions& options);

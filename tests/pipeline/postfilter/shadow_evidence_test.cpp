@@ -62,6 +62,10 @@ TEST(ShadowEvidence, DirectSightLinesFromTwoViewpointsMakeASurfaceLinesThroughTh
   std::vector<ReflectiveObject> undecided = objects;
   undecided[0].kind = ObjectKind::kUnknown;
   EXPECT_EQ(direct_evidence(cells, undecided, options)->free.size(), 3U);
+  // Nor is a pane: glass lets the light through, so what its beams measured was seen.
+  std::vector<ReflectiveObject> pane = objects;
+  pane[0].kind = ObjectKind::kGlass;
+  EXPECT_EQ(direct_evidence(cells, pane, options)->free.size(), 3U);
   // A point on the mirror's line is a hit on it, not a beam through it.
   ScanHistory on_line;
   on_line.add(*one_point(1, {0.0, -1.0, 0.0}, {1.52f, -1.0f}), {0.0, -1.0, 0.0});
