@@ -94,6 +94,20 @@ std::shared_ptr<const MapCopy> copy_after_40_scans(Pipeline2d& pipe, Feeder& fee
   return copy_while_feeding(pipe, feeder, fed);
 }
 
+// A pipeline fed the office's first `n` scans, its map copied after the first 40
+// (copy_after_40_scans) while more flow.
+struct LiveRun {
+  explicit LiveRun(std::size_t n, const Pipeline2dOptions& options = lossless_options())
+      : scans(office_scans(n)), pipe(options), feeder(pipe, scans) {
+    copy = copy_after_40_scans(pipe, feeder, fed);
+  }
+  std::vector<scip::Scan> scans;
+  Pipeline2d pipe;
+  Feeder feeder;
+  std::size_t fed = 0;  // the scans fed so far
+  std::shared_ptr<const MapCopy> copy;
+};
+
 MapEdit apply_delta(std::shared_ptr<MapEdit::DeltaUpdate> delta) {
   MapEdit edit;
   edit.kind = MapEdit::Kind::ApplyDelta;
@@ -102,67 +116,59 @@ MapEdit apply_delta(std::shared_ptr<MapEdit::DeltaUpdate> delta) {
 }
 
 TEST(Pipeline2dLiveUpdate, ADeltaIsWrittenABudgetOfCellsPerScanAndReportedBack) {
-  const auto scans = office_scans(240);
   Pipeline2dOptions options = lossless_options();
   constexpr std::size_t kBudget = 500;
   options.update_cells_per_scan = kBudget;
-  Pipeline2d pipe(options);
-  Feeder feeder(pipe, scans);
-  std::size_t fed = 0;
-  const std::shared_ptr<const MapCopy> copy = copy_after_40_scans(pipe, feeder, fed);
-  ASSERT_TRUE(copy);
-  EXPECT_GE(copy->revision, 40u);  // the map after scan 40 or a later one
-  EXPECT_LE(copy->revision, fed);
-  const auto delta = erase_delta(*copy, 7);
+  LiveRun run(240, options);
+  ASSERT_TRUE(run.copy);
+  EXPECT_GE(run.copy->revision, 40u);  // the map after scan 40 or a later one
+  EXPECT_LE(run.copy->revision, run.fed);
+  const auto delta = erase_delta(*run.copy, 7);
   const std::size_t n = delta->changes.size();
   const std::size_t slices = (n + kBudget - 1) / kBudget;
   ASSERT_GT(n, 10 * kBudget);
-  ASSERT_LT(fed + slices + 10, scans.size());  // the delta is done while scans flow
-  ASSERT_TRUE(pipe.submit_edit(apply_delta(delta)));
-  feeder.feed_processed(scans.size());
-  const LiveUpdateStats u = pipe.stats().live_updates;
+  ASSERT_LT(run.fed + slices + 10, run.scans.size());  // the delta is done while scans flow
+  ASSERT_TRUE(run.pipe.submit_edit(apply_delta(delta)));
+  run.feeder.feed_processed(run.scans.size());
+  const LiveUpdateStats u = run.pipe.stats().live_updates;
   EXPECT_EQ(u.map_copies, 1u);
   EXPECT_EQ(u.updates_applied, 1u);
   EXPECT_EQ(u.updates_dropped, 0u);
   EXPECT_EQ(u.slices, slices);  // never more than the budget in one scan
   EXPECT_EQ(u.cells_applied + u.cells_conflicted, n);
   EXPECT_EQ(u.cells_pending, 0u);
-  const auto outcome = pipe.take_outcome();
+  const auto outcome = run.pipe.take_outcome();
   ASSERT_TRUE(outcome);
   EXPECT_EQ(outcome->id, 7u);
   EXPECT_FALSE(outcome->dropped);
   EXPECT_EQ(outcome->applied, u.cells_applied);
   EXPECT_EQ(outcome->conflicts, u.cells_conflicted);
   EXPECT_GE(outcome->scans_in_flight, slices - 1);  // one slice per scan
-  EXPECT_FALSE(pipe.take_outcome());
-  pipe.finish();
+  EXPECT_FALSE(run.pipe.take_outcome());
+  run.pipe.finish();
 }
 
 TEST(Pipeline2dLiveUpdate, ADeltaComputedBeforeAResetIsDroppedWhole) {
-  const auto scans = office_scans(120);
-  Pipeline2d pipe(lossless_options());
-  Feeder feeder(pipe, scans);
-  std::size_t fed = 0;
-  const std::shared_ptr<const MapCopy> copy = copy_after_40_scans(pipe, feeder, fed);
-  ASSERT_TRUE(copy);
+  LiveRun run(120);
+  ASSERT_TRUE(run.copy);
   MapEdit reset;
   reset.kind = MapEdit::Kind::Reset;
-  ASSERT_TRUE(pipe.submit_command(reset));
-  feeder.feed_processed(++fed);
-  ASSERT_EQ(pipe.stats().map_resets, 1u);
-  ASSERT_TRUE(pipe.submit_edit(apply_delta(erase_delta(*copy, 3))));
-  feeder.feed_processed(scans.size());
-  const LiveUpdateStats u = pipe.stats().live_updates;
+  ASSERT_TRUE(run.pipe.submit_command(reset));
+  run.feeder.feed_processed(++run.fed);
+  ASSERT_EQ(run.pipe.stats().map_resets, 1u);
+  ASSERT_TRUE(run.pipe.submit_edit(apply_delta(erase_delta(*run.copy, 3))));
+  run.feeder.feed_processed(run.scans.size());
+  const LiveUpdateStats u = run.pipe.stats().live_updates;
   EXPECT_EQ(u.updates_dropped, 1u);
   EXPECT_EQ(u.updates_applied, 0u);
   EXPECT_EQ(u.cells_applied, 0u);
-  const auto outcome = pipe.take_outcome();
+  const auto outcome = run.pipe.take_outcome();
   ASSERT_TRUE(outcome);
   EXPECT_EQ(outcome->id, 3u);
   EXPECT_TRUE(outcome->dropped);
-  pipe.finish();
+  run.pipe.finish();
   // After finish nothing waits for a copy.
-  EXPECT_EQ(pipe.copy_map(), nullptr);
+  EXPECT_EQ(run.pipe.copy_map(), nullptr);
 }
 
 // A pane 0.8 m ahead of the start, across the robot's view: SLAM's beams go on through it (in
@@ -191,30 +197,26 @@ double pane_occupied(const slam::OccupancyGrid& map) {
 // The pane forced into the copy, applied live after 40 scans; then the rest of the scans. With
 // `keep_surface`, the delta names the pane as its object's surface (what MapUpdater does).
 double pane_after_the_run(bool keep_surface) {
-  const auto scans = office_scans(160);
-  Pipeline2d pipe(lossless_options());
-  Feeder feeder(pipe, scans);
-  std::size_t fed = 0;
-  const std::shared_ptr<const MapCopy> copy = copy_after_40_scans(pipe, feeder, fed);
-  EXPECT_TRUE(copy);
-  if (!copy) return -1.0;
-  const Eigen::Vector2f at = copy->grid.to_grid({kPaneX, 0.0f});
-  const slam::TsdCell* before =
-      copy->grid.cell(static_cast<int>(std::floor(at.x())), static_cast<int>(std::floor(at.y())));
+  LiveRun run(160);
+  EXPECT_TRUE(run.copy);
+  if (!run.copy) return -1.0;
+  const Eigen::Vector2f at = run.copy->grid.to_grid({kPaneX, 0.0f});
+  const slam::TsdCell* before = run.copy->grid.cell(static_cast<int>(std::floor(at.x())),
+                                                    static_cast<int>(std::floor(at.y())));
   EXPECT_TRUE(before != nullptr && before->weight > 0.0f && before->tsd > 0.0f)
       << "the pane is meant to stand in free space the robot sees";
-  slam::TsdGrid edited = copy->grid;
+  slam::TsdGrid edited = run.copy->grid;
   const slam::ForcedSurface pane{kPaneA, kPaneB, kPaneFront, {}};
   std::vector<Eigen::Vector2i> scratch;
   slam::force_surface(edited, pane, scratch);
-  const auto delta = delta_of(*copy, edited, 1);
+  const auto delta = delta_of(*run.copy, edited, 1);
   if (keep_surface) delta->surfaces.push_back(pane);
-  EXPECT_TRUE(pipe.submit_edit(apply_delta(delta)));
-  feeder.feed_processed(scans.size());
-  pipe.finish();
-  EXPECT_EQ(pipe.stats().live_updates.updates_applied, 1u);
-  EXPECT_EQ(pipe.stats().live_updates.surfaces_forced > 0, keep_surface);
-  const auto map = pipe.occupancy();
+  EXPECT_TRUE(run.pipe.submit_edit(apply_delta(delta)));
+  run.feeder.feed_processed(run.scans.size());
+  run.pipe.finish();
+  EXPECT_EQ(run.pipe.stats().live_updates.updates_applied, 1u);
+  EXPECT_EQ(run.pipe.stats().live_updates.surfaces_forced > 0, keep_surface);
+  const auto map = run.pipe.occupancy();
   EXPECT_TRUE(map);
   return map ? pane_occupied(*map) : -1.0;
 }
