@@ -7,20 +7,14 @@
 #include <optional>
 #include <vector>
 
+#include "slam/reflection.hpp"
+
 namespace refmap::pipeline::postfilter {
 
 bool misses(const Eigen::Vector2f& viewpoint, const Eigen::Vector2f& point,
             const LineSegment& segment) {
-  const auto cross = [](const Eigen::Vector2f& u, const Eigen::Vector2f& v) {
-    return u.x() * v.y() - u.y() * v.x();
-  };
-  const Eigen::Vector2f r = point - viewpoint, s = segment.last - segment.first;
-  const float denominator = cross(r, s);
-  if (std::abs(denominator) < 1e-9f) return true;  // parallel: no single crossing
-  const Eigen::Vector2f q = segment.first - viewpoint;
-  const float t = cross(q, s) / denominator;  // along the sight line
-  const float u = cross(q, r) / denominator;  // along the segment
-  return t < 0.0f || t > 1.0f || u < 0.0f || u > 1.0f;
+  const Eigen::Vector2f d = point - viewpoint;
+  return !slam::beam_crossing(viewpoint, d, segment.first, segment.last, d.norm()).has_value();
 }
 
 bool seen_directly_past(const ValidCellViews& cell, const LineSegment& stretched) {
