@@ -200,8 +200,13 @@ async function main() {
     }).catch(() => false);
     if (!matched) throw mismatch;
 
-    // The trajectory: every pose of GET /api/v1/trajectory, in order.
+    // The trajectory: every pose of GET /api/v1/trajectory, in order. As with the grid, the
+    // trajectory a client was handed on subscribing may be one publication older than the final
+    // one (the last scans' poses not in it yet): it must reach the final length within a few
+    // ticks, then match pose for pose.
     const trajectory = (await getJson(port, "/api/v1/trajectory")).poses;
+    await waitFor("the final trajectory on /trajectory", 10, () =>
+      late.latest("/trajectory").message.poses.length === trajectory.length).catch(() => {});
     const poses = late.latest("/trajectory").message;
     assert.equal(poses.frame_id, "map");
     assert.equal(poses.poses.length, trajectory.length, "one pose per processed scan");
