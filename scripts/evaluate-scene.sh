@@ -123,7 +123,8 @@ wait "$sim" 2>/dev/null || true
 echo
 echo "evaluate-scene: the map against the ground truth:"
 "$bin/refmap-eval" --truth "$out/truth.json" --run "$out" --json >"$out/eval.json"
-"$bin/refmap-eval" --truth "$out/truth.json" --run "$out" --plot "$out/plot.png"
+# The plot draws 2D runs only.
+[[ $scene == *-3d ]] || "$bin/refmap-eval" --truth "$out/truth.json" --run "$out" --plot "$out/plot.png"
 for t in $snapshots; do
   [[ -d $out/snap-$t ]] || continue
   cp "$out/trajectory.json" "$out/snap-$t/"  # places the map frame (its first poses)

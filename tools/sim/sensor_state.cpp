@@ -372,7 +372,10 @@ bool SensorState::measure(const scip::MeasurementRequest& request, std::uint32_t
   const double duration = renderer_.duration_s();
   switch (config_.trajectory_end) {
     case TrajectoryEnd::hold:
-      t = std::min(t, duration);
+      // Time goes on; the robot stands at its last pose (Trajectory::pose_at holds it there).
+      // So each scan has its own sensor noise, and a rig turned at a constant rate keeps
+      // turning, as a real one does: clamping the time froze the rig at its angle of the last
+      // pose and sent that one tilted scan plane for ever (issue 15).
       break;
     case TrajectoryEnd::loop:
       t = duration > 0.0 ? std::fmod(t, duration) : 0.0;

@@ -17,6 +17,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <tuple>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -187,15 +188,31 @@ std::vector<std::string> label_groups(const std::string& labels) {
   return out;
 }
 
-TEST(RefmapSim3d, ServesMultiEchoScansThatMatchTheTruthFile) {
-  if (::access(kSim.c_str(), X_OK) != 0) GTEST_SKIP() << "refmap-sim not built: " << kSim;
+// refmap-sim at --speed 0 streams to the real client until `scans` scans have come, then ends:
+// what the client received, and the truth file.
+struct Served {
+  std::vector<Received> scans;
+  json header;
+  std::map<std::uint32_t, json> truth;
+};
+
+void serve(std::size_t scans, std::chrono::seconds timeout, Served& out) {
   SimProcess sim;
   ASSERT_TRUE(sim.start({"--speed", "0"}));
   MultiEchoClient client(sim.port());
-  ASSERT_TRUE(wait_for([&] { return client.sink.count() >= 60; }, 30s));
+  ASSERT_TRUE(wait_for([&] { return client.sink.count() >= scans; }, timeout));
   client.stop();
   ASSERT_EQ(sim.terminate(), 0);
-  const auto [header, truth] = sim.truth();
+  out.scans = client.sink.scans();
+  std::tie(out.header, out.truth) = sim.truth();
+}
+
+TEST(RefmapSim3d, ServesMultiEchoScansThatMatchTheTruthFile) {
+  if (::access(kSim.c_str(), X_OK) != 0) GTEST_SKIP() << "refmap-sim not built: " << kSim;
+  Served served;
+  ASSERT_NO_FATAL_FAILURE(serve(60, 30s, served));
+  const json& header = served.header;
+  const std::map<std::uint32_t, json>& truth = served.truth;
   ASSERT_EQ(header.at("format"), "refmap-sim3d-truth");
 
   const Simulator3d tracer(load_scene3d(kRoom));
@@ -204,7 +221,7 @@ TEST(RefmapSim3d, ServesMultiEchoScansThatMatchTheTruthFile) {
   const json& room_faces = header.at("objects").at(0).at("faces");
   RenderedScan3 expected;
   std::size_t scans = 0, echoes = 0, room_echoes = 0, on_walls = 0;
-  for (const Received& r : client.sink.scans()) {
+  for (const Received& r : served.scans) {
     const auto it = truth.find(r.stamp);
     ASSERT_NE(it, truth.end()) << "a served scan without truth, stamp " << r.stamp;
     const json& t = it->second;
@@ -253,6 +270,33 @@ TEST(RefmapSim3d, ServesMultiEchoScansThatMatchTheTruthFile) {
   EXPECT_GT(echoes, 50000U);
   ASSERT_GT(room_echoes, 30000U);
   EXPECT_GT(static_cast<double>(on_walls) / static_cast<double>(room_echoes), 0.995);
+}
+
+// Past the trajectory's end (neither --once nor --loop) the robot holds its last pose while the
+// rig keeps turning at the scene's rate: a robot standing still with its rig running (issue 15;
+// before, scene time stopped there and the rig froze at one tilted scan plane).
+TEST(RefmapSim3d, PastTheTrajectorysEndTheRobotStandsAndTheRigKeepsTurning) {
+  if (::access(kSim.c_str(), X_OK) != 0) GTEST_SKIP() << "refmap-sim not built: " << kSim;
+  // room-mirror-3d's path ends at 14 s (560 scans); 3 s more is a whole half turn at 10 rpm.
+  Served served;
+  ASSERT_NO_FATAL_FAILURE(serve(700, 120s, served));
+  const Simulator3d tracer(load_scene3d(kRoom));
+  const ConstantRateRig rig(tracer.scene().rig);
+  const double end = tracer.trajectory_duration();
+  ASSERT_NEAR(end, 14.0, 1e-9);
+  std::size_t past = 0;
+  double first_angle = 0.0, last_angle = 0.0;
+  for (const auto& [stamp, t] : served.truth) {
+    const double t0 = t.at("t").get<double>();
+    if (t0 <= end + 0.1) continue;
+    if (past++ == 0) first_angle = t.at("rig_angle").get<double>();
+    last_angle = t.at("rig_angle").get<double>();
+    EXPECT_NEAR(t.at("rig_angle").get<double>(), rig.angle_at(t0), 1e-6);
+    EXPECT_NEAR(t.at("pose").at(0).get<double>(), 3.8, 1e-4) << "the last pose: [14, 3.8, 2.5, 0]";
+    EXPECT_NEAR(t.at("pose").at(1).get<double>(), 2.5, 1e-4);
+  }
+  EXPECT_GT(past, 100u);
+  EXPECT_GT(last_angle - first_angle, 1.0) << "the rig turned on (rad)";
 }
 
 // The driver's readings as a host-time -> shaft angle line.

@@ -335,14 +335,16 @@ TEST_F(SensorStateTest, TwoCharacterDistancesAreClampedTo4095) {
   EXPECT_EQ(one("GD0000001001").scan->steps[0].echo[0].range_mm, 30000u);
 }
 
-TEST_F(SensorStateTest, SceneTimeStartsAtTheSessionsFirstMeasurementAndHolds) {
+// Past the trajectory's end (hold, the default) scene time goes on: the renderer's trajectory
+// holds the last pose, while each scan gets its own noise and a constant-rate rig keeps turning.
+TEST_F(SensorStateTest, SceneTimeStartsAtTheSessionsFirstMeasurementAndGoesOnPastTheTrajectory) {
   renderer.duration = 0.05;
   periods(0);
   ASSERT_EQ(status("BM"), "00");
   one("GD0000000101");  // virtual 0 -> scene 0
   ASSERT_EQ(status("MD0000000101000"), "00");
   periods(4);
-  EXPECT_EQ(renderer.times, (std::vector<double>{0.0, 0.025, 0.05, 0.05, 0.05}));
+  EXPECT_EQ(renderer.times, (std::vector<double>{0.0, 0.025, 0.05, 0.075, 0.1}));
   EXPECT_EQ(renderer.stamps, (std::vector<std::uint32_t>{0, 25, 50, 75, 100}));
   state.begin_session();  // a new client: scene time restarts, the clock does not
   ASSERT_EQ(status("MD0000000101000"), "00");
