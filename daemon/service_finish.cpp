@@ -103,6 +103,12 @@ nlohmann::json run_info(const ServiceParts& p, const Config& config, const RunOp
                        {"horizontal_forwarded", st.horizontal_forwarded},
                        {"pose_timeouts", st.pose_timeouts},
                        {"postfilter_runs", st.postfilter_runs},
+                       {"loop_closures", st.loop_closures},
+                       {"stop_runs", st.stop_runs},
+                       {"sweeps_not_kept", st.sweeps_not_kept},
+                       {"evidence_sweeps", st.evidence_sweeps},
+                       {"known_mirror_echoes", st.known_mirror_echoes},
+                       {"history_bytes", st.history_bytes},
                        {"latency", latency3d_json(st)}};
     if (p.motor) info["motor"] = motor_health_json(p.motor->health());
   }

@@ -1,31 +1,12 @@
 #include "pipeline/pipeline3d/pipeline3d.hpp"
 
-#include <algorithm>
-#include <cmath>
-#include <limits>
-#include <numbers>
-#include <stdexcept>
-
-#include <boost/circular_buffer.hpp>
-
-#include "pipeline/buffer_pool.hpp"
-#include "pipeline/stage_clock.hpp"
-#include "pipeline/channel.hpp"
-#include "pipeline/pipeline3d/trajectory_poses.hpp"
-#include "pipeline/prefilter3d/prefilter3d.hpp"
-#include "pipeline/scan_conversion.hpp"
+#include "pipeline/pipeline3d/pipeline3d_impl.hpp"
 
 namespace refmap::pipeline {
-namespace {
 
-constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::min();
+using namespace stage3d;
 
-// One motor reading as the sweep thread needs it.
-struct AngleSample {
-  std::int64_t host_time_ns = 0;
-  double angle_rad = 0.0;
-  std::uint32_t session = 0;
-};
+namespace stage3d {
 
 std::string kind_name(prefilter3d::ObjectKind kind) { return postfilter::to_string(kind); }
 std::string vote_name(postfilter::Vote vote) { return postfilter::to_string(vote); }
@@ -39,7 +20,8 @@ Object3dInfo info_of(const prefilter3d::Object3d& o, std::int64_t sweep_index) {
   info.normal = o.rect.normal;
   info.width_m = o.rect.width_m;
   info.height_m = o.rect.height_m;
-  info.intensity_factor = {vote_name(o.votes.intensity_factor.vote), o.votes.intensity_factor.value};
+  info.intensity_factor = {vote_name(o.votes.intensity_factor.vote),
+                           o.votes.intensity_factor.value};
   info.backprojection = {vote_name(o.votes.backprojection.vote), o.votes.backprojection.fitness};
   info.variation = {vote_name(o.votes.variation.vote), o.votes.variation.value};
   info.sweeps_seen = 1;
@@ -56,13 +38,18 @@ Object3dInfo info_of(const postfilter3d::Classified3d& o) {
   info.normal = o.rect.normal;
   info.width_m = o.width_m;
   info.height_m = o.height_m;
-  info.intensity_factor = {vote_name(o.votes.intensity_factor.vote), o.votes.intensity_factor.value};
+  info.intensity_factor = {vote_name(o.votes.intensity_factor.vote),
+                           o.votes.intensity_factor.value};
   info.backprojection = {vote_name(o.votes.backprojection.vote), o.votes.backprojection.fitness};
   info.variation = {vote_name(o.votes.variation.vote), o.votes.variation.value};
   info.sweeps_seen = static_cast<std::uint64_t>(std::max(o.sweeps, 0));
   info.last_sweep = o.sweep_indices.empty() ? 0 : o.sweep_indices.back();
   return info;
 }
+
+}  // namespace stage3d
+
+namespace {
 
 // The sweep's lines only (the assembler's buffer holds sweep.max_lines), into kept capacity.
 void copy_used_lines(const sweep::Sweep& from, std::size_t slots, sweep::Sweep& to) {
@@ -78,142 +65,7 @@ void copy_used_lines(const sweep::Sweep& from, std::size_t slots, sweep::Sweep& 
   to.points.assign(from.points.begin(), from.points.begin() + static_cast<std::ptrdiff_t>(slots));
 }
 
-// The same object seen again (a Pre-Filter object of a later sweep): centres within 0.3 m and
-// normals within ~10 degrees. The Post-Filter merges properly; this only keeps the live list short.
-bool same_object(const Object3dInfo& a, const Object3dInfo& b) {
-  const Eigen::Vector3f ca = 0.25f * (a.corners[0] + a.corners[1] + a.corners[2] + a.corners[3]);
-  const Eigen::Vector3f cb = 0.25f * (b.corners[0] + b.corners[1] + b.corners[2] + b.corners[3]);
-  return (ca - cb).norm() < 0.3f && std::abs(a.normal.dot(b.normal)) > 0.985f;
-}
-
 }  // namespace
-
-// A pre-filtered sweep on its way to the map thread (pooled; its vectors keep their capacity).
-struct FilteredSweep {
-  std::int64_t index = 0;
-  std::int64_t start_ns = 0, end_ns = 0;
-  Eigen::Vector3d origin{0, 0, 0};
-  std::vector<Eigen::Vector3f> mapping;  // echoes to insert
-  std::vector<CloudPoint3> cloud;        // valid / surface / affected, for the snapshot
-  std::vector<Object3dInfo> objects;     // the Pre-Filter's
-  // For the Post-Filter's history (only when it runs).
-  bool for_history = false;
-  sweep::Sweep sweep;
-  prefilter3d::Prefilter3dResult result;
-  std::vector<Eigen::Vector3d> line_origins;
-};
-
-struct Pipeline3d::Impl {
-  Impl(Pipeline3d& owner, const Pipeline3dOptions& o, motor::RotatingRigMotor* m, scip::ScanSink* sink,
-       const TrajectoryLog* log, SnapshotListener l);
-
-  // Driver thread.
-  void drain_motor();
-  std::optional<double> driver_angle(const scip::TimedScan& timed, double offset_s) const;
-  void forward_horizontal(const scip::TimedScan& timed);
-
-  // Sweep thread.
-  void run_sweeps();
-  enum class Urgency : std::uint8_t { kNormal, kFull, kFinal };
-  bool place_front(Urgency urgency);
-  void place(const LaserScan& scan);
-  void on_sweep(const sweep::Sweep& sweep);
-  void drain_readings();
-  std::int64_t scan_end_ns(const LaserScan& scan) const {
-    return scan.host_time_ns +
-           static_cast<std::int64_t>(std::llround(((scan.beam_count - 1) * scan.beam_time_increment_s +
-                                                   options.rig.clock_offset_s) *
-                                                  1e9));
-  }
-  const sweep::RobotPoseSource& pose_source() const {
-    return trajectory ? static_cast<const sweep::RobotPoseSource&>(*trajectory) : fixed;
-  }
-  const sweep::RigAngleProvider& angle_provider() const {
-    return options.angle_source == RigAngleSource::Motor
-               ? static_cast<const sweep::RigAngleProvider&>(track)
-               : constant;
-  }
-
-  // Map thread.
-  void run_map();
-  void run_postfilter();
-  void publish(bool final = false);
-
-  Pipeline3d& owner;
-  Pipeline3dOptions options;
-  motor::RotatingRigMotor* motor;
-  scip::ScanSink* horizontal_sink;
-  SnapshotListener listener;
-  const bool live;
-  const bool use_postfilter;
-
-  // --- driver thread ---
-  SensorGeometry geometry;
-  std::uint64_t sequence = 0;
-  scip::Scan mirrored;  // the upside-down scan, beam order mirrored (capacity kept)
-  sweep::ConstantRateRigAngle driver_rate;
-  bool have_first = false;
-  std::array<AngleSample, 2> recent{};  // the two newest motor readings (extrapolation)
-  int recent_count = 0;
-  std::uint32_t driver_session = 0;
-  bool driver_session_known = false;
-  double horizontal_window_rad;
-
-  // --- channels and pools ---
-  std::size_t pending_capacity;
-  BufferPool<LaserScan> scan_pool;
-  Channel<LaserScan*> scans;
-  Channel<AngleSample> readings;
-  BufferPool<FilteredSweep> sweep_pool;
-  Channel<FilteredSweep*> sweeps;
-  std::atomic<std::uint64_t> first_sensor_ms{0};
-  std::atomic<std::int64_t> last_forwarded_ns{kNever};  // host time of the newest forwarded scan
-
-  // --- sweep thread ---
-  sweep::RigAngleTrack track;
-  sweep::ConstantRateRigAngle constant;
-  std::optional<TrajectoryPoses> trajectory;
-  sweep::FixedPose fixed;
-  sweep::SweepAssembler assembler;
-  prefilter3d::Prefilter3d prefilter;
-  boost::circular_buffer<LaserScan*> pending;
-  std::uint32_t track_session = 0;
-  bool track_session_known = false;
-  std::int64_t gave_up_target = kNever;  // a pose wait for this far already timed out
-  double prefilter_us_in_add = 0.0;      // the Pre-Filter's share of the current add()
-
-  // --- map thread ---
-  slam3d::OccupancyMap3d map;
-  LoopClosureDetector loop;
-  postfilter3d::SweepHistory3d history;
-  postfilter3d::PostFilter3d postfilter;
-  std::vector<postfilter3d::Classified3d> classified;
-  bool have_classified = false;
-  std::vector<Object3dInfo> live_objects;  // Pre-Filter objects merged over sweeps
-  std::vector<CloudPoint3> last_cloud;
-  std::int64_t last_index = 0, last_end_ns = 0;
-  Eigen::Vector3d last_origin{0, 0, 0};
-  std::uint64_t versions = 0;
-  Map3dEncoded<std::string> last_binary;  // the newest encodings, carried by later snapshots
-  Map3dEncoded<std::vector<Eigen::Vector3f>> last_occupied;
-  std::size_t last_memory_bytes = 0;
-
-  // --- counters ---
-  std::atomic<std::uint64_t> scans_in{0}, no_buffer{0}, motor_readings{0},
-      motor_sessions{0}, scans_without_angle{0}, forwarded{0}, mirrored_count{0}, pose_timeouts{0},
-      pose_extrapolated{0}, sweeps_done{0}, sweeps_no_buffer{0}, postfilter_runs{0}, loop_closures{0},
-      postfilter_objects{0}, history_bytes{0}, map_bytes{0}, binary_encodings{0}, occupied_encodings{0};
-  std::atomic<std::uint64_t> echoes{0}, out_of_range{0}, robot_body{0}, outliers{0}, surface{0},
-      affected{0}, valid{0}, invalid{0}, objects{0};
-  std::atomic<std::uint64_t> sc_scans{0}, sc_sweeps{0}, sc_no_angle{0}, sc_no_pose{0}, sc_over{0};
-  std::atomic<std::size_t> pending_depth{0};
-  std::atomic<std::size_t> mu_surface{0}, mu_cleared{0}, mu_reflected{0}, mu_glass{0}, mu_viewpoints{0};
-  LatencyHistogram assembly_latency, prefilter_latency, insertion_latency, postfilter_latency,
-      handoff_latency, publish_latency;
-  std::atomic<std::int64_t> sweep_busy_since{0}, map_busy_since{0};
-
-  std::thread sweep_thread, map_thread;
-};
 
 namespace {
 
@@ -259,6 +111,7 @@ Pipeline3d::Impl::Impl(Pipeline3d& o_, const Pipeline3dOptions& o, motor::Rotati
       pending(pending_capacity),
       map(o.map),
       loop(o.loop_closure),
+      key_sweeps(o.loop_closure.keyframe_spacing_m),
       history(o.postfilter_options),
       postfilter(o.postfilter_options) {
   if (o.localisation == Localisation::HorizontalLines && log) {
@@ -274,8 +127,9 @@ void Pipeline3d::Impl::drain_motor() {
   motor::MotorReading reading;
   while (motor->pop_reading(reading)) {
     motor_readings.fetch_add(1, std::memory_order_relaxed);
-    const AngleSample sample{sweep::RigAngleTrack::sample_time(reading.host_send_ns, reading.host_receive_ns),
-                             reading.angle_rad, reading.session};
+    const AngleSample sample{
+        sweep::RigAngleTrack::sample_time(reading.host_send_ns, reading.host_receive_ns),
+        reading.angle_rad, reading.session};
     if (!driver_session_known || reading.session != driver_session) {
       driver_session = reading.session;
       driver_session_known = true;
@@ -288,7 +142,8 @@ void Pipeline3d::Impl::drain_motor() {
   }
 }
 
-std::optional<double> Pipeline3d::Impl::driver_angle(const scip::TimedScan& timed, double offset_s) const {
+std::optional<double> Pipeline3d::Impl::driver_angle(const scip::TimedScan& timed,
+                                                     double offset_s) const {
   if (options.angle_source == RigAngleSource::ConstantRate) {
     return driver_rate.angle_at_sensor(timed.sensor_time_ms, offset_s + options.rig.clock_offset_s);
   }
@@ -298,8 +153,10 @@ std::optional<double> Pipeline3d::Impl::driver_angle(const scip::TimedScan& time
   const AngleSample& a = recent[0];
   const AngleSample& b = recent[1];
   if (b.host_time_ns <= a.host_time_ns) return b.angle_rad;
-  const double t = static_cast<double>(timed.host_time_ns) + (offset_s + options.rig.clock_offset_s) * 1e9;
-  const double rate = (b.angle_rad - a.angle_rad) / static_cast<double>(b.host_time_ns - a.host_time_ns);
+  const double t =
+      static_cast<double>(timed.host_time_ns) + (offset_s + options.rig.clock_offset_s) * 1e9;
+  const double rate =
+      (b.angle_rad - a.angle_rad) / static_cast<double>(b.host_time_ns - a.host_time_ns);
   return b.angle_rad + rate * (t - static_cast<double>(b.host_time_ns));
 }
 
@@ -307,7 +164,8 @@ void Pipeline3d::Impl::forward_horizontal(const scip::TimedScan& timed) {
   if (!horizontal_sink) return;
   const std::size_t n = timed.scan.steps.size();
   if (n == 0) return;
-  const double step_time = geometry.scan_period_s / geometry.angular_resolution * timed.scan.cluster();
+  const double step_time =
+      geometry.scan_period_s / geometry.angular_resolution * timed.scan.cluster();
   const double mid_offset_s = 0.5 * static_cast<double>(n - 1) * step_time;
   const std::optional<double> angle = driver_angle(timed, mid_offset_s);
   if (!angle) return;
@@ -322,11 +180,13 @@ void Pipeline3d::Impl::forward_horizontal(const scip::TimedScan& timed) {
     mirrored.echo = timed.scan.echo;
     mirrored.timestamp_ms = timed.scan.timestamp_ms;
     const int first = timed.scan.first_step();
-    const int mirrored_first = 2 * geometry.front_step - first - (count - 1) * cluster - (cluster - 1);
+    const int mirrored_first =
+        2 * geometry.front_step - first - (count - 1) * cluster - (cluster - 1);
     mirrored.echo.start_step = mirrored_first;
     mirrored.echo.end_step = mirrored_first + count * cluster - 1;
     mirrored.steps.assign(timed.scan.steps.rbegin(), timed.scan.steps.rend());
-    horizontal_sink->on_scan(scip::TimedScan{mirrored, timed.host_time_ns, timed.sensor_time_ms, timed.raw_stamp_ms});
+    horizontal_sink->on_scan(
+        scip::TimedScan{mirrored, timed.host_time_ns, timed.sensor_time_ms, timed.raw_stamp_ms});
     mirrored_count.fetch_add(1, std::memory_order_relaxed);
   } else {
     return;
@@ -392,7 +252,8 @@ bool Pipeline3d::Impl::place_front(Urgency urgency) {
     // time, bounded) until its trajectory has them; beyond that no pose can come.
     const std::int64_t target = std::min(end, last_forwarded_ns.load(std::memory_order_acquire));
     if (target > gave_up_target && !trajectory->covers(target)) {
-      const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(options.pose_wait_ms);
+      const auto deadline =
+          std::chrono::steady_clock::now() + std::chrono::milliseconds(options.pose_wait_ms);
       while (!trajectory->covers(target) && std::chrono::steady_clock::now() < deadline) {
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
       }
@@ -414,7 +275,9 @@ bool Pipeline3d::Impl::place_front(Urgency urgency) {
 
 void Pipeline3d::Impl::run_sweeps() {
   auto take = [&]() -> std::optional<LaserScan*> {
-    if (live) return scans.pop_newest(options.live_scan_backlog, [&](LaserScan* stale) { scan_pool.release(stale); });
+    if (live)
+      return scans.pop_newest(options.live_scan_backlog,
+                              [&](LaserScan* stale) { scan_pool.release(stale); });
     return scans.pop_wait();
   };
   for (;;) {
@@ -461,6 +324,14 @@ void Pipeline3d::Impl::on_sweep(const sweep::Sweep& sw) {
   double filter_us = 0.0;
   if (options.filters) {
     prefilter.filter(sw, pose_source(), f->result);
+    if (use_postfilter) {
+      f->line_origins = postfilter3d::line_origins(sw, pose_source(), options.rig);
+      if (const auto known = known_mirrors.load(); known && !known->empty()) {
+        known_mirror_echoes.fetch_add(
+            postfilter3d::mark_through_known_mirrors(sw, f->line_origins, *known, f->result.labels),
+            std::memory_order_relaxed);
+      }
+    }
     filter_us = elapsed_us(start);
     prefilter_latency.record(filter_us);
     const prefilter3d::Prefilter3dCounters& c = f->result.counters;
@@ -481,11 +352,11 @@ void Pipeline3d::Impl::on_sweep(const sweep::Sweep& sw) {
       // As in 2D: valid and surface echoes are mapped, affected ones wait for classification.
       if (label != EchoLabel::kAffected) f->mapping.emplace_back(p.x, p.y, p.z);
     }
-    for (const prefilter3d::Object3d& o : f->result.objects) f->objects.push_back(info_of(o, sw.index));
+    for (const prefilter3d::Object3d& o : f->result.objects)
+      f->objects.push_back(info_of(o, sw.index));
     if (use_postfilter) {
       f->for_history = true;
       copy_used_lines(sw, slots, f->sweep);
-      f->line_origins = postfilter3d::line_origins(sw, pose_source(), options.rig);
     }
   } else {
     // The naive baseline: every placed echo.
@@ -508,129 +379,19 @@ void Pipeline3d::Impl::on_sweep(const sweep::Sweep& sw) {
 }
 
 // --------------------------------------------------------------------------------------------
-// Map thread
-
-void Pipeline3d::Impl::run_postfilter() {
-  if (!use_postfilter || history.size() == 0) return;
-  const auto start = std::chrono::steady_clock::now();
-  classified = postfilter.run(history, &owner.postfilter_progress_);
-  have_classified = true;
-  const postfilter3d::MapUpdate3dStats u = postfilter3d::apply_map_update(
-      classified, history, map, options.postfilter_options, &owner.postfilter_progress_);
-  postfilter_latency.record(elapsed_us(start));
-  postfilter_runs.fetch_add(1, std::memory_order_relaxed);
-  postfilter_objects.store(classified.size(), std::memory_order_relaxed);
-  mu_surface.store(u.surface_voxels, std::memory_order_relaxed);
-  mu_cleared.store(u.cleared_voxels, std::memory_order_relaxed);
-  mu_reflected.store(u.reflected_points, std::memory_order_relaxed);
-  mu_glass.store(u.glass_points, std::memory_order_relaxed);
-  mu_viewpoints.store(u.viewpoints, std::memory_order_relaxed);
-  history_bytes.store(history.memory().total_bytes(), std::memory_order_relaxed);
-}
-
-void Pipeline3d::Impl::publish(bool final) {
-  const auto start = std::chrono::steady_clock::now();
-  auto snap = std::make_shared<Map3dSnapshot>();
-  snap->version = ++versions;
-  snap->sweeps = sweeps_done.load(std::memory_order_relaxed);
-  snap->sweep_index = last_index;
-  snap->sweep_origin = last_origin;
-  snap->sweep_end_ns = last_end_ns;
-  snap->cloud = last_cloud;
-  if (have_classified) {
-    for (const postfilter3d::Classified3d& o : classified) snap->objects.push_back(info_of(o));
-  } else {
-    snap->objects = live_objects;
-  }
-  snap->resolution_m = options.map.resolution_m;
-  snap->postfilter_runs = postfilter_runs.load(std::memory_order_relaxed);
-  snap->final = final;
-  // The costly parts only when asked for (a request waits for this publication) or at the end.
-  const unsigned wanted = final ? kMap3dAllParts : owner.map_parts_requested_.exchange(0, std::memory_order_acq_rel);
-  if (wanted & kMap3dBinary) {
-    last_binary = {std::make_shared<const std::string>(map.to_bt()), snap->version};
-    binary_encodings.fetch_add(1, std::memory_order_relaxed);
-  }
-  if (wanted & kMap3dOccupied) {
-    last_occupied = {std::make_shared<const std::vector<Eigen::Vector3f>>(map.occupied_centres()), snap->version};
-    last_memory_bytes = map.memory_bytes();  // a walk of the whole tree in OctoMap: with the centres
-    occupied_encodings.fetch_add(1, std::memory_order_relaxed);
-    map_bytes.store(last_memory_bytes, std::memory_order_relaxed);
-  }
-  snap->octomap_bt = last_binary;
-  snap->occupied = last_occupied;
-  snap->memory_bytes = last_memory_bytes;
-  std::shared_ptr<const Map3dSnapshot> published = std::move(snap);
-  publish_latency.record(elapsed_us(start));
-  owner.snapshot_.store(published);
-  if (listener) listener(published);
-}
-
-void Pipeline3d::Impl::run_map() {
-  auto take = [&]() -> std::optional<FilteredSweep*> {
-    if (live) {
-      return sweeps.pop_newest(options.sweep_queue_capacity - 1, [&](FilteredSweep* stale) { sweep_pool.release(stale); });
-    }
-    return sweeps.pop_wait();
-  };
-  while (const auto next = take()) {
-    FilteredSweep* f = *next;
-    const BusyMark busy(map_busy_since);
-    const auto start = std::chrono::steady_clock::now();
-    map.insert_sweep(f->mapping, f->origin);
-    insertion_latency.record(elapsed_us(start));
-    last_cloud = f->cloud;
-    last_index = f->index;
-    last_origin = f->origin;
-    last_end_ns = f->end_ns;
-    for (const Object3dInfo& o : f->objects) {
-      auto same = std::find_if(live_objects.begin(), live_objects.end(), [&](const Object3dInfo& k) { return same_object(k, o); });
-      if (same == live_objects.end()) {
-        live_objects.push_back(o);
-        live_objects.back().id = static_cast<int>(live_objects.size()) - 1;
-      } else {
-        const int id = same->id;
-        const std::uint64_t seen = same->sweeps_seen + 1;
-        *same = o;
-        same->id = id;
-        same->sweeps_seen = seen;
-      }
-    }
-    bool run = false;
-    if (f->for_history) {
-      history.add(f->sweep, f->result, f->line_origins);
-      history_bytes.store(history.memory().total_bytes(), std::memory_order_relaxed);
-      if (loop.add(f->origin)) {
-        loop_closures.fetch_add(1, std::memory_order_relaxed);
-        run = live;  // replay: at finish() only, so a run does not depend on timing
-      }
-    }
-    sweep_pool.release(f);
-    const std::uint64_t done = sweeps_done.fetch_add(1, std::memory_order_relaxed) + 1;
-    // Backpressure: a request is left set; the run in finish() answers it.
-    if (live && owner.postfilter_requested_.exchange(false, std::memory_order_acq_rel)) run = true;
-    if (run) run_postfilter();
-    if (options.snapshot_every_sweeps > 0 && done % static_cast<std::uint64_t>(options.snapshot_every_sweeps) == 0) {
-      publish();
-    }
-  }
-  const BusyMark busy(map_busy_since);
-  owner.postfilter_requested_.store(false, std::memory_order_relaxed);
-  run_postfilter();  // the final run (also what a replay's requests waited for)
-  if (sweeps_done.load(std::memory_order_relaxed) > 0 || versions == 0) publish(/*final=*/true);
-}
-
-// --------------------------------------------------------------------------------------------
 // Pipeline3d
 
 Pipeline3d::Pipeline3d(const Pipeline3dOptions& options, motor::RotatingRigMotor* motor,
-                       scip::ScanSink* horizontal_sink, const TrajectoryLog* poses, SnapshotListener listener)
+                       scip::ScanSink* horizontal_sink, const TrajectoryLog* poses,
+                       SnapshotListener listener)
     : options_(options) {
-  if (const std::string problem = options.validate(); !problem.empty()) throw std::invalid_argument(problem);
+  if (const std::string problem = options.validate(); !problem.empty())
+    throw std::invalid_argument(problem);
   if (options.angle_source == RigAngleSource::Motor && motor == nullptr) {
     throw std::invalid_argument("pipeline3d.angle_source = motor: no motor given");
   }
-  impl_ = std::make_unique<Impl>(*this, options, motor, horizontal_sink, poses, std::move(listener));
+  impl_ =
+      std::make_unique<Impl>(*this, options, motor, horizontal_sink, poses, std::move(listener));
   impl_->sweep_thread = std::thread([this] { impl_->run_sweeps(); });
   impl_->map_thread = std::thread([this] { impl_->run_map(); });
 }
@@ -667,7 +428,8 @@ void Pipeline3d::on_scan(const scip::TimedScan& timed) {
     d.no_buffer.fetch_add(1, std::memory_order_relaxed);
     return;
   }
-  to_laser_scan(timed.scan, d.geometry, d.sequence++, timed.host_time_ns, timed.sensor_time_ms, *scan);
+  to_laser_scan(timed.scan, d.geometry, d.sequence++, timed.host_time_ns, timed.sensor_time_ms,
+                *scan);
   const bool queued = d.live ? d.scans.push(scan) : d.scans.push_wait(scan);
   if (!queued) d.scan_pool.release(scan);
 }
@@ -714,7 +476,8 @@ Pipeline3dStats Pipeline3d::stats() const {
   s.publish = d.publish_latency.summary();
   s.binary_encodings = get(d.binary_encodings);
   s.occupied_encodings = get(d.occupied_encodings);
-  s.sweep_counters = {get(d.sc_scans), get(d.sc_sweeps), get(d.sc_no_angle), get(d.sc_no_pose), get(d.sc_over)};
+  s.sweep_counters = {get(d.sc_scans), get(d.sc_sweeps), get(d.sc_no_angle), get(d.sc_no_pose),
+                      get(d.sc_over)};
   s.echoes = get(d.echoes);
   s.out_of_range = get(d.out_of_range);
   s.robot_body = get(d.robot_body);
@@ -735,7 +498,12 @@ Pipeline3dStats Pipeline3d::stats() const {
   s.postfilter_runs = get(d.postfilter_runs);
   s.loop_closures = get(d.loop_closures);
   s.postfilter_objects = get(d.postfilter_objects);
-  s.map_update = {get(d.mu_surface), get(d.mu_cleared), get(d.mu_reflected), get(d.mu_glass), get(d.mu_viewpoints)};
+  s.known_mirror_echoes = get(d.known_mirror_echoes);
+  s.sweeps_not_kept = get(d.sweeps_not_kept);
+  s.stop_runs = get(d.stop_runs);
+  s.evidence_sweeps = get(d.evidence_sweeps);
+  s.map_update = {get(d.mu_surface), get(d.mu_cleared), get(d.mu_reflected), get(d.mu_glass),
+                  get(d.mu_viewpoints)};
   s.history_bytes = get(d.history_bytes);
   s.map_bytes = get(d.map_bytes);
   return s;

@@ -86,7 +86,8 @@ struct Pipeline3dOptions {
   int snapshot_every_sweeps = 1;     // publish a snapshot this often (0: at the end only; [0, 1000])
 
   // The 3D Post-Filter (pipeline/postfilter3d): sweep history in the world frame, run on a
-  // Loop-Closure trigger over the sweep origins, on request_postfilter() and at finish(), its
+  // Loop-Closure trigger over the sweep origins, when the robot stops (the first sweep from a
+  // viewpoint the history had, key_sweeps.hpp), on request_postfilter() and at finish(), its
   // map update applied to the OctoMap (Backpressure/replay: at finish() only, for determinism).
   bool postfilter = true;  // only with filters
   postfilter3d::PostFilter3dOptions postfilter_options{};
@@ -194,6 +195,12 @@ struct Pipeline3dStats {
   std::uint64_t postfilter_runs = 0;
   std::uint64_t loop_closures = 0;       // Loop-Closure triggers over the sweep origins
   std::uint64_t postfilter_objects = 0;  // classified by the last run
+  // Echoes whose beam went through a mirror of the last run: not mapped (known_mirrors3d.hpp).
+  std::uint64_t known_mirror_echoes = 0;
+  std::uint64_t sweeps_not_kept = 0;  // from a viewpoint the history had: not stored (key_sweeps.hpp)
+  std::uint64_t stop_runs = 0;        // Post-Filter runs because the robot stopped (live)
+  // From a viewpoint the history had, kept anyway (and run on): a surface no run had explained
+  std::uint64_t evidence_sweeps = 0;
   postfilter3d::MapUpdate3dStats map_update;  // of the last run
   std::size_t history_bytes = 0;              // the Post-Filter's sweep history
   std::size_t map_bytes = 0;                  // the OctoMap

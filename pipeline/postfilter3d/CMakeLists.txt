@@ -10,6 +10,7 @@ add_library(refmap_postfilter3d STATIC
   sweep_history3d.cpp
   postfilter3d.cpp
   map_update3d.cpp
+  known_mirrors3d.cpp
   reflection_plane.cpp)
 target_include_directories(refmap_postfilter3d PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(refmap_postfilter3d SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
