@@ -52,9 +52,10 @@ void Pipeline3d::Impl::run_postfilter() {
   mu_glass.store(u.glass_points, std::memory_order_relaxed);
   mu_viewpoints.store(u.viewpoints, std::memory_order_relaxed);
   history_bytes.store(history.memory().total_bytes(), std::memory_order_relaxed);
-  // The sweep thread marks the later sweeps' echoes through these mirrors (known_mirrors3d.hpp).
+  // A standing robot's sweeps are checked against these (shows_unexplained_object).
   run_planes.clear();
   for (const postfilter3d::Classified3d& o : classified) run_planes.push_back(o.rect);
+  // The sweep thread marks the later sweeps' echoes through these mirrors (known_mirrors3d.hpp).
   known_mirrors.store(std::make_shared<const postfilter3d::KnownMirrors3d>(
       postfilter3d::KnownMirrors3d::of(classified, options.postfilter_options)));
 }

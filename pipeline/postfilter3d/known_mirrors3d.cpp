@@ -34,8 +34,7 @@ std::size_t mark_through_known_mirrors(const sweep::Sweep& sweep,
         (s.line < line_origins.size() ? line_origins[s.line] : sweep.origin).cast<float>();
     const bool reflected = std::any_of(
         known.mirrors.begin(), known.mirrors.end(), [&](const prefilter3d::PlaneRect& m) {
-          const auto c = cross_plane(m, origin, p);
-          return c && c->behind_m > known.behind_m && inside(m, c->uv, 0.0f);
+          return through_grown(m, origin, p, /*margin=*/0.0f, known.behind_m);
         });
     if (reflected) {
       labels[i] = EchoLabel::kAffected;
