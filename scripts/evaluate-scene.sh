@@ -6,7 +6,7 @@
 #   scripts/evaluate-scene.sh [options] [SCENE] [SPEED]
 #
 #   SCENE              a file stem in config/scenes (default corridor-glass); a *-3d scene runs
-#                      the 3D path (rig.enabled, rig at the scene's constant rate)
+#                      the 3D path (rig.enabled, rig at the scene's constant rate, or --motor)
 #   SPEED              refmap-sim's scene seconds per host second (default 1: the live default)
 #   --lossless         refmap-sim --speed 0, refmapd --overload wait: every scan is mapped, in
 #                      order (the lossless reference); without it the run is live (refmapd's
@@ -17,6 +17,8 @@
 #   --snapshots "T.."  also take the served map (GET map.pgm, map.yaml, objects; with 3D map3d.bt)
 #                      T seconds after refmapd starts, into DIR/snap-T, each scored against the
 #                      same truth (e.g. at the moment the robot stops and after it stood still)
+#   --motor            3D: the rig turns with refmap-sim's emulated servo (--motor-pty), which
+#                      refmapd drives over the pty (rig.angle_source=motor, refmapd's default)
 #   --set KEY=VALUE    passed to refmapd (repeatable)
 #   --out DIR          output directory (default build/run/SCENE-live-SPEEDx-on, ...)
 #   --no-build         use the binaries in build/bin as they are
@@ -31,6 +33,7 @@ lossless=0
 filters=on
 duration=
 snapshots=
+motor=0
 build=1
 out=
 sets=()
@@ -41,10 +44,11 @@ while (($#)); do
     --filters) filters=$2; shift ;;
     --duration) duration=$2; shift ;;
     --snapshots) snapshots=$2; shift ;;
+    --motor) motor=1 ;;
     --set) sets+=(--set "$2"); shift ;;
     --out) out=$2; shift ;;
     --no-build) build=0 ;;
-    -h | --help) sed -n '2,24p' "$0"; exit 0 ;;
+    -h | --help) sed -n '2,26p' "$0"; exit 0 ;;
     -*) echo "evaluate-scene: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) positional+=("$1") ;;
   esac
@@ -84,8 +88,15 @@ else
   sim_args+=(--once)
   refmapd_args+=(--stop-on-disconnect)
 fi
-if [[ $scene == *-3d ]]; then
+if [[ $scene == *-3d ]] && ((motor)); then
+  motor_pty="$out/motor.pty"
+  sim_args+=(--motor-pty "$motor_pty")
+  refmapd_args+=(--set rig.enabled=true --set rig.angle_source=motor --set "motor.device=$motor_pty")
+elif [[ $scene == *-3d ]]; then
   refmapd_args+=(--set rig.enabled=true --set rig.angle_source=constant_rate)
+elif ((motor)); then
+  echo "evaluate-scene: --motor needs a 3D scene (*-3d)" >&2
+  exit 2
 fi
 
 "$bin/refmap-sim" "${sim_args[@]}" &

@@ -7,7 +7,9 @@
 
 #include <vector>
 
-namespace refmap::pipeline::postfilter3d {
+// A named namespace of its own: the sanitizer trees build this suite's files as one unit
+// (scripts/sanitize.sh), where postfilter3d_unit_test.cpp has its own Echo and make_sweep.
+namespace refmap::pipeline::postfilter3d::known_mirrors3d_test {
 namespace {
 
 prefilter3d::PlaneRect mirror_rect() {
@@ -126,4 +128,4 @@ TEST(KnownMirrors3d, NoMirrorsMarkNothing) {
 }
 
 }  // namespace
-}  // namespace refmap::pipeline::postfilter3d
+}  // namespace refmap::pipeline::postfilter3d::known_mirrors3d_test
