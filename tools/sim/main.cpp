@@ -155,7 +155,7 @@ struct Run {
 int main(int argc, char** argv) {
   refmap::sim::ServerConfig config;
   refmap::sim::FaultConfig& f = config.faults;
-  std::string scene_file, listen = "127.0.0.1:10940", truth_file, clock = "scene";
+  std::string scene_file, listen = "127.0.0.1:10940", truth_file, clock;
   bool once = false, loop = false, quiet = false;
   double intensity_scale = 1.0;
   std::string port_file;
@@ -174,7 +174,8 @@ int main(int argc, char** argv) {
       "loop", po::bool_switch(&loop), "repeat the trajectory")(
       "truth", po::value(&truth_file), "ground-truth JSON file (docs/scene-format.md)")(
       "seed", po::value<std::uint64_t>(), "fault seed (default: the scene's seed)")(
-      "clock", po::value(&clock)->default_value(clock), "sensor clock: scene | host")(
+      "clock", po::value(&clock),
+      "sensor clock: scene | host (default scene; host with --motor-pty)")(
       "clock-start", po::value(&config.sensor.clock_start_ms)->default_value(0),
       "sensor clock at start (ms)")("drop-after", po::value(&f.drop_after)->default_value(0),
                                     "drop the link after N scans")(
@@ -235,6 +236,12 @@ int main(int argc, char** argv) {
     std::cerr << "refmap-sim: --once and --loop exclude each other\n";
     return 2;
   }
+  // The emulated motor runs on host time. A client places each scan's beams at the motor angle
+  // of the scan's host time, which it gets from the sensor clock and TM; a sensor clock that
+  // stands still between scans (scene) puts every stamp behind the host time it was rendered
+  // at by the time from TM to the first scan, a rig angle error of about 1.5 degrees at 10 rpm.
+  // A real sensor's clock runs on; so does the host clock.
+  if (clock.empty()) clock = motor.link_path.empty() ? "scene" : "host";
   if (clock != "scene" && clock != "host") {
     std::cerr << "refmap-sim: --clock is scene or host\n";
     return 2;

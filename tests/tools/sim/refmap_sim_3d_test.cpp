@@ -126,6 +126,7 @@ class SimProcess {
 struct Received {
   std::uint32_t stamp = 0;
   Clock::time_point at;
+  Clock::time_point host_time;  // the client's: from the sensor stamp and the TM offset
   std::vector<scip::StepEchoes> steps;
 };
 
@@ -133,7 +134,8 @@ class Collect final : public scip::ScanSink {
  public:
   void on_scan(const scip::TimedScan& s) override {
     std::lock_guard lock(mutex_);
-    scans_.push_back({s.raw_stamp_ms, Clock::now(), s.scan.steps});
+    scans_.push_back({s.raw_stamp_ms, Clock::now(),
+                      Clock::time_point{std::chrono::nanoseconds(s.host_time_ns)}, s.scan.steps});
     count_ = scans_.size();
   }
   std::size_t count() const { return count_; }
@@ -302,8 +304,10 @@ TEST(RefmapSim3d, PastTheTrajectorysEndTheRobotStandsAndTheRigKeepsTurning) {
 // The driver's readings as a host-time -> shaft angle line.
 class MotorTrack {
  public:
+  // At the middle of its request's round trip, as refmapd takes it (sweep::RigAngleTrack).
   void add(const motor::MotorReading& r) {
-    points_.push_back({std::chrono::nanoseconds(r.host_receive_ns), r.angle_rad});
+    const std::int64_t mid = r.host_send_ns + (r.host_receive_ns - r.host_send_ns) / 2;
+    points_.push_back({std::chrono::nanoseconds(mid), r.angle_rad});
   }
   bool empty() const { return points_.empty(); }
   Clock::duration first_time() const { return points_.front().first; }
@@ -441,6 +445,58 @@ TEST(RefmapSim3d, RigAngleFollowsTheEmulatedMotor) {
     }
     EXPECT_GE(n, 8U);
   }
+}
+
+// A client places each scan's beams at the motor's angle at the scan's host time, which it gets
+// from the sensor stamp and TM (refmapd's sweep assembly). That must be the angle the scan was
+// rendered with. A sensor clock that stood still between scans (--clock scene, the default
+// without a motor) put each stamp behind its render by the time from TM to the first scan, at
+// least one period: 0.026 rad at 10 rpm, 11 % phantom voxels in room-mirror-3d.
+TEST(RefmapSim3d, WithTheMotorEachScansHostTimeHasTheRigAngleItWasRenderedWith) {
+  if (::access(kSim.c_str(), X_OK) != 0) GTEST_SKIP() << "refmap-sim not built: " << kSim;
+  SimProcess sim;
+  const std::string link = sim.path("ttyMOTOR");
+  ASSERT_TRUE(sim.start({"--speed", "1", "--motor-pty", link}));
+  ASSERT_TRUE(wait_for([&] { return ::access(link.c_str(), F_OK) == 0; }));
+  MultiEchoClient client(sim.port());
+  ASSERT_TRUE(wait_for([&] { return client.sink.count() >= 5; }));
+
+  motor::DynamixelOptions o;
+  o.device = link;
+  o.rpm = 10.0;
+  o.bus_watchdog = 2000ms;
+  o.stall_timeout = 5000ms;
+  MotorTrack track;
+  {
+    motor::DynamixelMotor driver(o);
+    driver.start(o.rpm);
+    motor::MotorReading reading;
+    ASSERT_TRUE(wait_for([&] {
+      while (driver.pop_reading(reading)) track.add(reading);
+      return !track.empty() && track.last_time() - track.first_time() > 2000ms;
+    }));
+    driver.stop();
+  }
+  client.stop();
+  ASSERT_EQ(sim.terminate(), 0);
+  const auto [header, truth] = sim.truth();
+  ASSERT_FALSE(track.empty());
+
+  // Scans well inside the readings (the track is linear between them).
+  std::vector<double> errors;
+  for (const Received& r : client.sink.scans()) {
+    if (r.host_time < Clock::time_point{track.first_time()} + 200ms) continue;
+    if (r.host_time > Clock::time_point{track.last_time()} - 100ms) continue;
+    const auto it = truth.find(r.stamp);
+    ASSERT_NE(it, truth.end()) << "stamp " << r.stamp;
+    // The rig's start angle is 0 in this scene: the rig angle is the shaft's.
+    errors.push_back(it->second.at("rig_angle").get<double>() - track.at(r.host_time));
+  }
+  ASSERT_GE(errors.size(), 40U) << "about 1.7 s of scans at 40 Hz";
+  std::sort(errors.begin(), errors.end());
+  const double median = errors[errors.size() / 2];
+  // 0.01 rad is 9.5 ms of rotation at 10 rpm; one 4096-tick position unit is 0.0015 rad.
+  EXPECT_NEAR(median, 0.0, 0.01) << "rig angle at render minus the motor's at the scan's host time";
 }
 
 }  // namespace
