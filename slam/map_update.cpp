@@ -15,6 +15,22 @@ namespace refmap::slam {
 
 namespace {
 
+// True when the line of segment a -> b goes on as a measured surface beside one of its ends: a
+// cell and a half beyond the end (clear of its own cell), the cell behind the line (from
+// `front`) is known and negative, the band behind a wall's surface. A mirror there hangs on the
+// wall.
+bool hangs_on_a_wall(const TsdGrid& grid, const Eigen::Vector2f& a, const Eigen::Vector2f& b,
+                     const Eigen::Vector2f& front) {
+  const float cell = grid.cell_size();
+  const Eigen::Vector2f u = (b - a).normalized();
+  const auto in_a_band = [&](const Eigen::Vector2f& beside) {
+    const Eigen::Vector2f g = grid.to_grid(beside - cell * front);
+    const TsdCell* c = grid.cell(floor_to_int(g.x()), floor_to_int(g.y()));
+    return c != nullptr && c->weight > 0.0f && c->tsd < 0.0f;
+  };
+  return in_a_band(a - 1.5f * cell * u) || in_a_band(b + 1.5f * cell * u);
+}
+
 // The shadow as the rays through the mirror (MirrorShadow::kRays): the observations' behind
 // points (their sight lines from the scan's pose) and the history's sight lines.
 ShadowEraseCount erase_rays_shadow(TsdGrid& grid, const Eigen::Vector2f& a,
@@ -252,9 +268,18 @@ MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& objec
   } else {
     integrate_through_pane(grid, object, observations, margin, evidence.mirrors, report);
   }
-  // 4. The surface, last (see the header).
-  report.surface = {a, b, front, options.surface};
-  force_surface(grid, a, b, front, options.surface);
+  // 4. The surface, last (see the header). A mirror's back face is written unless the mirror
+  // hangs on a wall (its line goes on as a measured surface beside an end) and no pose saw it
+  // from behind: the back then lies inside the wall.
+  ForceSurfaceOptions surface = options.surface;
+  if (object.kind == ObjectKind::kMirror) {
+    const bool seen_from_behind = std::any_of(views.begin(), views.end(), [&](const detail::Viewpoint& v) {
+      return (v.side > 0.0f) != (front_votes >= 0);
+    });
+    surface.back_face = seen_from_behind || !hangs_on_a_wall(grid, a, b, front);
+  }
+  report.surface = {a, b, front, surface};
+  force_surface(grid, a, b, front, surface);
   if (object.kind == ObjectKind::kGlass)
     restore_behind_glass(grid, report.surface, observations, margin);
   return report;

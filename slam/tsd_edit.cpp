@@ -72,7 +72,7 @@ void force_surface(TsdGrid& grid, const ForcedSurface& surface,
   remnants.clear();
   const float front_m = options.front_cells > 0.0f ? options.front_cells * cell : rho;
   const float back_m = options.back_cells > 0.0f ? options.back_cells * cell : rho;
-  const bool whole_back = options.back_cells <= 0.0f;
+  const bool whole_back = options.back_face && options.back_cells <= 0.0f;
   for (int iy = r.y0; iy <= r.y1 && whole_back; ++iy) {
     for (int ix = r.x0; ix <= r.x1; ++ix) {
       const Eigen::Vector2f c = grid.cell_centre(ix, iy);
@@ -97,8 +97,9 @@ void force_surface(TsdGrid& grid, const ForcedSurface& surface,
       const float s = n.dot(c - a);
       if (along < 0.0f || along > length || std::abs(s) > rho) continue;
       if (s > front_m || s < -core - back_m) continue;
-      float tsd = s / rho;                     // front face at s = 0
-      if (s < -core) tsd = (-s - core) / rho;  // back face at s = -core
+      // Front face at s = 0; one-sided, the field falls on behind the core as behind a wall.
+      float tsd = s / rho;
+      if (s < -core && options.back_face) tsd = (-s - core) / rho;  // back face at s = -core
       if (s <= 0.0f && s >= -core) tsd = std::min(tsd, -0.5f * cell / rho);  // core < 0
       TsdCell* cell_ptr = grid.mutable_cell(ix, iy);
       cell_ptr->tsd = tsd;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <span>
 
 #include "pipeline/postfilter3d/direction_cells.hpp"
 #include "pipeline/postfilter3d/ray_geometry.hpp"
@@ -84,19 +85,15 @@ struct PostFilter3d::Impl {
   PostFilter3dStats stats;
 };
 
-// One merged object: its plane refitted on all its surface echoes, its extent from those and from
-// where the deep behind echoes' beams crossed it, the history re-labelled against it, the votes.
-Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std::vector<Member>& members,
-                                       const std::vector<Eigen::Vector3f>& valid) {
-  const auto sweeps = history.sweeps();
-  const prefilter3d::PreFilter3dOptions& c = options.classify;
-  Classified3d out;
+namespace {
 
-  // The group's first rectangle as the reference (normal side, axes for flat planes).
+// The members' plane: least squares over their surface echoes (the Pre-Filter's RANSAC inliers
+// and the re-masked surface echoes of its cone), the normal towards the viewpoints, then refitted
+// on the echoes near it. The first member's rectangle is the reference (normal side, axes for
+// flat planes); the extent is still its.
+PlaneRect fit_plane(std::span<const HistorySweep3> sweeps, const std::vector<Member>& members,
+                    const PostFilter3dOptions& options) {
   const PlaneRect& first = sweeps[members.front().sweep].objects[static_cast<std::size_t>(members.front().object)].rect;
-
-  // Plane: least squares over the members' surface echoes (the Pre-Filter's RANSAC inliers and
-  // the re-masked surface echoes of its cone), the normal towards the viewpoints.
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
   Eigen::Vector3d origin_sum = Eigen::Vector3d::Zero();
@@ -150,6 +147,72 @@ Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std:
   }
   axes_for(rect.normal, first, rect.u, rect.v);
 
+  return rect;
+}
+
+// Of the beams through the plane, those beyond a solid part of it as seen from the core (the
+// members' Pre-Filter rectangles, where the object certainly is) went past another object's
+// edge, not through this one: bedroom-standing-3d's wardrobe mirror ends 0.4 m before the
+// wardrobe does, and the beams past the wardrobe's end, to the wall 0.6 m behind its front,
+// made the mirror 0.62 m too wide. Per axis and side, walking out from the core over the through
+// crossings within its span on the other axis: a gap of more than `gap` (the merge rule's: parts
+// farther apart are two objects) with a stopped beam in it that a beam of another line confirms
+// within `gap` is a solid part, and the through crossings beyond it are dropped. Stopped beams
+// alone cannot say it: the object's own surface echoes outside a sweep's Pre-Filter rectangle
+// are kept as valid echoes on the plane, and every beam there went through as well.
+void drop_beyond_solid(std::vector<LineCrossing>& through, const std::vector<LineCrossing>& stopped,
+                       const Eigen::Vector2f& core_lo, const Eigen::Vector2f& core_hi, float gap) {
+  const auto solid_between = [&](int axis, float from, float to) {
+    const int other = 1 - axis;
+    std::vector<const LineCrossing*> near;  // stopped within the span, by position on the axis
+    for (const LineCrossing& st : stopped) {
+      if (st.uv[other] < core_lo[other] || st.uv[other] > core_hi[other]) continue;
+      if (st.uv[axis] > from - gap && st.uv[axis] < to + gap) near.push_back(&st);
+    }
+    std::sort(near.begin(), near.end(),
+              [&](const LineCrossing* a, const LineCrossing* b) { return a->uv[axis] < b->uv[axis]; });
+    for (std::size_t i = 0; i < near.size(); ++i) {
+      if (near[i]->uv[axis] <= from || near[i]->uv[axis] >= to) continue;
+      for (std::size_t j = i + 1; j < near.size() && near[j]->uv[axis] - near[i]->uv[axis] <= gap; ++j) {
+        if (!near[j]->same_line(*near[i])) return true;
+      }
+      for (std::size_t j = i; j-- > 0 && near[i]->uv[axis] - near[j]->uv[axis] <= gap;) {
+        if (!near[j]->same_line(*near[i])) return true;
+      }
+    }
+    return false;
+  };
+  for (int axis = 0; axis < 2; ++axis) {
+    const int other = 1 - axis;
+    for (const float side : {-1.0f, 1.0f}) {
+      // Distances out from the core's edge of the through crossings within its span.
+      const float edge = side > 0.0f ? core_hi[axis] : core_lo[axis];
+      std::vector<float> out;
+      for (const LineCrossing& t : through) {
+        if (t.uv[other] < core_lo[other] || t.uv[other] > core_hi[other]) continue;
+        const float d = side * (t.uv[axis] - edge);
+        if (d > 0.0f) out.push_back(d);
+      }
+      std::sort(out.begin(), out.end());
+      float reached = 0.0f;
+      for (const float d : out) {
+        const float lo = edge + side * reached, hi = edge + side * d;
+        if (d - reached > gap && solid_between(axis, std::min(lo, hi), std::max(lo, hi))) {
+          std::erase_if(through, [&](const LineCrossing& t) { return side * (t.uv[axis] - edge) > reached; });
+          break;
+        }
+        reached = d;
+      }
+    }
+  }
+}
+
+// The object's extent in its plane (rect's u, v): where the deep behind echoes' beams crossed
+// the plane, within the members' rectangles grown by keep_margin_m; sets rect's centre, width
+// and height.
+void measure_extent(std::span<const HistorySweep3> sweeps, const std::vector<Member>& members,
+                    const PostFilter3dOptions& options, PlaneRect& rect) {
+  const prefilter3d::PreFilter3dOptions& c = options.classify;
   // The members' rectangles in the new frame, grown by keep_margin_m: where extent evidence may
   // come from.
   Eigen::Vector2f grown_lo = Eigen::Vector2f::Constant(std::numeric_limits<float>::infinity());
@@ -161,6 +224,7 @@ Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std:
       grown_hi = grown_hi.cwiseMax(uv);
     }
   }
+  const Eigen::Vector2f core_lo = grown_lo, core_hi = grown_hi;
   grown_lo.array() -= options.keep_margin_m;
   grown_hi.array() += options.keep_margin_m;
 
@@ -189,12 +253,15 @@ Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std:
       if (!crossing || !in_grown(crossing->uv)) continue;
       if (crossing->behind_m > options.extent_min_depth_m) {
         through.push_back({crossing->uv, s.index, p.line});
-        lo = lo.cwiseMin(crossing->uv);
-        hi = hi.cwiseMax(crossing->uv);
       } else if (p.label == EchoLabel::kValid && std::abs(crossing->behind_m) <= options.extent_min_depth_m) {
         stopped.push_back({crossing->uv, s.index, p.line});
       }
     }
+  }
+  drop_beyond_solid(through, stopped, core_lo, core_hi, options.merge_gap_m);
+  for (const LineCrossing& t : through) {
+    lo = lo.cwiseMin(t.uv);
+    hi = hi.cwiseMax(t.uv);
   }
   if (static_cast<int>(through.size()) < c.plane_min_points) {
     lo = surface_lo;
@@ -236,6 +303,20 @@ Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std:
     rect.width_m = hi.x() - lo.x();
     rect.height_m = hi.y() - lo.y();
   }
+}
+
+}  // namespace
+
+// One merged object: its plane refitted on all its surface echoes, its extent from those and from
+// where the deep behind echoes' beams crossed it, the history re-labelled against it, the votes.
+Classified3d PostFilter3d::Impl::build(const SweepHistory3d& history, const std::vector<Member>& members,
+                                       const std::vector<Eigen::Vector3f>& valid) {
+  const auto sweeps = history.sweeps();
+  const prefilter3d::PreFilter3dOptions& c = options.classify;
+  Classified3d out;
+
+  PlaneRect rect = fit_plane(sweeps, members, options);
+  measure_extent(sweeps, members, options, rect);
 
   // Re-label every kept echo against the merged object, from its own line's optical centre
   // (cleanScanTuple() of Algorithm 19), and gather the votes' evidence.

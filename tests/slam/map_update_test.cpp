@@ -6,9 +6,11 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <optional>
 #include <random>
+#include <set>
 #include <vector>
 
 #include "occupancy_probe.hpp"
@@ -234,6 +236,57 @@ TEST(MapUpdate, MirrorErasesThePhantomRoomAndPutsItsPointsBack) {
   }
 }
 
+// A mirror hung 1 cm proud of a wall and seen from its front: the wall's band goes on beside its
+// ends, so it is forced in one-sided (why:
+// TsdEdit.AOneSidedSurfaceBeforeAWallDrawsNothingIntoTheWallBesideItsEnds), and the map keeps
+// the mirror and the wall beside it, one surface from in front and nothing behind the wall.
+TEST(MapUpdate, AMirrorOnAWallSeenFromItsFrontDrawsNothingIntoTheWall) {
+  const std::vector<Segment> walls{
+      {{0, 0}, {6, 0}}, {{6, 0}, {6, 4}}, {{6, 4}, {0, 4}}, {{0, 4}, {0, 0}}};
+  const Segment mirror{{5.99f, 1.0f}, {5.99f, 3.0f}};
+  TsdGrid grid;
+  std::mt19937 rng(11);
+  std::vector<ObjectObservation> observations;
+  // What the history would give: the wall beside the mirror hit directly from many poses.
+  std::map<std::pair<int, int>, std::set<std::size_t>> hit_from;
+  const std::vector<Pose2> poses = poses_facing_plus_x();
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const Scan s = render(walls, mirror, true, poses[k], kForward, rng);
+    grid.push(s.first, poses[k], kForward.angle_increment);
+    observations.push_back({poses[k], s.behind, kForward.angle_increment});
+    for (const Eigen::Vector2f& p : s.first) {
+      const Eigen::Vector2f w = poses[k] * p;
+      if (w.x() > 5.95f && w.x() < 6.05f && std::abs(w.y() - 2.0f) > 1.05f)
+        hit_from[{floor_to_int(w.x() / 0.05f), floor_to_int(w.y() / 0.05f)}].insert(k);
+    }
+  }
+  DirectEvidence direct;
+  for (const auto& [cell, from] : hit_from) {
+    if (from.size() >= 2)
+      direct.surfaces.emplace_back((static_cast<float>(cell.first) + 0.5f) * 0.05f,
+                                   (static_cast<float>(cell.second) + 0.5f) * 0.05f);
+  }
+  ASSERT_GT(direct.surfaces.size(), 20U);
+  MapUpdateOptions rays;
+  rays.mirror_shadow = MirrorShadow::kRays;
+  const MapUpdateReport report = apply_object_update(grid, {mirror.a, mirror.b, ObjectKind::kMirror},
+                                                     observations, rays, {{}, &direct, {}});
+  ASSERT_TRUE(report.error.empty()) << report.error;
+  EXPECT_FALSE(report.surface.options.back_face) << "the wall goes on beside the mirror";
+
+  const OccupancyGrid after = to_occupancy(grid);
+  // The wall's band lies behind x = 6; a surface cell is at most a cell and a half beyond it.
+  // Behind the wall beside the mirror's ends, and behind the mirror: nothing.
+  EXPECT_EQ(occupied_in_box(after, {6.05f, 0.5f}, {6.5f, 3.5f}), 0);
+  // The mirror is there along its length, and the wall beside it.
+  EXPECT_GE(coverage(after, mirror.a, mirror.b), 0.95f);
+  EXPECT_GE(coverage(after, {6.0f, 0.2f}, {6.0f, 0.95f}), 0.95f);
+  EXPECT_GE(coverage(after, {6.0f, 3.05f}, {6.0f, 3.8f}), 0.95f);
+  // From in front: one surface, at the mirror.
+  for (const float y : {1.1f, 1.5f, 2.0f, 2.9f})
+    EXPECT_EQ(crossings(grid, {3.0f, y}, {1.0f, 0.0f}, 10.0f), 1) << "y " << y;
+}
+
 // A glass facade at x = 5 seen through from x < 5: the grid with what the Pre-Filter maps (the
 // pane where it returns an echo) and the observations with what it holds back behind the pane.
 struct SeenThroughGlass {
@@ -455,6 +508,7 @@ TEST(MapUpdate, ARealWallBehindAFreeStandingMirrorStaysItsPhantomGoes) {
   ASSERT_GE(wall_before, 15);  // 0.8 m of wall seen at a grazing angle
   const MapUpdateReport r = apply_object_update(grid, mirror, std::span(&obs, 1), kRegion);
   ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_TRUE(r.surface.options.back_face) << "free-standing: nothing measured beside its ends";
   EXPECT_NEAR(r.erase_depth_m, 3.5f, 0.02f);
   const OccupancyGrid map = to_occupancy(grid);
   EXPECT_GE(occupied_near(map, 3.4f, 3.6f, -0.4f, 0.4f), wall_before);  // the real wall kept

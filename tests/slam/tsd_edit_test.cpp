@@ -88,6 +88,47 @@ TEST(TsdEdit, ForcedSurfaceOverFreeSpaceIsSeenFromBothSides) {
   for (const auto& p : m.points) EXPECT_NEAR(p.x(), 2.0f, 0.01f);
 }
 
+// Occupied cells of the export inside a box (world, m).
+int occupied_in(const OccupancyGrid& occ, Eigen::Vector2f lo, Eigen::Vector2f hi) {
+  int n = 0;
+  for (int y = 0; y < occ.height; ++y) {
+    for (int x = 0; x < occ.width; ++x) {
+      const Eigen::Vector2f w = occ.origin + Eigen::Vector2f(x + 0.5f, y + 0.5f) * occ.resolution;
+      if (occ.at(x, y) == Occupancy::kOccupied && (w.array() >= lo.array()).all() &&
+          (w.array() <= hi.array()).all())
+        ++n;
+    }
+  }
+  return n;
+}
+
+// A mirror 1 cm proud of a wall, |y| <= 0.5, forced in from its front. Two-sided, its back face
+// (free space rising behind the core) meets the wall's band beside each end, and the export
+// shows a stub of surface a band deep into the wall there; one-sided, the field behind the core
+// falls on as the wall's own band does, and nothing shows behind the wall.
+TEST(TsdEdit, AOneSidedSurfaceBeforeAWallDrawsNothingIntoTheWallBesideItsEnds) {
+  const Eigen::Vector2f a{1.99f, -0.5f}, b{1.99f, 0.5f}, front{-1.0f, 0.0f};
+  TsdGrid two_sided = grid_with_wall(2.0f, 5);
+  force_surface(two_sided, a, b, front);
+  EXPECT_GE(occupied_in(to_occupancy(two_sided), {2.06f, -0.6f}, {2.3f, 0.6f}), 4)
+      << "the stubs at the ends";
+
+  TsdGrid one_sided = grid_with_wall(2.0f, 5);
+  ForceSurfaceOptions o;
+  o.back_face = false;
+  force_surface(one_sided, a, b, front, o);
+  const OccupancyGrid occ = to_occupancy(one_sided);
+  EXPECT_EQ(occupied_in(occ, {2.06f, -1.2f}, {2.5f, 1.2f}), 0);
+  EXPECT_GE(occupied_in(occ, {1.95f, -0.45f}, {2.04f, 0.45f}), 36) << "the mirror, 0.9 m";
+  for (const float y : {-0.45f, 0.0f, 0.3f}) {
+    EXPECT_EQ(crossings(one_sided, {0.0f, y}, {1.0f, 0.0f}, 3.0f), 1) << "from the front, y " << y;
+  }
+  Model m;
+  raycast(one_sided, {}, kFan, {}, m);
+  ASSERT_EQ(m.points.size(), 21U);
+  for (const auto& p : m.points) EXPECT_NEAR(p.x(), 1.99f, 0.01f);
+}
+
 TEST(TsdEdit, ClearRegionRemovesThePhantomBehindAMirror) {
   TsdGrid g = grid_with_wall(4.0f, 3);  // the "room" seen in a mirror at x = 2
   const std::vector<Eigen::Vector2f> behind{

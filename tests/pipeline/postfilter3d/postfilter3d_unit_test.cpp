@@ -15,6 +15,7 @@ struct Echo {
   EchoLabel label;
   int object = -1;
   float intensity = 1000.0f;
+  std::uint16_t line = 0;
 };
 
 // One sweep of one line, one echo per beam, seen from `origin`, with the Pre-Filter's labels and
@@ -44,6 +45,7 @@ Constructed make_sweep(std::int64_t index, const Eigen::Vector3f& origin, const 
     p.range = (echoes[i].point - origin).norm();
     p.intensity = echoes[i].intensity;
     p.beam = static_cast<std::uint16_t>(i);
+    p.line = echoes[i].line;
     c.result.labels[i * kMaxEchoesPerBeam] = echoes[i].label;
     c.result.object[i * kMaxEchoesPerBeam] = static_cast<std::int16_t>(echoes[i].object);
   }
@@ -251,6 +253,43 @@ TEST(PostFilter3d, AStoppedBeamOnTheEdgesOwnLineDoesNotPullTheEdgeIn) {
   ASSERT_EQ(objects.size(), 1u);
   EXPECT_NEAR(objects[0].height_m, 0.40f, 0.005f);  // the grazing beams counted: 0.365
   EXPECT_NEAR(objects[0].rect.centre.z(), 0.5f, 0.005f);
+}
+
+// bedroom-standing-3d's wardrobe mirror: a 0.6 x 0.4 m mirror in x = 5 about (5, 0, 0.5) on the
+// front of a cabinet that ends 0.3 m beyond each of its sides (y = +-0.6); past the cabinet, the
+// wall 0.6 m behind its front. The beams past the cabinet's ends cross the mirror's plane and end
+// deep behind it, inside the grown rectangle, but the cabinet's front lies between them and the
+// mirror: they are not the mirror's. The mirror's own surface echoes outside the Pre-Filter's
+// rectangle (valid, on the plane, their beams folded too) are no such solid part. Each row of
+// echoes is a scan line of its own.
+TEST(PostFilter3d, BeamsPastTheEndOfWhatTheMirrorHangsOnDoNotWidenIt) {
+  const Eigen::Vector3f origin(0, 0, 0.5f);
+  std::vector<Echo> echoes;
+  std::uint16_t line = 0;
+  for (float z = 0.11f; z <= 0.891f; z += 0.02f, ++line) {
+    for (float y = -0.79f; y <= 0.791f; y += 0.02f) {
+      const Eigen::Vector3f hit(5.0f, y, z);
+      if (std::abs(y) < 0.3f && std::abs(z - 0.5f) < 0.2f) {
+        // Outside the Pre-Filter's rectangle its surface echoes are valid ones on the plane.
+        const bool claimed = std::abs(y) < 0.2f && std::abs(z - 0.5f) < 0.15f;
+        echoes.push_back({hit, claimed ? EchoLabel::kSurface : EchoLabel::kValid, claimed ? 0 : -1, 5000.0f, line});
+        echoes.push_back({origin + (hit - origin) * 1.6f, EchoLabel::kAffected, 0, 500.0f, line});
+      } else if (std::abs(y) < 0.6f) {
+        echoes.push_back({hit, EchoLabel::kValid, -1, 800.0f, line});  // the cabinet's front
+      } else {
+        echoes.push_back({origin + (hit - origin) * (5.6f / 5.0f), EchoLabel::kValid, -1, 800.0f, line});
+      }
+    }
+  }
+  SweepHistory3d h;
+  const auto a = make_sweep(1, origin, echoes, {rect_at_x(5.0f, 0.0f, 0.5f, 0.4f, 0.3f)});
+  h.add(a.sweep, a.result);
+  PostFilter3d pf;
+  const auto objects = pf.run(h);
+  ASSERT_EQ(objects.size(), 1u);
+  EXPECT_NEAR(objects[0].width_m, 0.60f, 0.011f) << "the grown rectangle reaches y = +-0.7";
+  EXPECT_NEAR(objects[0].rect.centre.y(), 0.0f, 0.01f);
+  EXPECT_NEAR(objects[0].height_m, 0.40f, 0.011f);
 }
 
 TEST(PostFilter3d, TwoPlanesApartAreTwoObjects) {
