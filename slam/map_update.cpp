@@ -273,9 +273,9 @@ MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& objec
   // from behind: the back then lies inside the wall.
   ForceSurfaceOptions surface = options.surface;
   if (object.kind == ObjectKind::kMirror) {
-    const bool seen_from_behind = std::any_of(views.begin(), views.end(), [&](const detail::Viewpoint& v) {
-      return (v.side > 0.0f) != (front_votes >= 0);
-    });
+    const bool seen_from_behind = std::any_of(
+        views.begin(), views.end(),
+        [&](const detail::Viewpoint& v) { return (v.side > 0.0f) != (front_votes >= 0); });
     surface.back_face = seen_from_behind || !hangs_on_a_wall(grid, a, b, front);
   }
   report.surface = {a, b, front, surface};

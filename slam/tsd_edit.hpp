@@ -6,8 +6,8 @@
 // overwrites the whole truncation band on both sides with the field of one thin two-sided
 // sheet (positive on both sides, a negative core of `core_cells` behind the front face) and
 // clears, just behind the band, the negative remnants of an old surface whose crossing the band
-// replaced. Each side of the new surface then shows exactly one crossing. A surface seen from
-// its front only is forced in one-sided instead (ForceSurfaceOptions::back_face).
+// replaced. Each side of the new surface then shows exactly one crossing. A surface whose back
+// lies inside a wall is forced in one-sided instead (ForceSurfaceOptions::back_face).
 #pragma once
 
 #include <Eigen/Core>
@@ -29,11 +29,11 @@ struct ForceSurfaceOptions {
   float front_cells = 0.0f;
   float back_cells = 0.0f;
   // false: one-sided, for an opaque surface whose back lies inside something measured (a mirror
-  // on a wall: slam/map_update.hpp). Behind the core the field falls on over the whole band, as
-  // behind the wall itself; nothing behind the band is cleared. A back face there was free space
-  // in the wall, and beside the mirror's ends, where it met the wall's own band, the export drew
-  // a stub of surface a band deep into the wall (corridor-facing-mirrors: 4 cells at each of its
-  // four mirror ends).
+  // on a wall: hangs_on_a_wall() in slam/map_update.cpp). Behind the core the field falls on
+  // over the whole band, as behind the wall itself; nothing behind the band is cleared. A back
+  // face there was free space in the wall, and beside the mirror's ends, where it met the wall's
+  // own band, the export drew a stub of surface a band deep into the wall
+  // (corridor-facing-mirrors: 4 cells at each of its four mirror ends).
   bool back_face = true;
 };
 

@@ -169,11 +169,13 @@ void drop_beyond_solid(std::vector<LineCrossing>& through, const std::vector<Lin
       if (st.uv[other] < core_lo[other] || st.uv[other] > core_hi[other]) continue;
       if (st.uv[axis] > from - gap && st.uv[axis] < to + gap) near.push_back(&st);
     }
-    std::sort(near.begin(), near.end(),
-              [&](const LineCrossing* a, const LineCrossing* b) { return a->uv[axis] < b->uv[axis]; });
+    std::sort(near.begin(), near.end(), [&](const LineCrossing* a, const LineCrossing* b) {
+      return a->uv[axis] < b->uv[axis];
+    });
     for (std::size_t i = 0; i < near.size(); ++i) {
       if (near[i]->uv[axis] <= from || near[i]->uv[axis] >= to) continue;
-      for (std::size_t j = i + 1; j < near.size() && near[j]->uv[axis] - near[i]->uv[axis] <= gap; ++j) {
+      for (std::size_t j = i + 1; j < near.size() && near[j]->uv[axis] - near[i]->uv[axis] <= gap;
+           ++j) {
         if (!near[j]->same_line(*near[i])) return true;
       }
       for (std::size_t j = i; j-- > 0 && near[i]->uv[axis] - near[j]->uv[axis] <= gap;) {
@@ -198,7 +200,8 @@ void drop_beyond_solid(std::vector<LineCrossing>& through, const std::vector<Lin
       for (const float d : out) {
         const float lo = edge + side * reached, hi = edge + side * d;
         if (d - reached > gap && solid_between(axis, std::min(lo, hi), std::max(lo, hi))) {
-          std::erase_if(through, [&](const LineCrossing& t) { return side * (t.uv[axis] - edge) > reached; });
+          std::erase_if(
+              through, [&](const LineCrossing& t) { return side * (t.uv[axis] - edge) > reached; });
           break;
         }
         reached = d;
