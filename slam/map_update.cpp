@@ -24,8 +24,7 @@ bool hangs_on_a_wall(const TsdGrid& grid, const Eigen::Vector2f& a, const Eigen:
   const float cell = grid.cell_size();
   const Eigen::Vector2f u = (b - a).normalized();
   const auto in_a_band = [&](const Eigen::Vector2f& beside) {
-    const Eigen::Vector2f g = grid.to_grid(beside - cell * front);
-    const TsdCell* c = grid.cell(floor_to_int(g.x()), floor_to_int(g.y()));
+    const TsdCell* c = grid.cell_at(beside - cell * front);
     return c != nullptr && c->weight > 0.0f && c->tsd < 0.0f;
   };
   return in_a_band(a - 1.5f * cell * u) || in_a_band(b + 1.5f * cell * u);

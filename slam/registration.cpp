@@ -171,8 +171,7 @@ float Registration::conflict_fraction(std::span<const Eigen::Vector2f> points,
   if (points.empty()) return 0.0f;
   int conflicts = 0;
   for (const auto& p : points) {
-    const Eigen::Vector2f g = grid.to_grid(pose * p);
-    const TsdCell* c = grid.cell(floor_to_int(g.x()), floor_to_int(g.y()));
+    const TsdCell* c = grid.cell_at(pose * p);
     if (c != nullptr && c->weight > 0.0f && c->tsd >= options_.search.free_tsd) ++conflicts;
   }
   return static_cast<float>(conflicts) / static_cast<float>(points.size());

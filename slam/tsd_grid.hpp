@@ -101,6 +101,11 @@ class TsdGrid {
   Eigen::Vector2f to_grid(const Eigen::Vector2f& world) const {
     return (world - origin_) * inv_cell_;
   }
+  // The cell holding a world point; nullptr in a partition never touched.
+  const TsdCell* cell_at(const Eigen::Vector2f& world) const {
+    const Eigen::Vector2f g = to_grid(world);
+    return cell(floor_to_int(g.x()), floor_to_int(g.y()));
+  }
   Eigen::Vector2f cell_centre(int ix, int iy) const {
     return origin_ + Eigen::Vector2f(ix + 0.5f, iy + 0.5f) * cell_size_;
   }
