@@ -137,6 +137,23 @@ void restore_behind_glass(TsdGrid& grid, const ForcedSurface& pane,
   }
 }
 
+// True when the map already holds a surface that `leg` would pass through before its end: the
+// field turns from in front of a surface (positive) to behind one (negative) more than the
+// truncation radius short of the range. Light does not pass a wall, so a true point found there
+// is a wrong put-back (a beam that passed beside the mirror's end within its footprint, or one
+// that met a reflector no one knows), and pushing it would carve free space through the wall.
+bool hidden_by_known_surface(const TsdGrid& grid, const BeamLeg& leg) {
+  const float step = 0.5f * grid.cell_size();
+  const float stop = leg.range - grid.truncation();
+  std::optional<float> previous;
+  for (float t = step; t < stop; t += step) {
+    const std::optional<float> value = grid.interpolate(leg.origin + t * leg.direction);
+    if (previous && value && *previous > 0.0f && *value < 0.0f) return true;
+    previous = value;
+  }
+  return false;
+}
+
 // A mirror (steps 1-3 of the header): the behind points back-projected, followed through the
 // other mirrors they meet; what was seen through the mirror erased; the true points integrated
 // along their last reflected leg.
@@ -168,6 +185,10 @@ void update_mirror(TsdGrid& grid, const ReflectiveObject& object,
       // Reflected again by each other mirror it meets: only the last leg ends at a surface.
       const BeamLeg leg = follow_reflections({bp->mirror_point, bp->direction, bp->range_beyond},
                                              mirrors, margin, /*leaving=*/0);
+      if (hidden_by_known_surface(grid, leg)) {
+        ++report.points_hidden;
+        continue;
+      }
       const double yaw = std::atan2(leg.direction.y(), leg.direction.x());
       const float total = bp->range_to_mirror + bp->range_beyond;
       rays.push_back({{leg.origin.x(), leg.origin.y(), yaw},

@@ -107,6 +107,7 @@ struct MapUpdateReport {
   int points_rejected = 0;           // behind points whose beam did not pass through the object
   int points_rebounced = 0;          // mirror: of points_integrated, reflected again by another
   int points_mirrored_beyond = 0;    // glass: beams that met a mirror past the pane (not written)
+  int points_hidden = 0;  // mirror: true points behind a surface already mapped (not written)
   std::size_t cells_erased = 0;      // mirror: known cells reset behind it
   float erase_depth_m = 0.0f;        // mirror, region: depth of the erased region behind the line
   std::size_t far_cells_erased = 0;  // mirror, region: of cells_erased, mirrored surfaces beyond it

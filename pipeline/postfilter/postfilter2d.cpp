@@ -247,6 +247,7 @@ const std::vector<ReflectiveObject>& PostFilter2d::run(RunProgress* progress_or_
 
   // Identify the object types (Algorithm 12) and keep better-supported earlier decisions.
   const std::vector<Eigen::Vector2f> valid = history_.valid_centroids();
+  const std::vector<LineSegment> seen_segments = segments;  // before any mirror's ends move
   slam::ModelIndex valid_index(options_.icp_max_correspondence_m);
   valid_index.build(valid);
   const int run_number = stats_.run = last_run_number_ + 1;
@@ -263,7 +264,9 @@ const std::vector<ReflectiveObject>& PostFilter2d::run(RunProgress* progress_or_
     o.length_m = candidate.segment.length_m();
     o.line = candidate.segment.line;
     o.votes.intensity_factor = intensity_factor_vote(e.surface, e.behind, options_);
-    o.votes.backprojection = backprojection_vote(o.line, e.behind_world, valid, options_);
+    o.votes.backprojection = backprojection_vote(
+        o.line, e.behind_world, reflection_targets(valid, seen_segments, c, options_.valid_cell_m),
+        options_);
     o.votes.variation = variation_vote(e.behind, options_);
     const Decision decision = decide(o.votes);
     o.kind = decision.kind;

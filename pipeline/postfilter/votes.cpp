@@ -47,6 +47,20 @@ BackprojectionVote backprojection_vote(const Line2& line, std::span<const Eigen:
   return vote;
 }
 
+std::vector<Eigen::Vector2f> reflection_targets(std::span<const Eigen::Vector2f> valid,
+                                                std::span<const LineSegment> segments,
+                                                std::size_t except, float spacing_m) {
+  std::vector<Eigen::Vector2f> out(valid.begin(), valid.end());
+  for (std::size_t c = 0; c < segments.size(); ++c) {
+    if (c == except) continue;
+    const LineSegment& s = segments[c];
+    const int steps = std::max(1, static_cast<int>(std::ceil(s.length_m() / spacing_m)));
+    for (int i = 0; i <= steps; ++i)
+      out.push_back(s.first + (s.last - s.first) * (static_cast<float>(i) / steps));
+  }
+  return out;
+}
+
 VariationVote variation_vote(std::span<const IntensitySample> behind,
                              const PostFilterOptions& options) {
   VariationVote vote;

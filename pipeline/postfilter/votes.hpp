@@ -7,7 +7,8 @@
 //     A mirror's surface echo is its specular peak (~2.5x white paper), what it shows comes back
 //     after a second path and a reflectance < 1: f < 1. So f > threshold votes glass.
 //  2. back-projection: mirrored across the line, what a mirror shows lands on real, directly
-//     seen surfaces; a small converged transform votes mirror. What lies behind glass is real
+//     seen surfaces (other mirrors' own surfaces among them); a small converged transform votes
+//     mirror. What lies behind glass is real
 //     where it is: its mirror image matches nothing, so a failed or large transform votes glass.
 //  3. intensity variation: behind a mirror the intensities vary strongly from beam to beam (the
 //     echoes come from whatever it shows, at whatever distance); behind glass they stay near
@@ -17,8 +18,10 @@
 
 #include <cmath>
 #include <Eigen/Core>
+#include <cstddef>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "pipeline/line_fit.hpp"
 #include "pipeline/postfilter/postfilter_options.hpp"
@@ -127,6 +130,16 @@ IntensityFactorVote intensity_factor_vote(std::span<const IntensitySample> surfa
 BackprojectionVote backprojection_vote(const Line2& line, std::span<const Eigen::Vector2f> behind,
                                        std::span<const Eigen::Vector2f> valid,
                                        const PostFilterOptions& options);
+
+// The back-projection's target for candidate `except` of `segments`: where light it reflected
+// may end. That is every surface seen directly: the valid points and the other candidates' own
+// surfaces, sampled every `spacing_m` (the valid cells' size). A specular surface returns an
+// echo of its own near perpendicular incidence (notes/physics.md), so light one mirror sends onto
+// another (a steel column's face onto the wall's cladding) may end on that one's surface, where
+// no valid point is.
+std::vector<Eigen::Vector2f> reflection_targets(std::span<const Eigen::Vector2f> valid,
+                                                std::span<const LineSegment> segments,
+                                                std::size_t except, float spacing_m);
 
 // Vote 3: the median is taken per scan, since the level changes with the scanner's position
 // (notes/physics.md) while the variation along the surface is what tells the two apart.

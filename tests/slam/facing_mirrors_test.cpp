@@ -109,8 +109,9 @@ Mapped map_corridor(const Corridor& c) {
   return m;
 }
 
-// Both mirrors updated, each knowing the other when `facing` (the run's other mirrors).
-void update_both(Mapped& m, const Corridor& c, bool facing) {
+// Both mirrors updated, each knowing the other when `facing` (the run's other mirrors). Returns
+// the true points not written because they lay behind a mapped surface (points_hidden).
+int update_both(Mapped& m, const Corridor& c, bool facing) {
   MapUpdateOptions options;
   options.mirror_shadow = MirrorShadow::kRays;
   const std::vector<MirrorSegment> others_of_a{{c.b.a, c.b.b}}, others_of_b{{c.a.a, c.a.b}};
@@ -123,14 +124,15 @@ void update_both(Mapped& m, const Corridor& c, bool facing) {
       apply_object_update(m.grid, {c.a.a, c.a.b, ObjectKind::kMirror}, m.seen_a, options, ea);
   const MapUpdateReport rb =
       apply_object_update(m.grid, {c.b.a, c.b.b, ObjectKind::kMirror}, m.seen_b, options, eb);
-  ASSERT_TRUE(ra.error.empty()) << ra.error;
-  ASSERT_TRUE(rb.error.empty()) << rb.error;
+  EXPECT_TRUE(ra.error.empty()) << ra.error;
+  EXPECT_TRUE(rb.error.empty()) << rb.error;
   if (facing) {
     EXPECT_GT(ra.points_rebounced, 0);
     EXPECT_GT(rb.points_rebounced, 0);
   } else {
     EXPECT_EQ(ra.points_rebounced + rb.points_rebounced, 0);
   }
+  return ra.points_hidden + rb.points_hidden;
 }
 
 // Occupied cells beyond the corridor's sides (past the walls' 25 cm truncation band).
@@ -147,16 +149,21 @@ TEST(FacingMirrors, BeamsThatMeetBothMirrorsArePutBackInsideTheCorridor) {
   ASSERT_GT(outside(naive.grid), 300) << "the naive map holds the phantom corridors";
 
   Mapped single = map_corridor(c);
-  update_both(single, c, /*facing=*/false);
+  const int single_hidden = update_both(single, c, /*facing=*/false);
   Mapped facing = map_corridor(c);
-  update_both(facing, c, /*facing=*/true);
+  const int facing_hidden = update_both(facing, c, /*facing=*/true);
 
-  // One reflection per point: the last update's push leaves the images of images beyond the
-  // other mirror. Reflected again at the other mirror, nothing is left outside.
-  std::printf("occupied outside the corridor: naive %d, one reflection %d, reflected again %d\n",
-              outside(naive.grid), outside(single.grid), outside(facing.grid));
-  EXPECT_GT(outside(single.grid), 50);
+  // One reflection per point puts the images of images back beyond the other mirror's wall:
+  // most of those lie behind the mapped wall and are not written (points_hidden), the rest stay
+  // outside. Reflected again at the other mirror they land inside, and nothing is left outside.
+  std::printf("occupied outside the corridor: naive %d, one reflection %d (%d hidden), "
+              "reflected again %d (%d hidden)\n",
+              outside(naive.grid), outside(single.grid), single_hidden, outside(facing.grid),
+              facing_hidden);
+  EXPECT_GT(single_hidden, naive.double_bounces / 4);
+  EXPECT_GT(outside(single.grid), 10);
   EXPECT_LE(outside(facing.grid), 5);
+  EXPECT_LT(facing_hidden, single_hidden / 10);
   // Nothing real is lost: the side walls beside the mirrors stay as the naive map had them.
   const OccupancyGrid before = to_occupancy(naive.grid), after = to_occupancy(facing.grid);
   for (const auto& [lo, hi] :

@@ -154,6 +154,44 @@ TEST(BackprojectionVote, AbstainsBelowTheIcpMinimum) {
       Vote::kAbstain);
 }
 
+// A column's steel face on x = 4 (1 <= y <= 4) faces a steel panel on the wall x = 0 (the
+// same span) across the room. Near perpendicular incidence the light the face sends west ends
+// on the panel's own surface echo; what the face shows lies on the panel, where no valid point
+// is (the panel is an object, not a valid surface), and only a little on the north wall.
+TEST(BackprojectionVote, LightThatEndsOnAnotherObjectsSurfaceCameThroughAMirror) {
+  const PostFilterOptions options;
+  std::vector<Eigen::Vector2f> valid;  // the west wall beside the panel and the north wall
+  for (int i = 0; i <= 50; ++i) valid.push_back({0.0f, 0.02f * static_cast<float>(i)});
+  for (int i = 200; i <= 250; ++i) valid.push_back({0.0f, 0.02f * static_cast<float>(i)});
+  for (int i = 1; i <= 200; ++i) valid.push_back({0.02f * static_cast<float>(i), 5.0f});
+  const Line2 face = *line_through({4.0f, 1.0f}, {4.0f, 4.0f});
+  std::vector<Eigen::Vector2f> behind;
+  for (int i = 0; i < 240; ++i)  // the panel's image, 8 m behind the face...
+    behind.push_back(reflect_across(face, {0.0f, 1.0f + 0.0125f * static_cast<float>(i)}));
+  for (int i = 0; i < 60; ++i)  // ...and the north wall's, seen at a slant
+    behind.push_back(reflect_across(face, {1.0f + 0.02f * static_cast<float>(i), 5.0f}));
+  const BackprojectionVote against_valid = backprojection_vote(face, behind, valid, options);
+  EXPECT_LT(against_valid.fitness, options.icp_min_fitness);
+  EXPECT_EQ(against_valid.vote, Vote::kGlass);
+
+  LineSegment column_face, panel;
+  column_face.first = {4.0f, 1.0f};
+  column_face.last = {4.0f, 4.0f};
+  panel.first = {0.0f, 1.0f};
+  panel.last = {0.0f, 4.0f};
+  const std::vector<LineSegment> segments{column_face, panel};
+  const std::vector<Eigen::Vector2f> targets =
+      reflection_targets(valid, segments, /*except=*/0, options.valid_cell_m);
+  // The panel sampled every 5 cm, the face itself left out.
+  ASSERT_EQ(targets.size(), valid.size() + 61u);
+  EXPECT_EQ(targets[valid.size()], panel.first);
+  EXPECT_EQ(targets.back(), panel.last);
+  const BackprojectionVote against_surfaces = backprojection_vote(face, behind, targets, options);
+  EXPECT_EQ(against_surfaces.vote, Vote::kMirror);
+  EXPECT_GT(against_surfaces.fitness, 0.95f);
+  EXPECT_LT(against_surfaces.translation_m, 0.01f);
+}
+
 TEST(VariationVote, ShareNearTheScanMedianIsKnown) {
   const PostFilterOptions options;  // band 0.2, threshold 0.4
   // Two scans. Scan 0: median 100; 90, 100, 100, 110, 119 are within 20 %, 50 and 200 are not.
