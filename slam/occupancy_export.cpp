@@ -29,6 +29,19 @@ std::string plain_decimal(float v) {
 
 }  // namespace
 
+// The back of a surface's truncation band against free space that a beam carved past it
+// (through a pane beside a wall, past a wall's end at a slant) is a sign change no beam met: on
+// its positive side the field is at the truncation (no surface within a cell: a distance changes
+// by at most `slope`, one cell over the truncation radius, per cell), and on its negative side
+// the cell lies deeper behind a surface than the cell beyond it (by half a cell's slope or
+// more), so the surface it belongs to is on the other side. Drawn occupied it is a phantom wall
+// behind the real one. A wall's end (the cell beside it as deep) or a thin wall seen from both
+// sides (a positive cell beyond) stays a surface.
+bool band_back(const TsdCell& cell, const TsdCell& positive, const TsdCell* opposite, float slope) {
+  return positive.tsd >= 1.0f - slope && known(opposite) && opposite->tsd < 0.0f &&
+         opposite->tsd > cell.tsd + 0.5f * slope;
+}
+
 OccupancyGrid to_occupancy(const TsdGrid& grid) {
   OccupancyGrid map;
   map.resolution = grid.cell_size();
@@ -45,6 +58,7 @@ OccupancyGrid to_occupancy(const TsdGrid& grid) {
   map.cells.assign(static_cast<std::size_t>(map.width) * static_cast<std::size_t>(map.height),
                    Occupancy::kUnknown);
   constexpr std::array<std::array<int, 2>, 4> kNeighbours{{{1, 0}, {-1, 0}, {0, 1}, {0, -1}}};
+  const float slope = grid.cell_size() / grid.truncation();
   for (int y = 0; y < map.height; ++y) {
     for (int x = 0; x < map.width; ++x) {
       const int ix = box.min_x + x, iy = box.min_y + y;
@@ -57,7 +71,8 @@ OccupancyGrid to_occupancy(const TsdGrid& grid) {
       }
       for (const auto& d : kNeighbours) {
         const TsdCell* nb = grid.cell(ix + d[0], iy + d[1]);
-        if (known(nb) && nb->tsd > 0.0f) {
+        if (known(nb) && nb->tsd > 0.0f &&
+            !band_back(*c, *nb, grid.cell(ix - d[0], iy - d[1]), slope)) {
           o = Occupancy::kOccupied;
           break;
         }

@@ -38,6 +38,37 @@ TEST(OccupancyExport, ClassifiesAndCropsToTheKnownCells) {
   EXPECT_EQ(m.at(2, 1), Occupancy::kUnknown);
 }
 
+// Row 0: a wall seen from the left, its truncation band behind it, and free space that a beam
+// carved past the band's back (through a pane beside the wall): at the truncation (+1, no surface
+// within a cell) beside a cell deeper than the one before it. No beam met a surface there.
+// Row 2: a wall's end, as steep, the cell before it as deep: a surface. Row 4: a thin object's
+// back face, the positive side short of the truncation: a surface.
+TEST(OccupancyExport, TheBackOfATruncationBandAgainstCarvedFreeSpaceIsNoSurface) {
+  TsdGridOptions o;
+  o.size_exp = 3;
+  o.tile_exp = 2;
+  o.cell_size = 0.5f;
+  o.origin = {0.0f, 0.0f};
+  TsdGrid g(o);
+  const float band[] = {0.3f, -0.1f, -0.5f, -0.9f, 1.0f};
+  for (int x = 0; x < 5; ++x) *g.mutable_cell(x, 0) = {band[x], 1.0f};
+  const float end[] = {-0.1f, -0.1f, 1.0f};
+  for (int x = 0; x < 3; ++x) *g.mutable_cell(x, 2) = {end[x], 1.0f};
+  const float back_face[] = {-0.64f, -0.71f, 0.61f};
+  for (int x = 0; x < 3; ++x) *g.mutable_cell(x, 4) = {back_face[x], 1.0f};
+  const OccupancyGrid m = to_occupancy(g);
+  ASSERT_EQ(m.width, 5);
+  ASSERT_EQ(m.height, 5);
+  EXPECT_EQ(m.at(0, 0), Occupancy::kFree);
+  EXPECT_EQ(m.at(1, 0), Occupancy::kOccupied);  // the wall: +0.3 | -0.1
+  EXPECT_EQ(m.at(2, 0), Occupancy::kUnknown);   // inside the band
+  EXPECT_EQ(m.at(3, 0), Occupancy::kUnknown);   // -0.5 | -0.9 | +1.0: the band's back
+  EXPECT_EQ(m.at(4, 0), Occupancy::kFree);
+  EXPECT_EQ(m.at(0, 2), Occupancy::kUnknown);   // no positive neighbour
+  EXPECT_EQ(m.at(1, 2), Occupancy::kOccupied);  // -0.1 | -0.1 | +1.0: the wall's end
+  EXPECT_EQ(m.at(1, 4), Occupancy::kOccupied);  // -0.64 | -0.71 | +0.61: a desk's back face
+}
+
 TEST(OccupancyExport, PgmHeaderAndRowsTopDown) {
   const std::string pgm = to_pgm(to_occupancy(tiny_grid()));
   const std::string header = "P5\n3 2\n255\n";
