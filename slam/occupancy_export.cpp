@@ -27,8 +27,6 @@ std::string plain_decimal(float v) {
   return ec == std::errc() ? std::string(buf.data(), end) : std::string("0");
 }
 
-}  // namespace
-
 // The back of a surface's truncation band against free space that a beam carved past it
 // (through a pane beside a wall, past a wall's end at a slant) is a sign change no beam met: on
 // its positive side the field is at the truncation (no surface within a cell: a distance changes
@@ -41,6 +39,8 @@ bool band_back(const TsdCell& cell, const TsdCell& positive, const TsdCell* oppo
   return positive.tsd >= 1.0f - slope && known(opposite) && opposite->tsd < 0.0f &&
          opposite->tsd > cell.tsd + 0.5f * slope;
 }
+
+}  // namespace
 
 OccupancyGrid to_occupancy(const TsdGrid& grid) {
   OccupancyGrid map;

@@ -8,8 +8,8 @@
 //     after a second path and a reflectance < 1: f < 1. So f > threshold votes glass.
 //  2. back-projection: mirrored across the line, what a mirror shows lands on real, directly
 //     seen surfaces (other mirrors' own surfaces among them); a small converged transform votes
-//     mirror. What lies behind glass is real
-//     where it is: its mirror image matches nothing, so a failed or large transform votes glass.
+//     mirror. What lies behind glass is real where it is: its mirror image matches nothing, so
+//     a failed or large transform votes glass.
 //  3. intensity variation: behind a mirror the intensities vary strongly from beam to beam (the
 //     echoes come from whatever it shows, at whatever distance); behind glass they stay near
 //     their median (one diffuse surface). A share within the band at or above the threshold
