@@ -54,6 +54,7 @@ slam2d:                        # TSD-SLAM, thesis section 4.4 (appendix A.7.3)
   max_correction_translation_m: 1.0  # appendix A: reg_trs_max 1.0 m
   max_correction_sin_rotation: 0.5   # appendix A: reg_sin_rot_max 0.5
   motion_damping: 1.0          # refmap: constant-velocity prediction factor
+  deskew: false                # refmap: each beam into the frame of beam 0 at the last scans' velocity (rolling shutter); off for now, docs/eval.md
   push_min_translation_m: 0.05  # refmap: epsilon_move of Algorithm 3
   push_min_rotation_rad: 0.035  # refmap: 2 degrees
   icp_max_iterations: 80       # appendix A: icp_iterations 80

@@ -486,6 +486,7 @@ std::vector<ConfigKey> make_registry() {
       real("slam2d.max_correction_sin_rotation",
            REFMAP_FIELD(pipeline.slam.max_correction_sin_rotation), positive(1)),
       real("slam2d.motion_damping", REFMAP_FIELD(pipeline.slam.motion_damping), Bounds{0, 1}),
+      boolean("slam2d.deskew", REFMAP_FIELD(pipeline.deskew)),
       real("slam2d.push_min_translation_m", REFMAP_FIELD(pipeline.slam.push_min_translation),
            Bounds{0, 10}),
       real("slam2d.push_min_rotation_rad", REFMAP_FIELD(pipeline.slam.push_min_rotation),

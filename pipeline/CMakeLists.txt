@@ -7,6 +7,7 @@ add_library(refmap_pipeline STATIC
   prefilter2d_options.cpp
   prefilter2d.cpp
   scan_conversion.cpp
+  scan_deskew.cpp
   pipeline2d.cpp
   pipeline2d_edits.cpp
   known_objects.cpp

@@ -122,6 +122,8 @@ void Pipeline2d::run_slam() {
       }
     }
     apply_edits();
+    // Into the frame of beam 0 before anything uses the points (the Post-Filter's history too).
+    if (options_.deskew && motion_.twist()) deskew(*scan, *motion_.twist());
     points_.clear();
     // Beams through a known mirror show a reflection: not mapped. Tested from where the robot
     // will be (the last pose advanced by the last motion: turning at 40 deg/s, the last pose
@@ -143,6 +145,7 @@ void Pipeline2d::run_slam() {
         slam_->process(points_, static_cast<double>(scan->host_time_ns) * 1e-9);
     previous_pose_ = last_pose;
     have_previous_pose_ = true;
+    motion_.observe(result.pose, scan->sensor_time_ms, result.accepted && !result.relocalised);
     slam_latency_.record(elapsed_us(start));
     raycast_latency_.record(static_cast<double>(result.raycast_us));
     registration_latency_.record(static_cast<double>(result.registration_us));

@@ -27,6 +27,7 @@
 #include "pipeline/latency_histogram.hpp"
 #include "pipeline/laser_scan.hpp"
 #include "pipeline/masked_scan.hpp"
+#include "pipeline/scan_deskew.hpp"
 #include "pipeline/prefilter2d.hpp"
 #include "pipeline/scan_conversion.hpp"
 #include "pipeline/trajectory_log.hpp"
@@ -50,6 +51,10 @@ struct Pipeline2dOptions {
   // Live map updates (MapEdit::Kind::ApplyDelta): cells written between two scans at most
   // (config postfilter.update_cells_per_scan; 0: no limit). See docs/map-update.md, "Live".
   std::size_t update_cells_per_scan = 20000;
+  // Motion compensation of each scan's sweep (config slam2d.deskew; pipeline/scan_deskew.hpp).
+  // Off until a wall thinner than a cell seen from both sides survives it (docs/eval.md,
+  // "Deskewed sweeps").
+  bool deskew = false;
 };
 
 // A change to the map from outside the SLAM stage (the Post-Filter's map update, issue 6),
@@ -302,6 +307,7 @@ class Pipeline2d : public scip::ScanSink {
   KnownObjects known_;                                 // SLAM thread
   slam::Pose2 previous_pose_;                          // SLAM thread: the pose before the last
   bool have_previous_pose_ = false;
+  MotionEstimate motion_;                              // SLAM thread: for deskew
   TrajectoryLog trajectory_;
 
   std::atomic<std::shared_ptr<const MapSnapshot>> snapshot_;

@@ -134,6 +134,7 @@ void Pipeline2d::apply_edit(const MapEdit& edit) {
     refused_before_reset_ += slam_->map().refused_cells();
     slam_ = std::make_unique<slam::TsdSlam2d>(options_.slam, beams_);
     have_previous_pose_ = false;
+    motion_.reset();  // the pose jumps to the new origin: no motion
     known_.clear();  // in the old map's frame
     resets_.fetch_add(1, std::memory_order_relaxed);
     ++epoch_;

@@ -14,9 +14,9 @@
 
 namespace refmap::test_support {
 
-inline std::vector<scip::Scan> scene_scans(int count, const std::string& scene = "office-mirror") {
-  sim::Simulator simulator(sim::load_scene(std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes" /
-                                           (scene + ".yaml")));
+// The first `count` scans of the scene file `path`.
+inline std::vector<scip::Scan> scene_file_scans(int count, const std::filesystem::path& path) {
+  sim::Simulator simulator(sim::load_scene(path));
   std::vector<scip::Scan> scans(static_cast<std::size_t>(count));
   sim::RenderedScan rendered;
   for (int k = 0; k < count; ++k) {
@@ -28,6 +28,11 @@ inline std::vector<scip::Scan> scene_scans(int count, const std::string& scene =
     sim::to_scip_steps(rendered, scan.steps);
   }
   return scans;
+}
+
+inline std::vector<scip::Scan> scene_scans(int count, const std::string& scene = "office-mirror") {
+  return scene_file_scans(
+      count, std::filesystem::path(REFMAP_SOURCE_DIR) / "config/scenes" / (scene + ".yaml"));
 }
 
 // The first `count` scans of office-mirror.
