@@ -142,14 +142,18 @@ void restore_behind_glass(TsdGrid& grid, const ForcedSurface& pane,
 // truncation radius short of the range. Light does not pass a wall, so a true point found there
 // is a wrong put-back (a beam that passed beside the mirror's end within its footprint, or one
 // that met a reflector no one knows), and pushing it would carve free space through the wall.
+// The field's own cells, one a cell along the leg (the band behind a surface is at least the
+// noise band deep, two cells, so a crossing is not stepped over); an unknown cell between
+// them is no crossing.
 bool hidden_by_known_surface(const TsdGrid& grid, const BeamLeg& leg) {
-  const float step = 0.5f * grid.cell_size();
+  const float step = grid.cell_size();
   const float stop = leg.range - grid.truncation();
-  std::optional<float> previous;
+  bool in_front = false;  // the cell before was known and positive
   for (float t = step; t < stop; t += step) {
-    const std::optional<float> value = grid.interpolate(leg.origin + t * leg.direction);
-    if (previous && value && *previous > 0.0f && *value < 0.0f) return true;
-    previous = value;
+    const TsdCell* c = grid.cell_at(leg.origin + t * leg.direction);
+    const bool known = c != nullptr && c->weight > 0.0f;
+    if (in_front && known && c->tsd < 0.0f) return true;
+    in_front = known && c->tsd > 0.0f;
   }
   return false;
 }

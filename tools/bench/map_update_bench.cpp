@@ -258,6 +258,7 @@ void BM_SlamStage(benchmark::State& state, const std::string& scene, bool sliced
 SCENE_BENCHES(corridor_glass, "corridor-glass")
 SCENE_BENCHES(office_mirror, "office-mirror")
 SCENE_BENCHES(hall_mirror, "hall-mirror")
+SCENE_BENCHES(metal_lobby, "metal-lobby")
 
 }  // namespace
 
