@@ -27,8 +27,6 @@ Twist2 twist_from(const slam::Pose2& motion, double dt_s) {
   return t;
 }
 
-Eigen::Vector2f apply(const slam::Pose2& p, float x, float y) { return p * Eigen::Vector2f(x, y); }
-
 }  // namespace
 
 slam::Pose2 integrate(const Twist2& twist, double dt_s) {
@@ -44,7 +42,7 @@ void deskew(MaskedScan& scan, const Twist2& twist) {
   if (!(dt > 0.0)) return;
   const auto at_beam = [&](int beam) { return integrate(twist, beam * dt); };
   const auto carry = [&](ScanPoint& p) {
-    const Eigen::Vector2f q = apply(at_beam(p.beam), p.x_m, p.y_m);
+    const Eigen::Vector2f q = at_beam(p.beam) * Eigen::Vector2f(p.x_m, p.y_m);
     p.x_m = q.x();
     p.y_m = q.y();
   };
