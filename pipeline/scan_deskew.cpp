@@ -60,9 +60,7 @@ void deskew(MaskedScan& scan, const Twist2& twist) {
     const slam::Pose2 p = at_beam(beam);
     o.first = p * o.first;
     o.last = p * o.last;
-    const float c = static_cast<float>(std::cos(p.yaw)), s = static_cast<float>(std::sin(p.yaw));
-    o.line.normal = Eigen::Vector2f(c * o.line.normal.x() - s * o.line.normal.y(),
-                                    s * o.line.normal.x() + c * o.line.normal.y());
+    o.line.normal = slam::Pose2{0.0, 0.0, p.yaw} * o.line.normal;  // turned, not moved
     o.line.offset +=
         o.line.normal.dot(Eigen::Vector2f(static_cast<float>(p.x), static_cast<float>(p.y)));
   }
