@@ -1,5 +1,4 @@
 #include "daemon/persistence/session_recorder.hpp"
-#include "daemon/persistence/utc_stamp.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -11,6 +10,9 @@
 #include <ctime>
 #include <stdexcept>
 #include <tuple>
+
+#include "daemon/persistence/utc_stamp.hpp"
+#include "drivers/scip/command.hpp"
 
 namespace refmap::persistence {
 namespace {
@@ -118,6 +120,9 @@ bool SessionRecorder::ensure_file_locked() {
   // What a reader needs before the rest of the session: where it starts, what device it is.
   if (session_time_ns_) write_locked(scip::RecordType::SessionStart, *session_time_ns_, {});
   if (device_payload_) write_locked(scip::RecordType::DeviceInfo, device_time_ns_, *device_payload_);
+  // A file started while the client reads the scans still in flight after its QT repeats the
+  // QT: those scans are dropped on replay, as the live client dropped them.
+  if (quit_time_ns_) write_locked(scip::RecordType::HostRequest, *quit_time_ns_, "QT\n");
   return writer_ != nullptr;
 }
 
@@ -159,6 +164,7 @@ void SessionRecorder::on_connected(std::int64_t host_time_ns) {
   // is not repeated in it.
   session_time_ns_.reset();
   device_payload_.reset();
+  quit_time_ns_.reset();
   if (writer_ && writer_->bytes_written() >= options_.max_file_bytes) rotate_locked();
   if (!ensure_file_locked()) return;
   write_locked(scip::RecordType::SessionStart, host_time_ns, {});
@@ -173,6 +179,7 @@ void SessionRecorder::on_bytes(scip::Direction dir, std::int64_t host_time_ns,
   last_time_ns_ = host_time_ns;
   if (dir == scip::Direction::ToSensor) {
     write_locked(scip::RecordType::HostRequest, host_time_ns, bytes);
+    note_request_locked(bytes, host_time_ns);
     return;
   }
   std::string_view rest = bytes;
@@ -199,6 +206,14 @@ void SessionRecorder::on_bytes(scip::Direction dir, std::int64_t host_time_ns,
   }
   if (!rest.empty()) write_locked(scip::RecordType::SensorBytes, host_time_ns, rest);
   last_sensor_byte_ = bytes.back();
+}
+
+void SessionRecorder::note_request_locked(std::string_view request, std::int64_t host_time_ns) {
+  if (request.starts_with("QT")) {
+    quit_time_ns_ = host_time_ns;
+  } else if (scip::parse_measurement_request(request.substr(0, request.find('\n')))) {
+    quit_time_ns_.reset();  // streaming again
+  }
 }
 
 void SessionRecorder::on_device(const scip::DeviceInfo& device) {

@@ -5,7 +5,8 @@
 // files from a daemon waiting for an absent scanner) and replaced by the next one once it is
 // past max_file_bytes, at the end of a SCIP reply (an empty line), so no scan is split between
 // two files. The next file starts with its header and repeats the session's SessionStart and
-// DeviceInfo records, which is all a reader needs to decode the rest. At most max_files are
+// DeviceInfo records, and its QT while the scans in flight after it are read, which is all a
+// reader needs to decode the rest as the live client did. At most max_files are
 // kept: the oldest are deleted. Write errors never reach the client's I/O loop: recording
 // stops and stats().error says why.
 #pragma once
@@ -69,6 +70,8 @@ class SessionRecorder : public scip::WireTap {
   bool ensure_file_locked();
   void rotate_locked();
   void prune_locked();
+  // Follows the stream state a new file must repeat: quit (QT) or streaming (a request).
+  void note_request_locked(std::string_view request, std::int64_t host_time_ns);
 
   std::filesystem::path directory_;
   RecordOptions options_;
@@ -84,6 +87,7 @@ class SessionRecorder : public scip::WireTap {
   std::optional<std::int64_t> session_time_ns_;
   std::optional<std::string> device_payload_;
   std::int64_t device_time_ns_ = 0;
+  std::optional<std::int64_t> quit_time_ns_;  // the session's QT, if no request followed it
   std::int64_t last_time_ns_ = 0;
   char last_sensor_byte_ = 0;  // the reply end (LF LF) may straddle two chunks
 };

@@ -14,6 +14,7 @@
 
 #include "drivers/scip/capture.hpp"
 #include "drivers/scip/replay_source.hpp"
+#include "drivers/scip/reply_encoder.hpp"
 #include "tests/daemon/persistence/persistence_support.hpp"
 #include "tests/support/eventually.hpp"
 #include "tests/support/scripted_peer.hpp"
@@ -192,6 +193,76 @@ TEST(SessionRecorder, KeepsAtMostMaxFilesDeletingTheOldest) {
   for (std::size_t i = 0; i < n; ++i) {
     EXPECT_EQ(replayed[i].scan.steps, live[live.size() - n + i].scan.steps) << i;
   }
+}
+
+// An NE scan reply of 100 steps stamped `stamp`, ranges following from it.
+std::string scan_reply(std::uint32_t stamp) {
+  scip::MeasurementRequest request;
+  request.kind = scip::Measurement::NE;
+  request.start_step = 0;
+  request.end_step = 99;
+  std::vector<scip::StepEchoes> steps(100);
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    steps[i].count = 1;
+    steps[i].echo[0] = scip::Echo{static_cast<std::uint32_t>(1000 + i + stamp % 100), 500};
+  }
+  std::string out, scratch;
+  scip::append_scan_reply(out, scip::echo_text(request), "99", stamp, scip::traits(request.kind),
+                          steps, scratch);
+  return out;
+}
+
+std::vector<std::uint32_t> stamps(const FileReplay& r) {
+  std::vector<std::uint32_t> out;
+  for (const Copy& c : r.scans) out.push_back(c.raw_stamp_ms);
+  return out;
+}
+
+// The client quits with QT and drops the scans it reads until QT's reply
+// (drivers/scip/client_link.cpp). A file that starts among them must drop them on replay too:
+// the rotation comes between two such scans here, written as the client's tap would.
+TEST(SessionRecorder, AFileStartedAfterTheQuitRepeatsIt) {
+  ScratchDir dir("recorder_quit");
+  const RecordOptions options{.enabled = true, .max_file_bytes = 16u << 10, .max_files = 100};
+  SessionRecorder recorder(recordings_directory(dir.path()), options);
+  constexpr std::int64_t kMs = 1'000'000;
+  std::int64_t t = kMs;
+  recorder.on_connected(t);
+  recorder.on_bytes(scip::Direction::ToSensor, t += kMs, "NE0000009901000\n");
+  std::vector<std::uint32_t> live;
+  std::uint32_t stamp = 100;
+  // Up to the limit in one file: a file is cut only in a chunk that starts past it.
+  while (recorder.stats().bytes_written < options.max_file_bytes) {
+    recorder.on_bytes(scip::Direction::FromSensor, t += 25 * kMs, scan_reply(stamp));
+    live.push_back(stamp);
+    stamp += 25;
+  }
+  ASSERT_EQ(recorder.stats().files_started, 1u);
+  recorder.on_bytes(scip::Direction::ToSensor, t += kMs, "QT\n");
+  std::string quit_reply;
+  scip::append_status_reply(quit_reply, "QT", "00");
+  // Two scans in flight, then QT's reply: the file is cut after the first of them.
+  recorder.on_bytes(scip::Direction::FromSensor, t += kMs,
+                    scan_reply(stamp) + scan_reply(stamp + 25) + quit_reply);
+  stamp += 50;
+  // Streaming again: delivered.
+  recorder.on_bytes(scip::Direction::ToSensor, t += kMs, "NE0000009901000\n");
+  recorder.on_bytes(scip::Direction::FromSensor, t += 25 * kMs, scan_reply(stamp));
+  live.push_back(stamp);
+  recorder.close();
+
+  const std::vector<fs::path> files = recorder.files();
+  ASSERT_EQ(files.size(), 2u);
+  const FileReplay first = replay(files[0]);
+  const FileReplay second = replay(files[1]);
+  EXPECT_EQ(first.report.scans_after_quit, 1u);
+  EXPECT_EQ(second.report.scans_after_quit, 1u);
+  EXPECT_EQ(second.report.parse_errors, 0u);
+  std::vector<std::uint32_t> replayed = stamps(first);
+  const std::vector<std::uint32_t> tail = stamps(second);
+  EXPECT_EQ(tail, (std::vector<std::uint32_t>{live.back()}));
+  replayed.insert(replayed.end(), tail.begin(), tail.end());
+  EXPECT_EQ(replayed, live);
 }
 
 TEST(SessionRecorder, AnUnwritableDirectoryThrowsAtConstruction) {
