@@ -301,10 +301,15 @@ MapUpdateReport apply_object_update(TsdGrid& grid, const ReflectiveObject& objec
         [&](const detail::Viewpoint& v) { return (v.side > 0.0f) != (front_votes >= 0); });
     surface.back_face = seen_from_behind || !hangs_on_a_wall(grid, a, b, front);
   }
+  if (object.kind == ObjectKind::kGlass) surface.remnants_after_band = true;
   report.surface = {a, b, front, surface};
-  force_surface(grid, a, b, front, surface);
-  if (object.kind == ObjectKind::kGlass)
+  std::vector<Eigen::Vector2i> remnants;
+  force_surface(grid, report.surface, remnants);
+  if (object.kind == ObjectKind::kGlass) {
     restore_behind_glass(grid, report.surface, observations, margin);
+    clear_unjoined_remnants(grid, report.surface, remnants);
+    report.surface.options.remnants_after_band = false;  // forced again: no band, no remnants
+  }
   return report;
 }
 

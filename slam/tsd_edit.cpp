@@ -87,7 +87,9 @@ void force_surface(TsdGrid& grid, const ForcedSurface& surface,
       if (e != nullptr && e->weight > 0.0f && e->tsd < 0.0f) remnants.emplace_back(ix, iy);
     }
   }
-  for (const auto& k : remnants) *grid.mutable_cell(k.x(), k.y()) = TsdCell{};
+  if (!options.remnants_after_band) {
+    for (const auto& k : remnants) *grid.mutable_cell(k.x(), k.y()) = TsdCell{};
+  }
 
   // Pass 2: the band of one thin two-sided surface.
   for (int iy = r.y0; iy <= r.y1; ++iy) {
@@ -106,6 +108,27 @@ void force_surface(TsdGrid& grid, const ForcedSurface& surface,
       cell_ptr->weight = weight;
     }
   }
+}
+
+std::size_t clear_unjoined_remnants(TsdGrid& grid, const ForcedSurface& surface,
+                                    std::span<const Eigen::Vector2i> remnants) {
+  const Eigen::Vector2f u = (surface.b - surface.a).normalized();
+  Eigen::Vector2f n(-u.y(), u.x());
+  if (n.dot(surface.side_normal) < 0.0f) n = -n;
+  const float rho = grid.truncation();
+  const float cell = grid.cell_size();
+  std::size_t cleared = 0;
+  for (const Eigen::Vector2i& k : remnants) {
+    const Eigen::Vector2f c = grid.cell_centre(k.x(), k.y());
+    const float s = n.dot(c - surface.a);
+    const Eigen::Vector2f last = grid.to_grid(c + n * (-rho + 0.5f * cell - s));  // the band's
+    const TsdCell* band =
+        grid.cell(static_cast<int>(std::floor(last.x())), static_cast<int>(std::floor(last.y())));
+    if (band != nullptr && band->weight > 0.0f && band->tsd < 0.0f) continue;  // joined
+    *grid.mutable_cell(k.x(), k.y()) = TsdCell{};
+    ++cleared;
+  }
+  return cleared;
 }
 
 void clear_region(TsdGrid& grid, std::span<const Eigen::Vector2f> polygon, ClearTo to) {

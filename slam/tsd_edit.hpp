@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <span>
 #include <vector>
 
@@ -35,6 +36,12 @@ struct ForceSurfaceOptions {
   // own band, the export drew a stub of surface a band deep into the wall
   // (corridor-facing-mirrors: 4 cells at each of its four mirror ends).
   bool back_face = true;
+  // true: the remnants behind the band are only collected (into force_surface's scratch), and
+  // clear_unjoined_remnants() clears them once the band is final. A pane's band is rewritten
+  // again from the beams through it (restore_behind_glass in slam/map_update.cpp): where that
+  // brings back a surface measured in the band, the negative cells behind the band are its
+  // inside (glass-room's sideboard, 10 cm behind the north pane and 40 cm deep), no remnant.
+  bool remnants_after_band = false;
 };
 
 // Surface on segment a -> b (world, m), front face on the side `side_normal` points to (the
@@ -48,9 +55,16 @@ struct ForcedSurface {
   ForceSurfaceOptions options;
 };
 
-// The same; `scratch` holds the cells it clears (reused: no allocation once it is large enough).
+// The same; `scratch` holds the cells it clears (reused: no allocation once it is large enough),
+// or with `remnants_after_band` those to clear later.
 void force_surface(TsdGrid& grid, const ForcedSurface& surface,
                    std::vector<Eigen::Vector2i>& scratch);
+
+// Clears each remnant whose normal line the final band no longer meets negative (its last cell
+// towards the remnant known and < 0): there the remnant would draw a second crossing just
+// behind the band. Returns how many it cleared.
+std::size_t clear_unjoined_remnants(TsdGrid& grid, const ForcedSurface& surface,
+                                    std::span<const Eigen::Vector2i> remnants);
 
 enum class ClearTo { kUnknown, kFree };
 

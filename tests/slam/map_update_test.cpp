@@ -424,6 +424,34 @@ bool known_at(const TsdGrid& grid, float x, float y) {
   return c != nullptr && c->weight > 0.0f;
 }
 
+TEST(MapUpdate, GlassKeepsTheFarFaceOfACabinetThatReachesPastItsBand) {
+  // A cabinet 10 cm behind the facade and 40 cm deep: its near face in the truncation band
+  // behind the pane, its far face 50 cm behind it, seen directly from the far room. The cells
+  // between are the cabinet's inside, not the remnant of an old crossing the pane's band replaced
+  // (glass-room's sideboard behind its north pane).
+  const std::vector<Segment> walls{{{0, 0}, {10, 0}},      {{10, 0}, {10, 4}},
+                                   {{10, 4}, {0, 4}},      {{0, 4}, {0, 0}},
+                                   {{5.1f, 1}, {5.1f, 3}}, {{5.5f, 1}, {5.5f, 3}},
+                                   {{5.1f, 1}, {5.5f, 1}}, {{5.1f, 3}, {5.5f, 3}}};
+  const Segment glass{{5, 0}, {5, 4}};
+  SeenThroughGlass seen = see_through_facade(walls, glass, 13);
+  push_wall(seen.grid, {8.0f, 2.0f}, {5.5f, 1.1f}, {5.5f, 2.9f}, 10);
+  const float far_before = coverage(to_occupancy(seen.grid), {5.5f, 1.1f}, {5.5f, 2.9f});
+  ASSERT_GE(far_before, 0.95f);
+  const MapUpdateReport report =
+      apply_object_update(seen.grid, {glass.a, glass.b, ObjectKind::kGlass}, seen.observations);
+  ASSERT_TRUE(report.error.empty()) << report.error;
+  const OccupancyGrid after = to_occupancy(seen.grid);
+  EXPECT_GE(coverage(after, {5.0f, 1.1f}, {5.0f, 2.9f}), 0.95f) << "the pane before the cabinet";
+  EXPECT_GE(coverage(after, {5.1f, 1.1f}, {5.1f, 2.9f}), 0.9f) << "the cabinet's near face";
+  EXPECT_GE(coverage(after, {5.5f, 1.1f}, {5.5f, 2.9f}), 0.95f) << "its far face";
+  for (const float y : {1.3f, 2.0f, 2.61f}) {
+    EXPECT_EQ(crossings(seen.grid, {3.0f, y}, {1.0f, 0.0f}, 2.5f), 2)
+        << "pane + near face, y " << y;
+    EXPECT_EQ(crossings(seen.grid, {7.0f, y}, {-1.0f, 0.0f}, 1.6f), 1) << "far face, y " << y;
+  }
+}
+
 // The tests of the region shadow (MirrorShadow::kRegion, before issue 15) and its heuristics;
 // the rays shadow has its own, in mirror_shadow_test.cpp.
 const MapUpdateOptions kRegion = [] {

@@ -76,6 +76,40 @@ TEST(TsdEdit, ForcedSurfaceInFrontOfAnOldWallLeavesOneWall) {
   EXPECT_GT(new_wall, 50);
 }
 
+// remnants_after_band: the remnants wait for the final band. Where it stays as forced (no
+// surface measured in it) they are cleared as at once; where the band is negative at its edge
+// (a surface measured inside it, written back after the force) they are its inside and stay.
+TEST(TsdEdit, RemnantsAfterTheBandAreClearedUnlessTheBandJoinsThem) {
+  ForcedSurface pane{{1.85f, -1.0f}, {1.85f, 1.0f}, {-1.0f, 0.0f}, {}};
+  pane.options.remnants_after_band = true;
+  const auto cell_at = [](TsdGrid& g, float x, float y) {
+    const Eigen::Vector2f c = g.to_grid({x, y});
+    return g.mutable_cell(floor_to_int(c.x()), floor_to_int(c.y()));
+  };
+  for (const bool joined : {false, true}) {
+    SCOPED_TRACE(joined ? "joined" : "as forced");
+    TsdGrid g = grid_with_wall(2.0f, 5);
+    std::vector<Eigen::Vector2i> remnants;
+    force_surface(g, pane, remnants);
+    ASSERT_FALSE(remnants.empty());
+    // Not cleared yet: the old wall's tail just past the band's edge, 25 cm behind the pane.
+    const TsdCell* inside = cell_at(g, 2.11f, 0.1f);
+    EXPECT_GT(inside->weight, 0.0f);
+    EXPECT_LT(inside->tsd, 0.0f);
+    // The band's last cell behind the pane, as a surface measured in the band would leave it.
+    if (joined) cell_at(g, 2.09f, 0.1f)->tsd = -0.5f;
+    const std::size_t cleared = clear_unjoined_remnants(g, pane, remnants);
+    if (joined) {
+      EXPECT_LT(cleared, remnants.size());
+      EXPECT_GT(inside->weight, 0.0f) << "the inside of what the band measured";
+    } else {
+      EXPECT_EQ(cleared, remnants.size());
+      EXPECT_EQ(inside->weight, 0.0f);
+      EXPECT_EQ(crossings(g, {0.0f, 0.1f}, {1.0f, 0.0f}, 3.0f), 1) << "one wall, as at once";
+    }
+  }
+}
+
 TEST(TsdEdit, ForcedSurfaceOverFreeSpaceIsSeenFromBothSides) {
   TsdGrid g = grid_with_wall(4.0f, 3);                            // free space up to 4 m
   force_surface(g, {2.0f, -1.0f}, {2.0f, 1.0f}, {-1.0f, 0.0f});   // glass pane at x = 2
