@@ -139,9 +139,12 @@ TEST(SessionRecorder, RotatesBySizeAndEveryFileReplaysOnItsOwn) {
     EXPECT_GE(r.devices, 1u);          // ... and knows the device
     // Cut at reply ends: nothing to resynchronise (the last file may end inside a reply cut
     // by stop()).
+    // Every file holds scans: streamed ones, or (the last, or more than one when the client was
+    // slow to stop) scans read in flight after the stop's QT, which a replay drops as the
+    // client did.
     if (i + 1 < files.size()) {
       EXPECT_EQ(r.report.parse_errors, 0u);
-      EXPECT_FALSE(r.scans.empty());  // the last may hold only the stop's QT
+      EXPECT_GT(r.scans.size() + r.report.scans_after_quit, 0u);
     }
     replayed.insert(replayed.end(), r.scans.begin(), r.scans.end());
   }
@@ -178,17 +181,20 @@ TEST(SessionRecorder, KeepsAtMostMaxFilesDeletingTheOldest) {
   EXPECT_FALSE(fs::exists(recordings / "session-20000101T000000Z-0000.refcap"));
   EXPECT_TRUE(fs::exists(recordings / "notes.txt"));
   // The newest three are kept: the last of them ends the session.
+  // A slow client may leave all three holding only scans in flight after the stop's QT.
   std::vector<Copy> replayed;
+  std::uint64_t after_quit = 0;
   for (const fs::path& f : files) {
     const FileReplay r = replay(f);
     EXPECT_TRUE(r.report.complete()) << r.report.end_message;
     replayed.insert(replayed.end(), r.scans.begin(), r.scans.end());
+    after_quit += r.report.scans_after_quit;
   }
-  ASSERT_FALSE(replayed.empty());
+  ASSERT_GT(replayed.size() + after_quit, 0u);
   ASSERT_LE(replayed.size(), live.size() + 1);
   // They are the tail of the live scans (plus, perhaps, a scan that arrived while stopping).
   std::size_t n = replayed.size();
-  if (replayed.back().scan.steps != live.back().scan.steps) --n;
+  if (n > 0 && replayed.back().scan.steps != live.back().scan.steps) --n;
   ASSERT_LE(n, live.size());
   for (std::size_t i = 0; i < n; ++i) {
     EXPECT_EQ(replayed[i].scan.steps, live[live.size() - n + i].scan.steps) << i;
