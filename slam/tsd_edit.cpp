@@ -26,6 +26,12 @@ CellRange clamp_to_map(const TsdGrid& grid, CellRange r) {
           std::min(r.y1, b.max_y)};
 }
 
+// The unit normal of a surface along `u`, towards the side it was seen from.
+Eigen::Vector2f front_normal(const Eigen::Vector2f& u, const Eigen::Vector2f& side_normal) {
+  const Eigen::Vector2f n(-u.y(), u.x());
+  return n.dot(side_normal) < 0.0f ? Eigen::Vector2f(-n) : n;
+}
+
 // Even-odd rule.
 bool inside_polygon(std::span<const Eigen::Vector2f> poly, const Eigen::Vector2f& p) {
   bool in = false;
@@ -58,8 +64,7 @@ void force_surface(TsdGrid& grid, const ForcedSurface& surface,
   const float length = ab.norm();
   if (length < 1e-6f) return;
   const Eigen::Vector2f u = ab / length;
-  Eigen::Vector2f n(-u.y(), u.x());
-  if (n.dot(side_normal) < 0.0f) n = -n;
+  const Eigen::Vector2f n = front_normal(u, side_normal);
   const float rho = grid.truncation();
   const float cell = grid.cell_size();
   const float core = options.core_cells * cell;
@@ -112,9 +117,8 @@ void force_surface(TsdGrid& grid, const ForcedSurface& surface,
 
 std::size_t clear_unjoined_remnants(TsdGrid& grid, const ForcedSurface& surface,
                                     std::span<const Eigen::Vector2i> remnants) {
-  const Eigen::Vector2f u = (surface.b - surface.a).normalized();
-  Eigen::Vector2f n(-u.y(), u.x());
-  if (n.dot(surface.side_normal) < 0.0f) n = -n;
+  const Eigen::Vector2f n =
+      front_normal((surface.b - surface.a).normalized(), surface.side_normal);
   const float rho = grid.truncation();
   const float cell = grid.cell_size();
   std::size_t cleared = 0;
