@@ -117,8 +117,7 @@ void force_surface(TsdGrid& grid, const ForcedSurface& surface,
 
 std::size_t clear_unjoined_remnants(TsdGrid& grid, const ForcedSurface& surface,
                                     std::span<const Eigen::Vector2i> remnants) {
-  const Eigen::Vector2f n =
-      front_normal((surface.b - surface.a).normalized(), surface.side_normal);
+  const Eigen::Vector2f n = front_normal((surface.b - surface.a).normalized(), surface.side_normal);
   const float rho = grid.truncation();
   const float cell = grid.cell_size();
   std::size_t cleared = 0;
